@@ -1,0 +1,31 @@
+cmake_minimum_required(VERSION 3.22)
+project(markerservo VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(MARKERSERVO_BUILD_TESTS "Build the unit tests" ON)
+option(MARKERSERVO_BUILD_BENCH "Build the benchmarks" ON)
+option(MARKERSERVO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(MARKERSERVO_WERROR "Treat warnings as errors" ON)
+
+include(cmake/Warnings.cmake)
+include(cmake/Dependencies.cmake)
+
+add_subdirectory(src)
+add_subdirectory(tools)
+if(MARKERSERVO_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(MARKERSERVO_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+add_subdirectory(examples)
+
+include(cmake/Install.cmake)

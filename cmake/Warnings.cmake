@@ -1,0 +1,13 @@
+# Compiler warnings and sanitizers, applied through an interface target so that
+# third-party code is not affected.
+add_library(markerservo_warnings INTERFACE)
+target_compile_options(markerservo_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
+  -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Woverloaded-virtual
+  $<$<BOOL:${MARKERSERVO_WERROR}>:-Werror>)
+
+if(MARKERSERVO_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()

@@ -1,0 +1,53 @@
+# markerservo configuration: the built-in default.
+# Every key is described in README.md, section "Configuration". Lengths in metres,
+# angles in degrees where the key says _deg, hues in OpenCV's 0..180.
+
+camera:
+  width: 640          # image width [px]
+  height: 480         # image height [px]
+  hfov_deg: 60        # horizontal field of view; or give fx, fy, cx, cy instead
+  distortion: [0, 0, 0, 0, 0]   # k1 k2 p1 p2 k3
+
+colours:
+  # print: the sRGB colour printed on the board; h, s, v: the HSV ranges classified as it.
+  # A hue range with h[0] > h[1] wraps through 0 (red).
+  red:     {print: "#d42a2a", h: [168, 8],   s: [110, 255], v: [60, 255]}
+  green:   {print: "#23a04a", h: [45, 80],   s: [100, 255], v: [40, 255]}
+  yellow:  {print: "#f4d01c", h: [18, 35],   s: [100, 255], v: [90, 255]}
+  magenta: {print: "#c8288c", h: [140, 165], s: [90, 255],  v: [50, 255]}
+  blue:    {print: "#1c4cc0", h: [100, 125], s: [120, 255], v: [40, 255]}
+
+board:
+  name: default
+  width: 0.21         # plate size along x (A to B) [m]
+  height: 0.148       # plate size along y (A to D) [m]
+  plate: "#f5f5f0"    # printed plate colour
+  inner_size: 0.02    # side of the inner squares [m]
+  outer_size: 0.04    # side of the outer squares [m]
+  filter_size: 0      # side of an optional third, shared "filter" square [m]; 0 = none
+  markers:            # centres in the board frame [m]: x from A to B, y from A to D
+    A: {position: [-0.075, -0.044], inner: red,     outer: blue}
+    B: {position: [0.075, -0.044],  inner: green,   outer: blue}
+    C: {position: [0.075, 0.044],   inner: yellow,  outer: blue}
+    D: {position: [-0.075, 0.044],  inner: magenta, outer: blue}
+
+servo:
+  law: least_squares      # triangles | least_squares | pose | geometric
+  interaction: mean       # current | desired | mean
+  depth: measured         # measured | constant
+  constant_depth: 0.8     # [m], used when depth = constant
+  gain_linear: 1.0        # [1/s]: commanded m/s per metre of displacement
+  gain_angular: 1.0       # [1/s]: commanded rad/s per radian of rotation
+  dead_zone_linear: 0.01  # [m]
+  dead_zone_angular: 0.035  # [rad]
+
+limits:
+  linear_speed: 0.25      # [m/s], ISO 10218-1 reduced speed
+  angular_speed: 0.5      # [rad/s]
+  linear_accel: 1.0       # [m/s^2]
+  angular_accel: 2.0      # [rad/s^2]
+  watchdog_ms: 100        # [ms]
+
+axes:
+  # robot axis x, y, z, rx, ry, rz <- signed camera axis
+  map: [x, y, z, rx, ry, rz]

@@ -1,0 +1,25 @@
+#pragma once
+
+#include <filesystem>
+
+#include "markerservo/core/board.hpp"
+
+namespace markerservo {
+
+/// How a board is laid out on paper.
+struct BoardPrintOptions {
+  double dpi = 300.0;          ///< raster resolution of the PNG [dots per inch]
+  double scale_bar_mm = 100.0; ///< length of the printed scale bar [mm]
+};
+
+/// Writes the board at true scale as a PNG whose pHYs chunk carries `dpi`, with the plate
+/// outline, every marker, the marker names, a scale bar and a note to print at 100 %.
+/// Throws Error when the file cannot be written or the options are out of range.
+void write_board_png(const BoardModel& board, const std::filesystem::path& path,
+                     const BoardPrintOptions& options = {});
+
+/// Writes the same page as a vector PDF at true scale (1 pt = 1/72 inch).
+void write_board_pdf(const BoardModel& board, const std::filesystem::path& path,
+                     const BoardPrintOptions& options = {});
+
+}  // namespace markerservo

@@ -1,0 +1,67 @@
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "markerservo/core/board.hpp"
+#include "markerservo/core/camera.hpp"
+
+namespace markerservo {
+
+/// How the control law turns feature errors into a twist (read by `run`).
+struct ServoConfig {
+  std::string law = "least_squares";  ///< triangles | least_squares | pose | geometric
+  std::string interaction = "mean";   ///< where L_s is evaluated: current | desired | mean
+  std::string depth = "measured";     ///< measured (from marker size) | constant
+  double constant_depth = 0.8;        ///< depth used when depth = constant [m]
+  double gain_linear = 1.0;           ///< commanded speed per displacement [1/s]
+  double gain_angular = 1.0;          ///< commanded rate per rotation [1/s]
+  double dead_zone_linear = 0.01;     ///< displacement below which an axis reads zero [m]
+  double dead_zone_angular = 0.035;   ///< rotation below which an axis reads zero [rad]
+  bool operator==(const ServoConfig&) const = default;
+};
+
+/// Limits enforced by the safety layer between the control law and every sink.
+struct LimitsConfig {
+  double linear_speed = 0.25;   ///< maximum linear speed [m/s]
+  double angular_speed = 0.5;   ///< maximum angular speed [rad/s]
+  double linear_accel = 1.0;    ///< maximum linear acceleration [m/s^2]
+  double angular_accel = 2.0;   ///< maximum angular acceleration [rad/s^2]
+  double watchdog_ms = 100.0;   ///< stale frame or twist age that halts every sink [ms]
+  bool operator==(const LimitsConfig&) const = default;
+};
+
+/// Axis map from the controller's camera axes to the robot's base axes: entry i names the
+/// signed camera axis that drives robot axis i (x, y, z, rx, ry, rz), e.g. "-x".
+struct AxesConfig {
+  std::array<std::string, 6> map{"x", "y", "z", "rx", "ry", "rz"};
+  bool operator==(const AxesConfig&) const = default;
+};
+
+/// The whole configuration file. See README.md, section "Configuration", for every key.
+struct Config {
+  CameraModel camera;
+  BoardModel board;
+  ServoConfig servo;
+  LimitsConfig limits;
+  AxesConfig axes;
+  bool operator==(const Config&) const = default;
+};
+
+/// Parses a configuration from YAML text. `origin` names the source in error messages.
+/// Throws Error naming the key, the bad value and what is allowed.
+[[nodiscard]] Config parse_config(const std::string& yaml_text,
+                                  const std::string& origin = "config");
+
+/// Reads and parses a configuration file. Throws Error (also for an unreadable file).
+[[nodiscard]] Config load_config(const std::filesystem::path& path);
+
+/// The built-in default configuration (the same as config/default.yaml).
+[[nodiscard]] Config default_config();
+
+/// Serialises a configuration to YAML; parse_config(to_yaml(c)) == c.
+[[nodiscard]] std::string to_yaml(const Config& config);
+
+}  // namespace markerservo

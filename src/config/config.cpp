@@ -1,0 +1,454 @@
+#include "markerservo/config/config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "default_config_text.hpp"
+#include "markerservo/core/error.hpp"
+
+namespace markerservo {
+namespace {
+
+std::string join(const std::string& path, const std::string& key) {
+  return path.empty() ? key : path + "." + key;
+}
+
+/// Short one-line rendering of a node for error messages.
+std::string show(const YAML::Node& n) {
+  if (!n.IsDefined() || n.IsNull()) return "null";
+  if (n.IsScalar()) {
+    const std::string& s = n.Scalar();
+    // Quote text that is not a number, so "abc" reads as text in the message.
+    double number = 0;
+    return YAML::convert<double>::decode(n, number) ? s : "\"" + s + "\"";
+  }
+  YAML::Emitter e;
+  e << YAML::Flow << n;
+  std::string text = e.c_str();
+  if (text.size() > 60) text = text.substr(0, 57) + "...";
+  return text;
+}
+
+[[noreturn]] void fail(const std::string& key, const YAML::Node& value, const std::string& rule) {
+  throw Error(fmt::format("{} = {}: {}", key, show(value), rule));
+}
+
+/// A map node and its dotted path, which rejects keys it was not told about.
+class Section {
+ public:
+  Section(YAML::Node node, std::string path, std::vector<std::string> allowed)
+      : node_(std::move(node)), path_(std::move(path)), allowed_(std::move(allowed)) {
+    if (!node_.IsMap()) {
+      fail(path_, node_, "must be a map with keys " + list());
+    }
+    for (const auto& kv : node_) {
+      const std::string key = kv.first.Scalar();
+      if (std::find(allowed_.begin(), allowed_.end(), key) == allowed_.end()) {
+        throw Error(fmt::format("{}: unknown key; allowed keys are {}", join(path_, key), list()));
+      }
+    }
+  }
+
+  [[nodiscard]] bool has(const std::string& key) const { return node_[key].IsDefined(); }
+  [[nodiscard]] YAML::Node raw(const std::string& key) const { return node_[key]; }
+  [[nodiscard]] std::string key(const std::string& k) const { return join(path_, k); }
+
+  [[nodiscard]] Section section(const std::string& k, std::vector<std::string> allowed) const {
+    return {node_[k], key(k), std::move(allowed)};
+  }
+
+  [[nodiscard]] YAML::Node required(const std::string& k) const {
+    if (!has(k)) throw Error(fmt::format("{}: missing; this key is required", key(k)));
+    return node_[k];
+  }
+
+  /// A real number in [lo, hi] (or (lo, hi] when lo_open).
+  double number(const std::string& k, double fallback, double lo, double hi,
+                bool lo_open = false) const {
+    if (!has(k)) return fallback;
+    return to_number(node_[k], key(k), lo, hi, lo_open);
+  }
+
+  int integer(const std::string& k, int fallback, int lo, int hi) const {
+    if (!has(k)) return fallback;
+    return to_integer(node_[k], key(k), lo, hi);
+  }
+
+  std::string choice(const std::string& k, const std::string& fallback,
+                     const std::vector<std::string>& options) const {
+    if (!has(k)) return fallback;
+    const YAML::Node n = node_[k];
+    const std::string rule = "must be one of " + fmt::format("{}", fmt::join(options, ", "));
+    if (!n.IsScalar()) fail(key(k), n, rule);
+    if (std::find(options.begin(), options.end(), n.Scalar()) == options.end()) {
+      fail(key(k), n, rule);
+    }
+    return n.Scalar();
+  }
+
+  std::string text(const std::string& k, const std::string& fallback) const {
+    if (!has(k)) return fallback;
+    const YAML::Node n = node_[k];
+    if (!n.IsScalar() || n.Scalar().empty()) fail(key(k), n, "must be a non-empty text");
+    return n.Scalar();
+  }
+
+  static double to_number(const YAML::Node& n, const std::string& key, double lo, double hi,
+                          bool lo_open) {
+    const std::string rule =
+        fmt::format("must be a number in {}{}, {}]", lo_open ? "(" : "[", lo, hi);
+    double v = 0;
+    if (!n.IsScalar() || !YAML::convert<double>::decode(n, v) || !std::isfinite(v)) {
+      fail(key, n, rule);
+    }
+    if (v > hi || v < lo || (lo_open && v == lo)) fail(key, n, rule);
+    return v;
+  }
+
+  static int to_integer(const YAML::Node& n, const std::string& key, int lo, int hi) {
+    const std::string rule = fmt::format("must be an integer in [{}, {}]", lo, hi);
+    long long v = 0;
+    if (!n.IsScalar() || !YAML::convert<long long>::decode(n, v)) fail(key, n, rule);
+    if (v < lo || v > hi) fail(key, n, rule);
+    return static_cast<int>(v);
+  }
+
+ private:
+  [[nodiscard]] std::string list() const { return fmt::format("{}", fmt::join(allowed_, ", ")); }
+
+  YAML::Node node_;
+  std::string path_;
+  std::vector<std::string> allowed_;
+};
+
+Rgb read_rgb(const YAML::Node& n, const std::string& key) {
+  Rgb c;
+  if (!n.IsScalar() || !parse_hex_rgb(n.Scalar(), c)) {
+    fail(key, n, "must be an sRGB colour written \"#rrggbb\"");
+  }
+  return c;
+}
+
+std::array<int, 2> read_pair(const YAML::Node& n, const std::string& key, int hi) {
+  const std::string rule = fmt::format("must be a pair [low, high] of integers in [0, {}]", hi);
+  if (!n.IsSequence() || n.size() != 2) fail(key, n, rule);
+  std::array<int, 2> out{};
+  for (std::size_t i = 0; i < 2; ++i) {
+    long long v = 0;
+    if (!n[i].IsScalar() || !YAML::convert<long long>::decode(n[i], v) || v < 0 || v > hi) {
+      fail(key, n, rule);
+    }
+    out[i] = static_cast<int>(v);
+  }
+  return out;
+}
+
+CameraModel read_camera(const Section& s) {
+  const int width = s.integer("width", 640, 16, 8192);
+  const int height = s.integer("height", 480, 16, 8192);
+  const bool has_fov = s.has("hfov_deg");
+  const bool has_f = s.has("fx") || s.has("fy") || s.has("cx") || s.has("cy");
+  if (has_fov && has_f) {
+    throw Error(fmt::format("{}: give either hfov_deg or fx, fy, cx, cy, not both",
+                            s.key("hfov_deg")));
+  }
+  CameraModel cam;
+  if (has_f) {
+    cam.width = width;
+    cam.height = height;
+    for (const char* k : {"fx", "fy", "cx", "cy"}) static_cast<void>(s.required(k));
+    cam.fx = s.number("fx", 0, 0, 1e6, true);
+    cam.fy = s.number("fy", 0, 0, 1e6, true);
+    cam.cx = s.number("cx", 0, -0.5, width - 0.5);
+    cam.cy = s.number("cy", 0, -0.5, height - 0.5);
+  } else {
+    cam = CameraModel::from_fov(width, height, s.number("hfov_deg", 60.0, 1.0, 170.0));
+  }
+  if (s.has("distortion")) {
+    const YAML::Node d = s.raw("distortion");
+    const std::string rule = "must be a list of 5 numbers k1, k2, p1, p2, k3 in [-10, 10]";
+    if (!d.IsSequence() || d.size() != 5) fail(s.key("distortion"), d, rule);
+    for (std::size_t i = 0; i < 5; ++i) {
+      cam.distortion[i] = Section::to_number(d[i], fmt::format("{}[{}]", s.key("distortion"), i),
+                                             -10, 10, false);
+    }
+  }
+  return cam;
+}
+
+std::vector<Colour> read_colours(const YAML::Node& n) {
+  if (!n.IsMap() || n.size() == 0) fail("colours", n, "must be a map of colour names");
+  std::vector<Colour> out;
+  for (const auto& kv : n) {
+    const std::string name = kv.first.Scalar();
+    const Section s(kv.second, "colours." + name, {"print", "h", "s", "v"});
+    Colour c;
+    c.name = name;
+    c.print = read_rgb(s.required("print"), s.key("print"));
+    const auto h = read_pair(s.required("h"), s.key("h"), 180);
+    const auto sat = read_pair(s.required("s"), s.key("s"), 255);
+    const auto val = read_pair(s.required("v"), s.key("v"), 255);
+    if (sat[0] > sat[1]) fail(s.key("s"), s.raw("s"), "low must not exceed high");
+    if (val[0] > val[1]) fail(s.key("v"), s.raw("v"), "low must not exceed high");
+    c.hsv = {h[0], h[1], sat[0], sat[1], val[0], val[1]};
+    out.push_back(c);
+  }
+  return out;
+}
+
+BoardModel read_board(const Section& s, std::vector<Colour> colours) {
+  BoardModel b;
+  b.colours = std::move(colours);
+  b.name = s.text("name", "default");
+  b.width = s.number("width", 0.21, 0.0, 2.0, true);
+  b.height = s.number("height", 0.148, 0.0, 2.0, true);
+  if (s.has("plate")) b.plate = read_rgb(s.raw("plate"), s.key("plate"));
+  b.inner_size = s.number("inner_size", 0.02, 0.0, 1.0, true);
+  b.outer_size = s.number("outer_size", 0.04, 0.0, 1.0, true);
+  b.filter_size = s.number("filter_size", 0.0, 0.0, 1.0);
+  if (b.outer_size <= b.inner_size) {
+    fail(s.key("outer_size"), s.raw("outer_size"),
+         fmt::format("must be larger than board.inner_size ({})", b.inner_size));
+  }
+  if (b.filter_size > 0 && b.filter_size <= b.outer_size) {
+    fail(s.key("filter_size"), s.raw("filter_size"),
+         fmt::format("must be 0 (no filter) or larger than board.outer_size ({})", b.outer_size));
+  }
+  const Section markers = s.section("markers", {"A", "B", "C", "D"});
+  std::vector<std::string> names;
+  for (const Colour& c : b.colours) names.push_back(c.name);
+  const std::string defined = fmt::format("{}", fmt::join(names, ", "));
+  for (std::size_t i = 0; i < 4; ++i) {
+    const std::string id(1, kMarkerNames[i]);
+    const Section m(markers.required(id), markers.key(id), {"position", "inner", "outer", "filter"});
+    MarkerSpec& spec = b.markers[i];
+    spec.name = kMarkerNames[i];
+    const YAML::Node p = m.required("position");
+    const std::string rule = "must be a pair [x, y] of numbers in [-1, 1] (metres)";
+    if (!p.IsSequence() || p.size() != 2) fail(m.key("position"), p, rule);
+    spec.position = {Section::to_number(p[0], m.key("position") + "[0]", -1, 1, false),
+                     Section::to_number(p[1], m.key("position") + "[1]", -1, 1, false)};
+    auto colour_name = [&](const std::string& k) {
+      const YAML::Node n = m.required(k);
+      if (!n.IsScalar() || std::find(names.begin(), names.end(), n.Scalar()) == names.end()) {
+        fail(m.key(k), n, "must name a colour defined in `colours` (" + defined + ")");
+      }
+      return n.Scalar();
+    };
+    spec.inner = colour_name("inner");
+    spec.outer = colour_name("outer");
+    if (spec.inner == spec.outer) {
+      fail(m.key("outer"), m.raw("outer"), "must differ from the inner colour");
+    }
+    if (m.has("filter")) {
+      if (b.filter_size <= 0) {
+        fail(m.key("filter"), m.raw("filter"), "needs board.filter_size > 0");
+      }
+      spec.filter = colour_name("filter");
+    } else if (b.filter_size > 0) {
+      throw Error(fmt::format("{}: missing; required when board.filter_size > 0", m.key("filter")));
+    }
+    const double half = 0.5 * b.marker_extent();
+    if (std::abs(spec.position.x()) + half > 0.5 * b.width + 1e-9 ||
+        std::abs(spec.position.y()) + half > 0.5 * b.height + 1e-9) {
+      fail(m.key("position"), p, "the marker must lie on the plate (board.width x board.height)");
+    }
+  }
+  // Markers must not overlap, or the board cannot be printed.
+  for (std::size_t i = 0; i < 4; ++i) {
+    for (std::size_t j = i + 1; j < 4; ++j) {
+      const Eigen::Vector2d d = b.markers[i].position - b.markers[j].position;
+      if (d.cwiseAbs().maxCoeff() < b.marker_extent()) {
+        throw Error(fmt::format("board.markers.{}.position and board.markers.{}.position: markers "
+                                "overlap; centres must be at least {} m apart along x or y",
+                                kMarkerNames[i], kMarkerNames[j], b.marker_extent()));
+      }
+    }
+  }
+  return b;
+}
+
+ServoConfig read_servo(const Section& s) {
+  ServoConfig c;
+  c.law = s.choice("law", c.law, {"triangles", "least_squares", "pose", "geometric"});
+  c.interaction = s.choice("interaction", c.interaction, {"current", "desired", "mean"});
+  c.depth = s.choice("depth", c.depth, {"measured", "constant"});
+  c.constant_depth = s.number("constant_depth", c.constant_depth, 0.0, 100.0, true);
+  c.gain_linear = s.number("gain_linear", c.gain_linear, 0.0, 100.0, true);
+  c.gain_angular = s.number("gain_angular", c.gain_angular, 0.0, 100.0, true);
+  c.dead_zone_linear = s.number("dead_zone_linear", c.dead_zone_linear, 0.0, 1.0);
+  c.dead_zone_angular = s.number("dead_zone_angular", c.dead_zone_angular, 0.0, 3.14);
+  return c;
+}
+
+LimitsConfig read_limits(const Section& s) {
+  LimitsConfig c;
+  c.linear_speed = s.number("linear_speed", c.linear_speed, 0.0, 10.0, true);
+  c.angular_speed = s.number("angular_speed", c.angular_speed, 0.0, 10.0, true);
+  c.linear_accel = s.number("linear_accel", c.linear_accel, 0.0, 100.0, true);
+  c.angular_accel = s.number("angular_accel", c.angular_accel, 0.0, 100.0, true);
+  c.watchdog_ms = s.number("watchdog_ms", c.watchdog_ms, 1.0, 10000.0);
+  return c;
+}
+
+AxesConfig read_axes(const Section& s) {
+  AxesConfig c;
+  if (!s.has("map")) return c;
+  const YAML::Node n = s.raw("map");
+  const std::string rule =
+      "must be a list of 6 signed camera axes (x, y, z, rx, ry, rz, each optionally with - or +), "
+      "naming each of x, y, z once and each of rx, ry, rz once";
+  if (!n.IsSequence() || n.size() != 6) fail(s.key("map"), n, rule);
+  std::set<std::string> seen;
+  for (std::size_t i = 0; i < 6; ++i) {
+    if (!n[i].IsScalar()) fail(s.key("map"), n, rule);
+    std::string a = n[i].Scalar();
+    const std::string bare = (!a.empty() && (a[0] == '-' || a[0] == '+')) ? a.substr(1) : a;
+    const bool linear = bare == "x" || bare == "y" || bare == "z";
+    const bool angular = bare == "rx" || bare == "ry" || bare == "rz";
+    // Robot linear axes take camera linear axes, angular take angular.
+    if ((i < 3 && !linear) || (i >= 3 && !angular) || !seen.insert(bare).second) {
+      fail(s.key("map"), n, rule);
+    }
+    if (a[0] == '+') a = bare;
+    c.map[i] = a;
+  }
+  return c;
+}
+
+}  // namespace
+
+Config parse_config(const std::string& yaml_text, const std::string& origin) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw Error(fmt::format("{}: YAML syntax error at line {}, column {}: {}", origin,
+                            e.mark.line + 1, e.mark.column + 1, e.msg));
+  }
+  if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
+  const Section top(root, "", {"camera", "colours", "board", "servo", "limits", "axes"});
+  auto sub = [&](const char* key, std::vector<std::string> allowed) {
+    return Section(top.has(key) ? top.raw(key) : YAML::Node(YAML::NodeType::Map), key,
+                   std::move(allowed));
+  };
+  Config c;
+  c.camera = read_camera(sub("camera", {"width", "height", "hfov_deg", "fx", "fy", "cx", "cy",
+                                        "distortion"}));
+  if (top.has("colours") != top.has("board")) {
+    throw Error(fmt::format("{}: give `colours` and `board` together (the board names colours)",
+                            top.has("board") ? "colours" : "board"));
+  }
+  if (top.has("board")) {
+    c.board = read_board(sub("board", {"name", "width", "height", "plate", "inner_size",
+                                       "outer_size", "filter_size", "markers"}),
+                         read_colours(top.raw("colours")));
+  } else {
+    c.board = default_config().board;
+  }
+  c.servo = read_servo(sub("servo", {"law", "interaction", "depth", "constant_depth",
+                                     "gain_linear", "gain_angular", "dead_zone_linear",
+                                     "dead_zone_angular"}));
+  c.limits = read_limits(
+      sub("limits", {"linear_speed", "angular_speed", "linear_accel", "angular_accel",
+                     "watchdog_ms"}));
+  c.axes = read_axes(sub("axes", {"map"}));
+  return c;
+}
+
+Config load_config(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) {
+    throw Error(fmt::format("--config = {}: cannot read this file", path.string()));
+  }
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_config(ss.str(), path.string());
+}
+
+Config default_config() {
+  static const Config c = parse_config(kDefaultConfigText, "built-in default config");
+  return c;
+}
+
+std::string to_yaml(const Config& c) {
+  YAML::Emitter e;
+  e.SetDoublePrecision(17);
+  e << YAML::BeginMap;
+  e << YAML::Key << "camera" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "width" << YAML::Value << c.camera.width;
+  e << YAML::Key << "height" << YAML::Value << c.camera.height;
+  e << YAML::Key << "fx" << YAML::Value << c.camera.fx;
+  e << YAML::Key << "fy" << YAML::Value << c.camera.fy;
+  e << YAML::Key << "cx" << YAML::Value << c.camera.cx;
+  e << YAML::Key << "cy" << YAML::Value << c.camera.cy;
+  e << YAML::Key << "distortion" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+  for (double k : c.camera.distortion) e << k;
+  e << YAML::EndSeq << YAML::EndMap;
+
+  e << YAML::Key << "colours" << YAML::Value << YAML::BeginMap;
+  for (const Colour& col : c.board.colours) {
+    e << YAML::Key << col.name << YAML::Value << YAML::Flow << YAML::BeginMap;
+    e << YAML::Key << "print" << YAML::Value << to_hex(col.print);
+    e << YAML::Key << "h" << YAML::Value << YAML::Flow << std::vector<int>{col.hsv.h_lo, col.hsv.h_hi};
+    e << YAML::Key << "s" << YAML::Value << YAML::Flow << std::vector<int>{col.hsv.s_lo, col.hsv.s_hi};
+    e << YAML::Key << "v" << YAML::Value << YAML::Flow << std::vector<int>{col.hsv.v_lo, col.hsv.v_hi};
+    e << YAML::EndMap;
+  }
+  e << YAML::EndMap;
+
+  const BoardModel& b = c.board;
+  e << YAML::Key << "board" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "name" << YAML::Value << b.name;
+  e << YAML::Key << "width" << YAML::Value << b.width;
+  e << YAML::Key << "height" << YAML::Value << b.height;
+  e << YAML::Key << "plate" << YAML::Value << to_hex(b.plate);
+  e << YAML::Key << "inner_size" << YAML::Value << b.inner_size;
+  e << YAML::Key << "outer_size" << YAML::Value << b.outer_size;
+  e << YAML::Key << "filter_size" << YAML::Value << b.filter_size;
+  e << YAML::Key << "markers" << YAML::Value << YAML::BeginMap;
+  for (const MarkerSpec& m : b.markers) {
+    e << YAML::Key << std::string(1, m.name) << YAML::Value << YAML::Flow << YAML::BeginMap;
+    e << YAML::Key << "position" << YAML::Value << YAML::Flow
+      << std::vector<double>{m.position.x(), m.position.y()};
+    e << YAML::Key << "inner" << YAML::Value << m.inner;
+    e << YAML::Key << "outer" << YAML::Value << m.outer;
+    if (m.filter) e << YAML::Key << "filter" << YAML::Value << *m.filter;
+    e << YAML::EndMap;
+  }
+  e << YAML::EndMap << YAML::EndMap;
+
+  e << YAML::Key << "servo" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "law" << YAML::Value << c.servo.law;
+  e << YAML::Key << "interaction" << YAML::Value << c.servo.interaction;
+  e << YAML::Key << "depth" << YAML::Value << c.servo.depth;
+  e << YAML::Key << "constant_depth" << YAML::Value << c.servo.constant_depth;
+  e << YAML::Key << "gain_linear" << YAML::Value << c.servo.gain_linear;
+  e << YAML::Key << "gain_angular" << YAML::Value << c.servo.gain_angular;
+  e << YAML::Key << "dead_zone_linear" << YAML::Value << c.servo.dead_zone_linear;
+  e << YAML::Key << "dead_zone_angular" << YAML::Value << c.servo.dead_zone_angular;
+  e << YAML::EndMap;
+
+  e << YAML::Key << "limits" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "linear_speed" << YAML::Value << c.limits.linear_speed;
+  e << YAML::Key << "angular_speed" << YAML::Value << c.limits.angular_speed;
+  e << YAML::Key << "linear_accel" << YAML::Value << c.limits.linear_accel;
+  e << YAML::Key << "angular_accel" << YAML::Value << c.limits.angular_accel;
+  e << YAML::Key << "watchdog_ms" << YAML::Value << c.limits.watchdog_ms;
+  e << YAML::EndMap;
+
+  e << YAML::Key << "axes" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "map" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+  for (const std::string& a : c.axes.map) e << a;
+  e << YAML::EndSeq << YAML::EndMap;
+  e << YAML::EndMap;
+  return std::string(e.c_str()) + "\n";
+}
+
+}  // namespace markerservo

@@ -1,0 +1,34 @@
+#include "markerservo/core/colour.hpp"
+
+#include <cctype>
+#include <fmt/format.h>
+
+namespace markerservo {
+
+bool parse_hex_rgb(const std::string& text, Rgb& out) {
+  if (text.size() != 7 || text[0] != '#') {
+    return false;
+  }
+  auto nibble = [](char c) -> int {
+    if (c >= '0' && c <= '9') return c - '0';
+    const int lower = std::tolower(static_cast<unsigned char>(c));
+    if (lower >= 'a' && lower <= 'f') return lower - 'a' + 10;
+    return -1;
+  };
+  std::array<int, 3> v{};
+  for (std::size_t i = 0; i < 3; ++i) {
+    const int hi = nibble(text[1 + 2 * i]);
+    const int lo = nibble(text[2 + 2 * i]);
+    if (hi < 0 || lo < 0) {
+      return false;
+    }
+    v[i] = hi * 16 + lo;
+  }
+  out = {static_cast<std::uint8_t>(v[0]), static_cast<std::uint8_t>(v[1]),
+         static_cast<std::uint8_t>(v[2])};
+  return true;
+}
+
+std::string to_hex(const Rgb& c) { return fmt::format("#{:02x}{:02x}{:02x}", c.r, c.g, c.b); }
+
+}  // namespace markerservo

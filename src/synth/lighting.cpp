@@ -1,0 +1,81 @@
+#include "markerservo/synth/lighting.hpp"
+
+#include <fmt/format.h>
+
+#include "markerservo/core/error.hpp"
+
+namespace markerservo {
+
+const std::vector<std::string>& lighting_names() {
+  static const std::vector<std::string> names{"morning", "afternoon", "evening", "clean"};
+  return names;
+}
+
+Lighting lighting_preset(const std::string& name) {
+  Lighting l;
+  l.name = name;
+  if (name == "morning") {
+    // Cool daylight from a window on the left: a strong gradient across the room, sun glare
+    // on the glossy board at some tilts, a fast shutter.
+    l.cast = {1.10, 1.0, 0.90};
+    l.exposure = 1.0;
+    l.ambient = 0.35;
+    l.diffuse = 0.75;
+    l.light_position = {-1.2, -0.5, 0.2};
+    l.gradient = 0.55;
+    l.gradient_direction = {-1.0, -0.2};
+    l.vignette = 0.15;
+    l.specular = 0.9;
+    l.specular_sigma = 0.025;
+    l.read_noise = 0.006;
+    l.shot_noise = 0.0006;
+    l.lens_blur = 0.55;
+    l.jpeg_quality = 85;
+    l.exposure_time = 1.0 / 250;
+  } else if (name == "afternoon") {
+    // Bright, nearly neutral overhead light behind the camera: highlights near clipping,
+    // a mild top-down gradient.
+    l.cast = {0.98, 1.0, 1.03};
+    l.exposure = 1.25;
+    l.ambient = 0.5;
+    l.diffuse = 0.6;
+    l.light_position = {0.15, -0.45, -0.2};
+    l.gradient = 0.2;
+    l.gradient_direction = {0.0, -1.0};
+    l.vignette = 0.1;
+    l.specular = 0.7;
+    l.specular_sigma = 0.035;
+    l.read_noise = 0.004;
+    l.shot_noise = 0.0004;
+    l.lens_blur = 0.5;
+    l.jpeg_quality = 80;
+    l.exposure_time = 1.0 / 120;
+  } else if (name == "evening") {
+    // Dim, warm lamp light: a long shutter (more blur), high gain (more noise), strong
+    // vignetting and a lamp's radial fall-off from the right.
+    l.cast = {0.72, 0.95, 1.22};
+    l.exposure = 0.75;
+    l.ambient = 0.3;
+    l.diffuse = 0.7;
+    l.light_position = {0.8, -0.4, 0.1};
+    l.gradient = 0.45;
+    l.gradient_direction = {1.0, 0.3};
+    l.vignette = 0.3;
+    l.specular = 0.5;
+    l.specular_sigma = 0.04;
+    l.read_noise = 0.015;
+    l.shot_noise = 0.0025;
+    l.lens_blur = 0.75;
+    l.jpeg_quality = 70;
+    l.exposure_time = 1.0 / 40;
+  } else if (name == "clean") {
+    l.ambient = 1.0;
+    l.diffuse = 0.0;
+  } else {
+    throw Error(fmt::format("--lighting = \"{}\": unknown preset; known are {}", name,
+                            fmt::join(lighting_names(), ", ")));
+  }
+  return l;
+}
+
+}  // namespace markerservo

@@ -1,0 +1,254 @@
+#include "markerservo/synth/scenario.hpp"
+
+#include <cmath>
+#include <fmt/format.h>
+#include <numbers>
+#include <random>
+
+#include "markerservo/core/error.hpp"
+
+namespace markerservo {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr double kDeg = kPi / 180.0;
+
+/// 0 -> 1 -> 0 -> -1 -> 0 over tau in [0, 1], with zero slope at the ends and the middle.
+double out_and_back(double tau) {
+  const double s = std::sin(2.0 * kPi * tau);
+  return tau < 0.5 ? s * s : -s * s;
+}
+
+/// 0 -> 1 -> 0 over tau in [0, 1], smooth.
+double bump(double tau) {
+  const double s = std::sin(kPi * tau);
+  return s * s;
+}
+
+/// 0 -> 1 over tau in [0, 1], smooth.
+double ramp(double tau) {
+  const double c = std::clamp(tau, 0.0, 1.0);
+  return 0.5 - 0.5 * std::cos(kPi * c);
+}
+
+Vector6d axis(int i, double value) {
+  Vector6d d = Vector6d::Zero();
+  d[i] = value;
+  return d;
+}
+
+HandState grip() { return {}; }
+
+using Segment = Scenario::Segment;
+
+Segment still(const std::string& phase, double duration) {
+  return {phase, duration, [](double) { return Vector6d::Zero().eval(); },
+          [](double) { return grip(); }};
+}
+
+/// Axis i out to +amplitude, back, out to -amplitude and back.
+Segment single_axis(const std::string& phase, int i, double amplitude, double duration) {
+  return {phase, duration,
+          [=](double t) { return axis(i, amplitude * out_and_back(t / duration)); },
+          [](double) { return grip(); }};
+}
+
+/// A fast sinusoidal shake of axis i at `hz`, eased in and out.
+Segment shake(const std::string& phase, int i, double amplitude, double hz, double duration) {
+  return {phase, duration,
+          [=](double t) {
+            const double envelope = std::min({1.0, t / 0.3, (duration - t) / 0.3});
+            return axis(i, amplitude * std::max(0.0, envelope) * std::sin(2 * kPi * hz * t));
+          },
+          [](double) { return grip(); }};
+}
+
+std::vector<Segment> axes_segments() {
+  return {still("still", 1.0),
+          single_axis("x", 0, 0.12, 3.0),
+          single_axis("y", 1, 0.08, 3.0),
+          single_axis("z", 2, 0.25, 3.0),
+          single_axis("rx", 3, 25 * kDeg, 3.0),
+          single_axis("ry", 4, 25 * kDeg, 3.0),
+          single_axis("rz", 5, 40 * kDeg, 3.0),
+          still("still", 1.0)};
+}
+
+std::vector<Segment> combined_segments() {
+  // Incommensurate frequencies, so every pair of axes moves together at some point.
+  const Vector6d amplitude{0.08, 0.06, 0.15, 18 * kDeg, 18 * kDeg, 30 * kDeg};
+  const Vector6d hz{0.11, 0.17, 0.07, 0.13, 0.19, 0.23};
+  constexpr double kDuration = 20.0;
+  return {{"combined", kDuration,
+           [=](double t) {
+             const double envelope = ramp(t / 1.0) * ramp((kDuration - t) / 1.0);
+             Vector6d d;
+             for (int i = 0; i < 6; ++i) d[i] = envelope * amplitude[i] * std::sin(2 * kPi * hz[i] * t);
+             return d;
+           },
+           [](double) { return grip(); }}};
+}
+
+std::vector<Segment> shake_segments() {
+  return {still("still", 1.0), shake("shake-x", 0, 0.04, 3.0, 3.0),
+          shake("shake-y", 1, 0.03, 3.0, 3.0), shake("shake-rz", 5, 20 * kDeg, 2.5, 3.0),
+          still("still", 1.0)};
+}
+
+std::vector<Segment> far_segments() {
+  constexpr double kFar = 1.7;  // home 0.8 m + 1.7 m = 2.5 m
+  return {still("still", 1.0),
+          {"far-out", 5.0, [=](double t) { return axis(2, kFar * ramp(t / 5.0)); },
+           [](double) { return grip(); }},
+          {"far", 3.0,
+           [=](double t) {
+             Vector6d d = axis(2, kFar);
+             d[0] = 0.15 * std::sin(2 * kPi * t / 3.0);
+             d[5] = 20 * kDeg * std::sin(2 * kPi * t / 3.0);
+             return d;
+           },
+           [](double) { return grip(); }},
+          {"far-back", 5.0, [=](double t) { return axis(2, kFar * (1.0 - ramp(t / 5.0))); },
+           [](double) { return grip(); }}};
+}
+
+std::vector<Segment> tilt_segments() {
+  return {still("still", 1.0), single_axis("tilt-rx", 3, 60 * kDeg, 5.0),
+          single_axis("tilt-ry", 4, 60 * kDeg, 5.0),
+          {"tilt-both", 4.0,
+           [](double t) {
+             Vector6d d = Vector6d::Zero();
+             d[3] = 45 * kDeg * bump(t / 4.0);
+             d[4] = -45 * kDeg * bump(t / 4.0);
+             return d;
+           },
+           [](double) { return grip(); }}};
+}
+
+std::vector<Segment> edge_segments() {
+  // At 0.8 m the 60 degree view is +-0.46 m wide and +-0.35 m high: these offsets put the
+  // outer markers beyond the image border.
+  auto out = [](const std::string& phase, int i, double amplitude) {
+    return Segment{phase, 3.0, [=](double t) { return axis(i, amplitude * bump(t / 3.0)); },
+                   [](double) { return grip(); }};
+  };
+  return {still("still", 1.0), out("edge-left", 0, -0.45), out("edge-right", 0, 0.45),
+          out("edge-top", 1, -0.36), out("edge-bottom", 1, 0.30)};
+}
+
+std::vector<Segment> occluded_segments() {
+  auto cover = [](const std::string& phase, double marker_x) {
+    return Segment{phase, 4.0,
+                   [](double t) {
+                     Vector6d d = Vector6d::Zero();
+                     d[0] = 0.03 * std::sin(2 * kPi * t / 4.0);
+                     d[5] = 8 * kDeg * std::sin(2 * kPi * t / 4.0);
+                     return d;
+                   },
+                   [=](double t) {
+                     const double s = bump(t / 4.0);
+                     return HandState{marker_x * std::min(1.0, 1.6 * s), 0.025 + 0.04 * s};
+                   }};
+  };
+  return {still("still", 1.0), cover("cover-D", -0.075), cover("cover-C", 0.075),
+          still("still", 1.0)};
+}
+
+std::vector<Segment> still_segments() { return {still("still", 10.0)}; }
+
+std::vector<Segment> segments_of(const std::string& name) {
+  if (name == "axes") return axes_segments();
+  if (name == "combined") return combined_segments();
+  if (name == "shake") return shake_segments();
+  if (name == "far") return far_segments();
+  if (name == "tilt") return tilt_segments();
+  if (name == "edge") return edge_segments();
+  if (name == "occluded") return occluded_segments();
+  if (name == "still") return still_segments();
+  if (name == "tour") {
+    std::vector<Segment> all;
+    for (const char* part : {"axes", "combined", "shake", "far", "tilt", "edge", "occluded"}) {
+      for (Segment& s : segments_of(part)) all.push_back(std::move(s));
+    }
+    return all;
+  }
+  std::string known;
+  for (const ScenarioInfo& info : scenario_catalogue()) {
+    known += (known.empty() ? "" : ", ") + info.name;
+  }
+  throw Error(fmt::format("--scenario = \"{}\": unknown scenario; known are {}", name, known));
+}
+
+double total_duration(const std::vector<Segment>& segments) {
+  double d = 0;
+  for (const Segment& s : segments) d += s.duration;
+  return d;
+}
+
+}  // namespace
+
+const std::vector<ScenarioInfo>& scenario_catalogue() {
+  static const std::vector<ScenarioInfo> catalogue = [] {
+    std::vector<ScenarioInfo> c = {
+        {"axes", "each of the six axes out and back in turn: x, y, z, rx, ry, rz", 0},
+        {"combined", "all six axes at once, sinusoids of incommensurate frequencies", 0},
+        {"shake", "fast shakes along x, y and about z (3 Hz), with motion blur", 0},
+        {"far", "away from the camera to 2.5 m and back, moving at the far end", 0},
+        {"tilt", "strong tilts to 60 degrees about x, about y, and both", 0},
+        {"edge", "partly outside the frame at each border in turn", 0},
+        {"occluded", "the hand's fingers slide over marker D, then over marker C", 0},
+        {"still", "the board held still: only the hand's tremor and sway", 0},
+        {"tour", "all of the above in sequence except still", 0},
+    };
+    for (ScenarioInfo& info : c) info.duration_s = total_duration(segments_of(info.name));
+    return c;
+  }();
+  return catalogue;
+}
+
+Scenario::Scenario(const std::string& name, std::uint64_t seed)
+    : name_(name), segments_(segments_of(name)), duration_(total_duration(segments_)) {
+  std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ull + 0x51ED);
+  std::uniform_real_distribution<double> phase(0.0, 2 * kPi);
+  std::uniform_real_distribution<double> jitter(0.8, 1.2);
+  for (int i = 0; i < 6; ++i) {
+    const bool linear = i < 3;
+    // Physiological tremor (8-12 Hz, fractions of a millimetre) and slow postural sway.
+    const double sway = linear ? 0.0015 : 0.25 * kDeg;
+    const double tremor = linear ? 0.0002 : 0.03 * kDeg;
+    tremor_[i][0] = {sway * jitter(rng), 2 * kPi * 0.25 * jitter(rng), phase(rng)};
+    tremor_[i][1] = {0.5 * sway * jitter(rng), 2 * kPi * 0.7 * jitter(rng), phase(rng)};
+    tremor_[i][2] = {tremor * jitter(rng), 2 * kPi * 10.0 * jitter(rng), phase(rng)};
+  }
+}
+
+Eigen::Isometry3d Scenario::home_pose() {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(0.0, 0.0, 0.8);
+  return T;
+}
+
+SceneState Scenario::at(double t) const {
+  t = std::clamp(t, 0.0, duration_);
+  double start = 0;
+  const Segment* segment = &segments_.back();
+  for (const Segment& s : segments_) {
+    if (t < start + s.duration) {
+      segment = &s;
+      break;
+    }
+    start += s.duration;
+  }
+  const double local = std::min(t - start, segment->duration);
+  Vector6d d = segment->displacement(local);
+  for (int i = 0; i < 6; ++i) {
+    for (const Eigen::Vector3d& c : tremor_[i]) d[i] += c[0] * std::sin(c[1] * t + c[2]);
+  }
+  SceneState state;
+  state.T_camera_board = apply_displacement(home_pose(), d);
+  state.hand = segment->hand(local);
+  state.phase = segment->phase;
+  return state;
+}
+
+}  // namespace markerservo

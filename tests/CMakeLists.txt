@@ -1,0 +1,21 @@
+include(GoogleTest)
+
+# One test program per library folder, mirroring src/.
+function(markerservo_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE markerservo::markerservo markerservo_warnings
+                                        GTest::gtest GTest::gtest_main GTest::gmock)
+  target_compile_definitions(${name} PRIVATE
+    MARKERSERVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    MARKERSERVO_CLI="$<TARGET_FILE:markerservo_cli>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+markerservo_test(test_core core/test_camera.cpp core/test_pose.cpp core/test_colour.cpp)
+markerservo_test(test_config config/test_config.cpp)
+markerservo_test(test_board_print board_print/test_board_print.cpp)
+target_link_libraries(test_board_print PRIVATE PNG::PNG)
+markerservo_test(test_synth synth/test_renderer.cpp synth/test_scenario.cpp synth/test_truth.cpp
+                            synth/test_footage.cpp)
+markerservo_test(test_cli cli/test_cli.cpp)
+add_dependencies(test_cli markerservo_cli)

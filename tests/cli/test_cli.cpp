@@ -1,0 +1,100 @@
+// The program's contract: exit codes and messages, through the real binary.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code = -1;
+  std::string output;  // stdout and stderr
+};
+
+Result run(const std::string& args) {
+  const std::string command = std::string(MARKERSERVO_CLI) + " " + args + " 2>&1";
+  Result r;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return r;
+  std::array<char, 4096> buffer{};
+  std::size_t n = 0;
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.output.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+fs::path temp_dir() {
+  const fs::path p = fs::temp_directory_path() / ("markerservo_cli_" + std::to_string(::getpid()));
+  fs::create_directories(p);
+  return p;
+}
+
+TEST(Cli, HelpOnEveryCommandSucceeds) {
+  for (const char* cmd : {"", "board", "synth"}) {
+    const Result r = run(std::string(cmd) + " --help");
+    EXPECT_EQ(r.code, 0) << cmd << "\n" << r.output;
+    EXPECT_NE(r.output.find("Usage:"), std::string::npos) << cmd;
+  }
+}
+
+TEST(Cli, BadUsageExitsWithTwo) {
+  EXPECT_EQ(run("").code, 2);
+  EXPECT_EQ(run("fly").code, 2);
+  EXPECT_EQ(run("synth --bogus").code, 2);
+  const Result r = run("synth --supersample 99");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--supersample"), std::string::npos) << r.output;
+}
+
+TEST(Cli, BadConfigExitsWithTwoAndNamesTheKey) {
+  const fs::path dir = temp_dir();
+  const fs::path cfg = dir / "bad.yaml";
+  std::ofstream(cfg) << "camera:\n  width: -5\n";
+  const Result r = run("synth --config " + cfg.string() + " --frames 1 -o '' --truth ''");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("camera.width = -5: must be an integer in [16, 8192]"), std::string::npos)
+      << r.output;
+  const Result missing = run("synth --config /nonexistent.yaml");
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_NE(missing.output.find("--config = /nonexistent.yaml: cannot read this file"), std::string::npos);
+  const Result scenario = run("synth --scenario spin -o '' --truth ''");
+  EXPECT_EQ(scenario.code, 2);
+  EXPECT_NE(scenario.output.find("unknown scenario"), std::string::npos);
+  const Result size = run("synth --size 12 -o '' --truth ''");
+  EXPECT_EQ(size.code, 2);
+  EXPECT_NE(size.output.find("--size = \"12\": must be WIDTHxHEIGHT"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+TEST(Cli, SynthWritesWhatItSays) {
+  const fs::path dir = temp_dir();
+  const Result r = run("synth --scenario tilt --lighting morning --frames 5 --size 320x240 -o " +
+                       (dir / "t.avi").string() + " --truth " + (dir / "t.csv").string());
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("5 frames"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "t.avi"));
+  EXPECT_TRUE(fs::exists(dir / "t.csv"));
+  const Result list = run("synth --list");
+  EXPECT_EQ(list.code, 0);
+  EXPECT_NE(list.output.find("occluded"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+TEST(Cli, BoardWritesPngAndPdf) {
+  const fs::path dir = temp_dir();
+  const Result r = run("board --png " + (dir / "b.png").string() + " --pdf " + (dir / "b.pdf").string());
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_GT(fs::file_size(dir / "b.png"), 1000u);
+  EXPECT_GT(fs::file_size(dir / "b.pdf"), 500u);
+  EXPECT_EQ(run("board --dpi 20").code, 2);
+  fs::remove_all(dir);
+}
+
+}  // namespace

@@ -1,0 +1,129 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "markerservo/config/config.hpp"
+#include "markerservo/core/error.hpp"
+
+namespace markerservo {
+namespace {
+
+std::string default_text() {
+  std::ifstream in(std::string(MARKERSERVO_SOURCE_DIR) + "/config/default.yaml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// The message of the Error that parsing `yaml` throws, or "" when it parses.
+std::string error_of(const std::string& yaml) {
+  try {
+    static_cast<void>(parse_config(yaml, "test.yaml"));
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+/// The default file with one line replaced.
+std::string with(const std::string& from, const std::string& to) {
+  std::string text = default_text();
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  return text.replace(at, from.size(), to);
+}
+
+TEST(Config, ShippedFileIsTheBuiltInDefault) {
+  EXPECT_EQ(load_config(std::string(MARKERSERVO_SOURCE_DIR) + "/config/default.yaml"),
+            default_config());
+  const Config c = default_config();
+  EXPECT_EQ(c.camera.width, 640);
+  EXPECT_NEAR(c.camera.hfov_deg(), 60.0, 1e-9);
+  EXPECT_EQ(c.board.markers[0].inner, "red");
+  EXPECT_EQ(c.board.colour("red").hsv.h_lo, 168);
+  EXPECT_TRUE(c.board.colour("red").hsv.wraps());
+}
+
+TEST(Config, RoundTripsThroughYaml) {
+  Config c = default_config();
+  c.camera.distortion = {0.1, -0.01, 0.001, 0.002, 0.0};
+  c.board.filter_size = 0.05;
+  for (auto& m : c.board.markers) m.filter = "blue";
+  for (auto& m : c.board.markers) m.outer = "green";
+  c.board.markers[1].inner = "red";
+  c.servo.law = "triangles";
+  c.limits.linear_speed = 0.1;
+  c.axes.map = {"-x", "z", "y", "-rx", "rz", "ry"};
+  EXPECT_EQ(parse_config(to_yaml(c)), c);
+}
+
+TEST(Config, EmptyFileMeansAllDefaults) { EXPECT_EQ(parse_config(""), default_config()); }
+
+TEST(Config, IntrinsicsInsteadOfFieldOfView) {
+  const Config c = parse_config("camera: {width: 800, height: 600, fx: 700, fy: 710, cx: 400, cy: 300}");
+  EXPECT_EQ(c.camera.width, 800);
+  EXPECT_DOUBLE_EQ(c.camera.fy, 710);
+}
+
+TEST(Config, ErrorsNameTheKeyTheValueAndWhatIsAllowed) {
+  EXPECT_EQ(error_of("camera: {width: abc}"),
+            "camera.width = \"abc\": must be an integer in [16, 8192]");
+  EXPECT_EQ(error_of("camera: {width: 8}"), "camera.width = 8: must be an integer in [16, 8192]");
+  EXPECT_EQ(error_of("camera: {widht: 640}"),
+            "camera.widht: unknown key; allowed keys are width, height, hfov_deg, fx, fy, cx, cy, "
+            "distortion");
+  EXPECT_EQ(error_of("camera: {hfov_deg: 60, fx: 500}"),
+            "camera.hfov_deg: give either hfov_deg or fx, fy, cx, cy, not both");
+  EXPECT_EQ(error_of("camera: {fx: 500}"), "camera.fy: missing; this key is required");
+  EXPECT_EQ(error_of("limits: {linear_speed: -1}"),
+            "limits.linear_speed = -1: must be a number in (0, 10]");
+  EXPECT_EQ(error_of("limits: {linear_speed: .nan}"),
+            "limits.linear_speed = .nan: must be a number in (0, 10]");
+  EXPECT_EQ(error_of("servo: {law: magic}"),
+            "servo.law = \"magic\": must be one of triangles, least_squares, pose, geometric");
+  EXPECT_EQ(error_of("axes: {map: [x, x, z, rx, ry, rz]}").rfind("axes.map = [x, x, z, rx, ry, rz]: must be a list of 6 signed camera axes", 0), 0u);
+  EXPECT_EQ(error_of("camera: [1, 2]"),
+            "camera = [1, 2]: must be a map with keys width, height, hfov_deg, fx, fy, cx, cy, "
+            "distortion");
+  EXPECT_EQ(error_of("colours: {}"), "board: give `colours` and `board` together (the board names colours)");
+}
+
+TEST(Config, BoardAndColourErrors) {
+  EXPECT_EQ(error_of(with("h: [168, 8]", "h: [190, 8]")),
+            "colours.red.h = [190, 8]: must be a pair [low, high] of integers in [0, 180]");
+  EXPECT_EQ(error_of(with("s: [110, 255]", "s: [200, 100]")),
+            "colours.red.s = [200, 100]: low must not exceed high");
+  EXPECT_EQ(error_of(with("print: \"#d42a2a\"", "print: red")),
+            "colours.red.print = \"red\": must be an sRGB colour written \"#rrggbb\"");
+  EXPECT_EQ(error_of(with("inner: red,", "inner: purple,")),
+            "board.markers.A.inner = \"purple\": must name a colour defined in `colours` (red, "
+            "green, yellow, magenta, blue)");
+  EXPECT_EQ(error_of(with("outer_size: 0.04", "outer_size: 0.01")),
+            "board.outer_size = 0.01: must be larger than board.inner_size (0.02)");
+  EXPECT_EQ(error_of(with("position: [-0.075, -0.044]", "position: [-0.2, -0.044]")),
+            "board.markers.A.position = [-0.2, -0.044]: the marker must lie on the plate "
+            "(board.width x board.height)");
+  EXPECT_EQ(error_of(with("position: [0.075, -0.044]", "position: [-0.06, -0.044]")),
+            "board.markers.A.position and board.markers.B.position: markers overlap; centres must "
+            "be at least 0.04 m apart along x or y");
+  EXPECT_EQ(error_of(with("    D: {position: [-0.075, 0.044],  inner: magenta, outer: blue}\n", "")),
+            "board.markers.D: missing; this key is required");
+}
+
+TEST(Config, SyntaxErrorsNameTheLine) {
+  const std::string e = error_of("camera:\n  width: [640\n");
+  EXPECT_EQ(e.rfind("test.yaml: YAML syntax error at line ", 0), 0u) << e;
+}
+
+TEST(Config, UnreadableFileNamesThePath) {
+  try {
+    static_cast<void>(load_config("/nonexistent/markerservo.yaml"));
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "--config = /nonexistent/markerservo.yaml: cannot read this file");
+  }
+}
+
+}  // namespace
+}  // namespace markerservo

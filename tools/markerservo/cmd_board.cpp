@@ -1,0 +1,95 @@
+// `markerservo board`: writes the printable board as a PNG and a PDF at true scale.
+#include <fmt/format.h>
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "commands.hpp"
+#include "common.hpp"
+#include "markerservo/board_print/board_print.hpp"
+
+namespace markerservo::cli {
+namespace {
+
+struct BoardArgs {
+  ConfigOption config;
+  std::string png = "board.png";
+  std::string pdf = "board.pdf";
+  BoardPrintOptions print;
+};
+
+struct PixelSize {
+  std::uint32_t width;
+  std::uint32_t height;
+};
+
+// The size of the image just written, from its IHDR chunk, so that what is reported is
+// what is in the file.
+std::optional<PixelSize> png_size(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::array<unsigned char, 24> head{};
+  if (!in.read(reinterpret_cast<char*>(head.data()), head.size())) return std::nullopt;
+  const auto be32 = [&](std::size_t at) {
+    return std::uint32_t{head[at]} << 24 | std::uint32_t{head[at + 1]} << 16 |
+           std::uint32_t{head[at + 2]} << 8 | std::uint32_t{head[at + 3]};
+  };
+  return PixelSize{be32(16), be32(20)};
+}
+
+std::string paper_name(double width_mm, double height_mm) {
+  const auto near = [](double a, double b) { return std::abs(a - b) < 0.5; };
+  if (near(width_mm, 210) && near(height_mm, 297)) return " (A4 portrait)";
+  if (near(width_mm, 297) && near(height_mm, 210)) return " (A4 landscape)";
+  return " (larger than A4)";
+}
+
+int run_board(const BoardArgs& args) {
+  const Config config = config_or_default(args.config.path);
+  write_board_png(config.board, args.png, args.print);
+  write_board_pdf(config.board, args.pdf, args.print);
+
+  const std::optional<PixelSize> size = png_size(args.png);
+  fmt::print("wrote {}", args.png);
+  if (size) fmt::print(" ({} x {} px at {:g} dpi)", size->width, size->height, args.print.dpi);
+  fmt::print("\nwrote {}\n", args.pdf);
+  if (size) {
+    const double w = size->width * 25.4 / args.print.dpi;
+    const double h = size->height * 25.4 / args.print.dpi;
+    fmt::print("page {:.0f} x {:.0f} mm{}\n", w, h, paper_name(w, h));
+  }
+  fmt::print("print at 100 % (no fit-to-page) and check that the scale bar measures {:g} mm\n",
+             args.print.scale_bar_mm);
+  return 0;
+}
+
+}  // namespace
+
+Action add_board(CLI::App& app) {
+  auto args = std::make_shared<BoardArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "board",
+      "Write the board to print at true scale: a PNG whose pHYs chunk carries the dpi and a "
+      "vector PDF, each with the plate's cut line, the markers, their names and a scale bar.");
+  sub->add_option("--config", args->config.path,
+                  "configuration file whose `board` and `colours` to print (default: built-in)")
+      ->type_name("PATH");
+  sub->add_option("--png", args->png, "PNG file to write")
+      ->type_name("PATH")
+      ->capture_default_str();
+  sub->add_option("--pdf", args->pdf, "PDF file to write")
+      ->type_name("PATH")
+      ->capture_default_str();
+  sub->add_option("--dpi", args->print.dpi, "PNG resolution [dots per inch], 50..2400")
+      ->capture_default_str();
+  sub->add_option("--scale-bar-mm", args->print.scale_bar_mm,
+                  "length of the printed scale bar [mm], 10..250")
+      ->capture_default_str();
+  return [args] { return run_board(*args); };
+}
+
+}  // namespace markerservo::cli

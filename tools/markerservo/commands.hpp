@@ -1,0 +1,16 @@
+#pragma once
+// The subcommands of the markerservo program. Each add_* registers its options on `app`
+// and returns the action to run when that subcommand was chosen. The program is a thin
+// layer: parsing, wiring and printing; every algorithm lives in the library.
+
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace markerservo::cli {
+
+using Action = std::function<int()>;
+
+Action add_board(CLI::App& app);
+Action add_synth(CLI::App& app);
+
+}  // namespace markerservo::cli

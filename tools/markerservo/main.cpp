@@ -1,0 +1,47 @@
+// markerservo: a camera and a board of coloured markers as a 6-DOF robot controller.
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+#include <map>
+
+#include "commands.hpp"
+#include "markerservo/core/error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "markerservo: turns a camera and a hand-held board of coloured markers into a 6-DOF "
+      "controller for industrial robots.\nRun `markerservo <command> --help` for a command's "
+      "options.",
+      "markerservo"};
+  app.require_subcommand(1);
+  std::map<const CLI::App*, markerservo::cli::Action> actions;
+  const auto add = [&](markerservo::cli::Action (*adder)(CLI::App&)) {
+    const std::size_t before = app.get_subcommands({}).size();
+    markerservo::cli::Action action = adder(app);
+    actions[app.get_subcommands({}).at(before)] = std::move(action);
+  };
+  add(markerservo::cli::add_board);
+  add(markerservo::cli::add_synth);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help and --version are successes; anything else is bad usage: exit code 2.
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  try {
+    for (const CLI::App* sub : app.get_subcommands()) {
+      return actions.at(sub)();
+    }
+  } catch (const markerservo::Error& e) {
+    fmt::print(stderr, "markerservo: error: {}\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "markerservo: failed: {}\n", e.what());
+    return 1;
+  }
+  return 2;
+}
