@@ -19,3 +19,9 @@ markerservo_test(test_synth synth/test_renderer.cpp synth/test_scenario.cpp synt
                             synth/test_footage.cpp)
 markerservo_test(test_cli cli/test_cli.cpp)
 add_dependencies(test_cli markerservo_cli)
+
+# The installed package works for a program outside the project.
+add_test(NAME package.install_and_consume
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/check_install.sh ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(package.install_and_consume PROPERTIES LABELS package TIMEOUT 300)

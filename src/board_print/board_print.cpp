@@ -353,6 +353,11 @@ cairo_status_t write_to_file(void* closure, const unsigned char* data, unsigned 
 
 }  // namespace
 
+Eigen::Vector2d board_page_size_mm(const BoardModel& board, const BoardPrintOptions& options) {
+  const Page page = choose_page(board, options);
+  return {page.width, page.height};
+}
+
 void write_board_png(const BoardModel& board, const std::filesystem::path& path,
                      const BoardPrintOptions& options) {
   check_options(options);

@@ -1,12 +1,8 @@
 // `markerservo board`: writes the printable board as a PNG and a PDF at true scale.
 #include <fmt/format.h>
 
-#include <array>
 #include <cmath>
-#include <cstdint>
-#include <fstream>
 #include <memory>
-#include <optional>
 #include <string>
 
 #include "commands.hpp"
@@ -23,24 +19,6 @@ struct BoardArgs {
   BoardPrintOptions print;
 };
 
-struct PixelSize {
-  std::uint32_t width;
-  std::uint32_t height;
-};
-
-// The size of the image just written, from its IHDR chunk, so that what is reported is
-// what is in the file.
-std::optional<PixelSize> png_size(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::array<unsigned char, 24> head{};
-  if (!in.read(reinterpret_cast<char*>(head.data()), head.size())) return std::nullopt;
-  const auto be32 = [&](std::size_t at) {
-    return std::uint32_t{head[at]} << 24 | std::uint32_t{head[at + 1]} << 16 |
-           std::uint32_t{head[at + 2]} << 8 | std::uint32_t{head[at + 3]};
-  };
-  return PixelSize{be32(16), be32(20)};
-}
-
 std::string paper_name(double width_mm, double height_mm) {
   const auto near = [](double a, double b) { return std::abs(a - b) < 0.5; };
   if (near(width_mm, 210) && near(height_mm, 297)) return " (A4 portrait)";
@@ -53,15 +31,9 @@ int run_board(const BoardArgs& args) {
   write_board_png(config.board, args.png, args.print);
   write_board_pdf(config.board, args.pdf, args.print);
 
-  const std::optional<PixelSize> size = png_size(args.png);
-  fmt::print("wrote {}", args.png);
-  if (size) fmt::print(" ({} x {} px at {:g} dpi)", size->width, size->height, args.print.dpi);
-  fmt::print("\nwrote {}\n", args.pdf);
-  if (size) {
-    const double w = size->width * 25.4 / args.print.dpi;
-    const double h = size->height * 25.4 / args.print.dpi;
-    fmt::print("page {:.0f} x {:.0f} mm{}\n", w, h, paper_name(w, h));
-  }
+  const Eigen::Vector2d page = board_page_size_mm(config.board, args.print);
+  fmt::print("wrote {} ({:g} dpi)\nwrote {}\n", args.png, args.print.dpi, args.pdf);
+  fmt::print("page {:.0f} x {:.0f} mm{}\n", page.x(), page.y(), paper_name(page.x(), page.y()));
   fmt::print("print at 100 % (no fit-to-page) and check that the scale bar measures {:g} mm\n",
              args.print.scale_bar_mm);
   return 0;

@@ -12,6 +12,11 @@ struct BoardPrintOptions {
   double scale_bar_mm = 100.0; ///< length of the printed scale bar [mm]
 };
 
+/// The page the board is printed on, width and height [mm]: A4 portrait or landscape when
+/// the board, its scale bar and notes fit, otherwise the board's size plus margins.
+[[nodiscard]] Eigen::Vector2d board_page_size_mm(const BoardModel& board,
+                                                 const BoardPrintOptions& options = {});
+
 /// Writes the board at true scale as a PNG whose pHYs chunk carries `dpi`, with the plate
 /// outline, every marker, the marker names, a scale bar and a note to print at 100 %.
 /// Throws Error when the file cannot be written or the options are out of range.

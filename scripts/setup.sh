@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# Installs what markerservo needs on Debian 12 when it is missing, then configures and builds.
+# Usage: scripts/setup.sh [release|sanitize]   (default: release)
+# Quick when everything is in place: it checks the packages and rebuilds only what changed.
+set -euo pipefail
+
+root=$(cd "$(dirname "$0")/.." && pwd)
+kind=${1:-release}
+
+packages=(
+  g++ cmake ninja-build pkg-config
+  libopencv-dev libeigen3-dev libyaml-cpp-dev libcli11-dev libfmt-dev nlohmann-json3-dev
+  libcairo2-dev libpng-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if ((${#missing[@]})); then
+  echo "setup: installing ${#missing[@]} Debian packages: ${missing[*]}"
+  sudo=""
+  if [[ $(id -u) -ne 0 ]]; then
+    command -v sudo >/dev/null || { echo "setup: need root or sudo to install packages" >&2; exit 1; }
+    sudo=sudo
+  fi
+  export DEBIAN_FRONTEND=noninteractive
+  $sudo apt-get update -qq
+  $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+build="$root/build/$kind"
+case "$kind" in
+  release) flags=(-DCMAKE_BUILD_TYPE=Release) ;;
+  sanitize) flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DMARKERSERVO_SANITIZE=ON) ;;
+  *) echo "setup: unknown build kind '$kind' (release or sanitize)" >&2; exit 2 ;;
+esac
+if [[ ! -f "$build/build.ninja" ]]; then
+  cmake -S "$root" -B "$build" -G Ninja "${flags[@]}"
+fi
+cmake --build "$build" -j "$(nproc)"
