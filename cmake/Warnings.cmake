@@ -7,6 +7,11 @@ target_compile_options(markerservo_warnings INTERFACE
   $<$<BOOL:${MARKERSERVO_WERROR}>:-Werror>)
 
 if(MARKERSERVO_SANITIZE)
+  # GCC 12 reports false -Wmaybe-uninitialized in <regex> (std::function) under ASan; with
+  # -Werror that breaks the build, so that one warning is off in the sanitizer build.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(markerservo_warnings INTERFACE -Wno-maybe-uninitialized)
+  endif()
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
                       -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)

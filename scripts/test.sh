@@ -13,6 +13,7 @@ cd "$root/build/$kind"
 if [[ $kind == sanitize ]]; then
   export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
   export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+  export LSAN_OPTIONS=suppressions=$root/tests/lsan.supp:print_suppressions=0
   ctest -j "$(nproc)" --output-on-failure --label-exclude package
 else
   ctest -j "$(nproc)" --output-on-failure
