@@ -10,12 +10,15 @@ camera:
 
 colours:
   # print: the sRGB colour printed on the board; h, s, v: the HSV ranges classified as it.
-  # A hue range with h[0] > h[1] wraps through 0 (red).
-  red:     {print: "#d42a2a", h: [168, 8],   s: [110, 255], v: [60, 255]}
-  green:   {print: "#23a04a", h: [45, 80],   s: [100, 255], v: [40, 255]}
-  yellow:  {print: "#f4d01c", h: [18, 35],   s: [100, 255], v: [90, 255]}
-  magenta: {print: "#c8288c", h: [140, 165], s: [90, 255],  v: [50, 255]}
-  blue:    {print: "#1c4cc0", h: [100, 125], s: [120, 255], v: [40, 255]}
+  # A hue range with h[0] > h[1] wraps through 0 (red). Inner hues 0, 30, 60 and 115 are far
+  # apart, and the black outer squares have no hue at all: a colour cast cannot swap them.
+  # Value bounds are multiples of 8 (lower) or one less (upper): they then fall between the
+  # cells of the fused classifier's table, which decides those pixels without an HSV test.
+  red:    {print: "#d42a2a", h: [170, 10],  s: [90, 255],  v: [72, 255]}
+  yellow: {print: "#f4d01c", h: [15, 38],   s: [70, 255],  v: [104, 255]}
+  green:  {print: "#23a04a", h: [45, 95],   s: [60, 255],  v: [48, 255]}
+  blue:   {print: "#2463e6", h: [100, 130], s: [90, 255],  v: [80, 255]}
+  black:  {print: "#161616", h: [0, 180],   s: [0, 255],   v: [0, 143]}
 
 board:
   name: default
@@ -26,10 +29,10 @@ board:
   outer_size: 0.04    # side of the outer squares [m]
   filter_size: 0      # side of an optional third, shared "filter" square [m]; 0 = none
   markers:            # centres in the board frame [m]: x from A to B, y from A to D
-    A: {position: [-0.075, -0.044], inner: red,     outer: blue}
-    B: {position: [0.075, -0.044],  inner: green,   outer: blue}
-    C: {position: [0.075, 0.044],   inner: yellow,  outer: blue}
-    D: {position: [-0.075, 0.044],  inner: magenta, outer: blue}
+    A: {position: [-0.075, -0.044], inner: red,    outer: black}
+    B: {position: [0.075, -0.044],  inner: green,  outer: black}
+    C: {position: [0.075, 0.044],   inner: yellow, outer: black}
+    D: {position: [-0.075, 0.044],  inner: blue,   outer: black}
 
 servo:
   law: least_squares      # triangles | least_squares | pose | geometric

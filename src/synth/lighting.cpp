@@ -16,7 +16,8 @@ Lighting lighting_preset(const std::string& name) {
   l.name = name;
   if (name == "morning") {
     // Cool daylight from a window on the left: a strong gradient across the room, sun glare
-    // on the glossy board at some tilts, a fast shutter.
+    // on the board at some tilts, a fast shutter. The glare is that of a matte print (the
+    // README asks for one): it pales the colours; a glossy print would erase them.
     l.cast = {1.10, 1.0, 0.90};
     l.exposure = 1.0;
     l.ambient = 0.35;
@@ -25,8 +26,8 @@ Lighting lighting_preset(const std::string& name) {
     l.gradient = 0.55;
     l.gradient_direction = {-1.0, -0.2};
     l.vignette = 0.15;
-    l.specular = 0.9;
-    l.specular_sigma = 0.025;
+    l.specular = 0.2;
+    l.specular_sigma = 0.04;
     l.read_noise = 0.006;
     l.shot_noise = 0.0006;
     l.lens_blur = 0.55;
@@ -43,8 +44,8 @@ Lighting lighting_preset(const std::string& name) {
     l.gradient = 0.2;
     l.gradient_direction = {0.0, -1.0};
     l.vignette = 0.1;
-    l.specular = 0.7;
-    l.specular_sigma = 0.035;
+    l.specular = 0.15;
+    l.specular_sigma = 0.05;
     l.read_noise = 0.004;
     l.shot_noise = 0.0004;
     l.lens_blur = 0.5;
@@ -61,8 +62,8 @@ Lighting lighting_preset(const std::string& name) {
     l.gradient = 0.45;
     l.gradient_direction = {1.0, 0.3};
     l.vignette = 0.3;
-    l.specular = 0.5;
-    l.specular_sigma = 0.04;
+    l.specular = 0.12;
+    l.specular_sigma = 0.05;
     l.read_noise = 0.015;
     l.shot_noise = 0.0025;
     l.lens_blur = 0.75;

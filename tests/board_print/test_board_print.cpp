@@ -87,7 +87,13 @@ BoardModel filter_board() {
   BoardModel board = default_config().board;
   board.filter_size = 0.056;
   board.colours.push_back({"teal", {48, 176, 176}, {}});
-  for (MarkerSpec& m : board.markers) m.filter = "teal";
+  board.colours.push_back({"violet", {120, 60, 200}, {}});
+  // A chromatic outer colour, so that colour masks of it cannot pick up the dark cut line
+  // that the filter squares of the corner markers come near.
+  for (MarkerSpec& m : board.markers) {
+    m.filter = "teal";
+    m.outer = "violet";
+  }
   return board;
 }
 

@@ -41,7 +41,7 @@ TEST(Config, ShippedFileIsTheBuiltInDefault) {
   EXPECT_EQ(c.camera.width, 640);
   EXPECT_NEAR(c.camera.hfov_deg(), 60.0, 1e-9);
   EXPECT_EQ(c.board.markers[0].inner, "red");
-  EXPECT_EQ(c.board.colour("red").hsv.h_lo, 168);
+  EXPECT_EQ(c.board.colour("red").hsv.h_lo, 170);
   EXPECT_TRUE(c.board.colour("red").hsv.wraps());
 }
 
@@ -50,8 +50,8 @@ TEST(Config, RoundTripsThroughYaml) {
   c.camera.distortion = {0.1, -0.01, 0.001, 0.002, 0.0};
   c.board.filter_size = 0.05;
   for (auto& m : c.board.markers) m.filter = "blue";
-  for (auto& m : c.board.markers) m.outer = "green";
-  c.board.markers[1].inner = "red";
+  for (auto& m : c.board.markers) m.outer = "black";
+  c.board.markers[3].inner = "red";
   c.servo.law = "triangles";
   c.limits.linear_speed = 0.1;
   c.axes.map = {"-x", "z", "y", "-rx", "rz", "ry"};
@@ -90,15 +90,15 @@ TEST(Config, ErrorsNameTheKeyTheValueAndWhatIsAllowed) {
 }
 
 TEST(Config, BoardAndColourErrors) {
-  EXPECT_EQ(error_of(with("h: [168, 8]", "h: [190, 8]")),
-            "colours.red.h = [190, 8]: must be a pair [low, high] of integers in [0, 180]");
-  EXPECT_EQ(error_of(with("s: [110, 255]", "s: [200, 100]")),
+  EXPECT_EQ(error_of(with("h: [170, 10]", "h: [190, 10]")),
+            "colours.red.h = [190, 10]: must be a pair [low, high] of integers in [0, 180]");
+  EXPECT_EQ(error_of(with("s: [90, 255]", "s: [200, 100]")),
             "colours.red.s = [200, 100]: low must not exceed high");
   EXPECT_EQ(error_of(with("print: \"#d42a2a\"", "print: red")),
             "colours.red.print = \"red\": must be an sRGB colour written \"#rrggbb\"");
   EXPECT_EQ(error_of(with("inner: red,", "inner: purple,")),
             "board.markers.A.inner = \"purple\": must name a colour defined in `colours` (red, "
-            "green, yellow, magenta, blue)");
+            "yellow, green, blue, black)");
   EXPECT_EQ(error_of(with("outer_size: 0.04", "outer_size: 0.01")),
             "board.outer_size = 0.01: must be larger than board.inner_size (0.02)");
   EXPECT_EQ(error_of(with("position: [-0.075, -0.044]", "position: [-0.2, -0.044]")),
@@ -107,7 +107,7 @@ TEST(Config, BoardAndColourErrors) {
   EXPECT_EQ(error_of(with("position: [0.075, -0.044]", "position: [-0.06, -0.044]")),
             "board.markers.A.position and board.markers.B.position: markers overlap; centres must "
             "be at least 0.04 m apart along x or y");
-  EXPECT_EQ(error_of(with("    D: {position: [-0.075, 0.044],  inner: magenta, outer: blue}\n", "")),
+  EXPECT_EQ(error_of(with("    D: {position: [-0.075, 0.044],  inner: blue,   outer: black}\n", "")),
             "board.markers.D: missing; this key is required");
 }
 
