@@ -1,0 +1,19 @@
+# Benchmarks: programs that print figures, run on demand; not tests.
+#
+# markerservo_bench: the frame benchmark behind `markerservo bench` (the harness and the
+# contenders, including the peers OpenCV ArUco and AprilTag 3). A static library of its own,
+# not installed, so that neither the library markerservo nor its package config depends on
+# opencv_contrib or apriltag.
+add_library(markerservo_bench STATIC
+  src/harness.cpp
+  src/contenders.cpp
+)
+target_include_directories(markerservo_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(markerservo_bench
+  PUBLIC markerservo::markerservo
+  PRIVATE markerservo_warnings ${MARKERSERVO_ARUCO_LIBS} apriltag::apriltag fmt::fmt)
+
+# Per-pixel colour classification on one 640x480 frame, one core (Google Benchmark).
+add_executable(bench_classify bench_classify.cpp)
+target_link_libraries(bench_classify PRIVATE markerservo::markerservo markerservo_warnings
+                                             benchmark::benchmark)

@@ -12,6 +12,7 @@ packages=(
   libopencv-dev libeigen3-dev libyaml-cpp-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   libcairo2-dev libpng-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libopencv-contrib-dev libapriltag-dev
 )
 
 missing=()

@@ -17,11 +17,19 @@ markerservo_test(test_board_print board_print/test_board_print.cpp)
 target_link_libraries(test_board_print PRIVATE PNG::PNG)
 markerservo_test(test_synth synth/test_renderer.cpp synth/test_scenario.cpp synth/test_truth.cpp
                             synth/test_footage.cpp)
+markerservo_test(test_source source/test_frame_source.cpp)
+markerservo_test(test_eval eval/test_detection_eval.cpp eval/test_plot.cpp eval/test_detection_run.cpp)
+target_link_libraries(test_source PRIVATE fmt::fmt)
+target_link_libraries(test_eval PRIVATE fmt::fmt)
 markerservo_test(test_cli cli/test_cli.cpp)
 add_dependencies(test_cli markerservo_cli)
+markerservo_test(test_cli_eval cli/test_cli_eval.cpp)
+add_dependencies(test_cli_eval markerservo_cli)
 
 # The installed package works for a program outside the project.
 add_test(NAME package.install_and_consume
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/check_install.sh ${PROJECT_BINARY_DIR}
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(package.install_and_consume PROPERTIES LABELS package TIMEOUT 300)
+markerservo_test(test_detect detect/test_detector.cpp)
+markerservo_test(test_classify classify/test_hsv.cpp)

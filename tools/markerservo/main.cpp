@@ -23,7 +23,12 @@ int main(int argc, char** argv) {
     actions[app.get_subcommands({}).at(before)] = std::move(action);
   };
   add(markerservo::cli::add_board);
+  add(markerservo::cli::add_detect);
   add(markerservo::cli::add_synth);
+  add(markerservo::cli::add_eval);
+#ifdef MARKERSERVO_WITH_BENCH
+  add(markerservo::cli::add_bench);
+#endif
 
   try {
     app.parse(argc, argv);

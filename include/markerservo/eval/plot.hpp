@@ -1,0 +1,88 @@
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace markerservo {
+
+/// A colour of a plot, each channel in [0, 1].
+struct PlotColour {
+  double r = 0;
+  double g = 0;
+  double b = 0;
+};
+
+/// A vertical band of the x axis with a name, e.g. a scenario phase.
+struct PlotSection {
+  double x_begin = 0;
+  double x_end = 0;
+  std::string label;
+};
+
+/// A polyline through (x[i], y[i]); a NaN in y breaks the line.
+struct LineSeries {
+  std::string label;
+  PlotColour colour;
+  std::vector<double> x;
+  std::vector<double> y;
+  double width = 1.2;  ///< line width [px]
+};
+
+/// Events drawn as short vertical ticks in a row above the plot area, e.g. missed frames.
+struct EventRow {
+  std::string label;
+  PlotColour colour;
+  std::vector<double> x;
+};
+
+/// A line plot with axes, ticks, labels, a legend, shaded sections and event rows.
+struct LinePlot {
+  std::string title;
+  std::string x_label;
+  std::string y_label;
+  double x_min = 0;
+  double x_max = 1;
+  double y_min = 0;  ///< values below are drawn at y_min; must be > 0 on a log axis
+  double y_max = 1;  ///< values above are drawn at y_max
+  bool y_log = false;
+  std::vector<double> y_reference;  ///< dashed horizontal lines, e.g. a threshold
+  std::vector<LineSeries> series;
+  std::vector<EventRow> events;
+  std::vector<PlotSection> sections;
+  int width = 1200;  ///< image width [px]
+  int height = 460;  ///< image height [px]
+};
+
+/// One state of a strip chart and how it is drawn.
+struct StripState {
+  std::string label;
+  PlotColour colour;
+};
+
+/// Rows of coloured cells, one cell per x step: row r, cell i has state rows[r].states[i].
+struct StripChart {
+  std::string title;
+  std::string x_label;
+  double x_first = 0;  ///< x of the first cell; cells are one unit wide
+  std::vector<StripState> legend;
+  std::vector<std::string> row_labels;
+  std::vector<std::vector<std::uint8_t>> rows;  ///< per row, a state index per cell
+  std::vector<PlotSection> sections;
+  int width = 1200;  ///< image width [px]
+  int height = 250;  ///< image height [px]
+};
+
+/// Draws a line plot into a PNG; throws Error when the file cannot be written or the axis
+/// range is empty (or not positive on a log axis).
+void write_line_plot(const LinePlot& plot, const std::filesystem::path& png);
+
+/// Draws a strip chart into a PNG; throws Error when the file cannot be written, the rows
+/// differ in length from each other or from row_labels, or a state is not in the legend.
+void write_strip_chart(const StripChart& chart, const std::filesystem::path& png);
+
+/// Tick positions for [lo, hi]: round steps (1, 2, 5 x 10^k) giving about `target` ticks.
+[[nodiscard]] std::vector<double> nice_ticks(double lo, double hi, int target = 8);
+
+}  // namespace markerservo

@@ -1,0 +1,67 @@
+#pragma once
+
+#include <memory>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+
+#include "markerservo/config/config.hpp"
+#include "markerservo/synth/truth.hpp"
+
+namespace markerservo {
+
+/// A sequence of frames, the first stage of the pipeline. Every frame it returns is BGR
+/// 8-bit (CV_8UC3); a frame that decodes to something else is converted (grey, BGRA,
+/// 16-bit, float) or, when it cannot be, skipped and counted in skipped().
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+
+  /// The next frame, or nullopt at the end of the sequence.
+  [[nodiscard]] virtual std::optional<cv::Mat> next() = 0;
+
+  /// Frame rate [1/s]; 30 (the thesis's camera) when the source does not say.
+  [[nodiscard]] virtual double fps() const = 0;
+
+  /// Size of the first frame [px].
+  [[nodiscard]] virtual cv::Size size() const = 0;
+
+  /// What the source reads, for messages: "video axes.avi", "synth axes, evening, seed 1".
+  [[nodiscard]] virtual std::string description() const = 0;
+
+  /// Number of frames when known before reading them (a video's count is the container's
+  /// estimate), else nullopt.
+  [[nodiscard]] virtual std::optional<int> frame_count() const = 0;
+
+  /// Ground truth of the frame last returned by next(), for synthetic sources; else nullopt.
+  [[nodiscard]] virtual std::optional<FrameTruth> truth() const { return std::nullopt; }
+
+  /// Frames that decoded to an image that could not be converted to BGR 8-bit, or not at all.
+  [[nodiscard]] int skipped() const { return skipped_; }
+
+ protected:
+  void count_skipped() { ++skipped_; }
+
+ private:
+  int skipped_ = 0;
+};
+
+/// Opens the frames named by `spec`:
+///  - a video file (anything OpenCV's VideoCapture reads: .avi, .mkv, .mp4 ...);
+///  - a folder of images (.png, .jpg, .jpeg, .bmp, .tif, .tiff, .ppm, .pgm, .webp), read in
+///    the order of their names;
+///  - a printf pattern such as `frames/frame_%06d.png`, counting from 0 (or from 1 when there
+///    is no frame 0) until the first missing number;
+///  - `synth:SCENARIO[:LIGHTING[:SEED]]` (lighting afternoon and seed 1 by default), frames
+///    rendered on the fly at 30 fps for `config`'s camera and board, as `synth` renders them.
+/// Throws Error naming the spec when it cannot be opened: a missing file, a file that is not
+/// a video, an empty folder, an unknown scenario.
+[[nodiscard]] std::unique_ptr<FrameSource> open_source(const std::string& spec,
+                                                       const Config& config = default_config());
+
+/// `image` as BGR 8-bit: grey and BGRA are converted, 16-bit unsigned scaled by 1/257,
+/// float scaled from [0, 1]. Nullopt for an empty image, for 2 or more than 4 channels and
+/// for signed integer or half-float depths.
+[[nodiscard]] std::optional<cv::Mat> to_bgr8(const cv::Mat& image);
+
+}  // namespace markerservo

@@ -1,0 +1,241 @@
+#include "markerservo/controller/board_match.hpp"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace markerservo {
+
+std::optional<Eigen::Matrix3d> homography_from_4(const std::array<Eigen::Vector2d, 4>& xy,
+                                                 const std::array<Eigen::Vector2d, 4>& uv) {
+  Eigen::Matrix<double, 8, 8> A;
+  Eigen::Matrix<double, 8, 1> b;
+  for (int i = 0; i < 4; ++i) {
+    const double x = xy[static_cast<std::size_t>(i)].x(), y = xy[static_cast<std::size_t>(i)].y();
+    const double u = uv[static_cast<std::size_t>(i)].x(), v = uv[static_cast<std::size_t>(i)].y();
+    A.row(2 * i) << x, y, 1, 0, 0, 0, -u * x, -u * y;
+    A.row(2 * i + 1) << 0, 0, 0, x, y, 1, -v * x, -v * y;
+    b(2 * i) = u;
+    b(2 * i + 1) = v;
+  }
+  const Eigen::FullPivLU<Eigen::Matrix<double, 8, 8>> lu(A);
+  if (!lu.isInvertible()) return std::nullopt;
+  const Eigen::Matrix<double, 8, 1> h = lu.solve(b);
+  Eigen::Matrix3d H;
+  H << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), 1.0;
+  return H;
+}
+
+std::optional<Eigen::Matrix3d> affine_from_3(const std::array<Eigen::Vector2d, 3>& xy,
+                                             const std::array<Eigen::Vector2d, 3>& uv) {
+  Eigen::Matrix3d X, U;
+  for (int i = 0; i < 3; ++i) {
+    X.col(i) << xy[static_cast<std::size_t>(i)], 1.0;
+    U.col(i) << uv[static_cast<std::size_t>(i)], 1.0;
+  }
+  const Eigen::FullPivLU<Eigen::Matrix3d> lu(X);
+  if (!lu.isInvertible()) return std::nullopt;
+  Eigen::Matrix3d H = U * lu.inverse();
+  H.row(2) << 0, 0, 1;
+  return H;
+}
+
+Eigen::Vector2d map_point(const Eigen::Matrix3d& H, const Eigen::Vector2d& xy) {
+  const Eigen::Vector3d p = H * Eigen::Vector3d(xy.x(), xy.y(), 1.0);
+  return p.head<2>() / p.z();
+}
+
+Eigen::Vector2d perspective_bias(const Eigen::Matrix3d& H, const Eigen::Vector2d& xy, double side) {
+  const double h = 0.5 * side;
+  const std::array<Eigen::Vector2d, 4> corners{
+      map_point(H, xy + Eigen::Vector2d(-h, -h)), map_point(H, xy + Eigen::Vector2d(h, -h)),
+      map_point(H, xy + Eigen::Vector2d(h, h)), map_point(H, xy + Eigen::Vector2d(-h, h))};
+  double area = 0;
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  for (std::size_t i = 0; i < 4; ++i) {
+    const Eigen::Vector2d& a = corners[i];
+    const Eigen::Vector2d& b = corners[(i + 1) % 4];
+    const double cross = a.x() * b.y() - b.x() * a.y();
+    area += cross;
+    c += cross * (a + b);
+  }
+  if (std::abs(area) < 1e-12) return Eigen::Vector2d::Zero();
+  return c / (3.0 * area) - map_point(H, xy);
+}
+
+namespace {
+
+/// Jacobian of the plane map at a board point [px per m].
+Eigen::Matrix2d jacobian(const Eigen::Matrix3d& H, const Eigen::Vector2d& xy) {
+  const Eigen::Vector3d p = H * Eigen::Vector3d(xy.x(), xy.y(), 1.0);
+  Eigen::Matrix2d J;
+  for (int c = 0; c < 2; ++c) {
+    J.col(c) = (H.block<2, 1>(0, c) * p.z() - p.head<2>() * H(2, c)) / (p.z() * p.z());
+  }
+  return J;
+}
+
+}  // namespace
+
+BoardMatcher::BoardMatcher(const BoardModel& board) : board_(board) {}
+
+std::optional<double> BoardMatcher::fit_cost(const std::vector<MarkerCandidate>& cands,
+                                             const std::array<int, 4>& pick) const {
+  std::vector<std::size_t> used;
+  for (std::size_t k = 0; k < 4; ++k) {
+    if (pick[k] >= 0) used.push_back(k);
+  }
+  const auto cand = [&](std::size_t k) -> const MarkerCandidate& {
+    return cands[static_cast<std::size_t>(pick[k])];
+  };
+  if (used.size() <= 1) return 0.0;
+  if (used.size() == 2) {
+    const MarkerCandidate& a = cand(used[0]);
+    const MarkerCandidate& b = cand(used[1]);
+    const double mean_size = 0.5 * (a.size_px + b.size_px);
+    const double seen = (a.uv - b.uv).norm() / mean_size;
+    const double model =
+        (board_.markers[used[0]].position - board_.markers[used[1]].position).norm() / board_.outer_size;
+    const double size_ratio = a.size_px / b.size_px;
+    // Foreshortening shortens the distance more than the sizes (they shrink on one axis only).
+    if (seen > 1.4 * model || seen < 0.2 * model || size_ratio > 2.0 || size_ratio < 0.5) {
+      return std::nullopt;
+    }
+    return std::pow(std::log(size_ratio), 2);
+  }
+  std::optional<Eigen::Matrix3d> H;
+  if (used.size() == 4) {
+    std::array<Eigen::Vector2d, 4> xy, uv;
+    for (std::size_t k = 0; k < 4; ++k) {
+      xy[k] = board_.markers[k].position;
+      uv[k] = cand(k).uv;
+    }
+    H = homography_from_4(xy, uv);
+  } else {
+    std::array<Eigen::Vector2d, 3> xy, uv;
+    for (std::size_t i = 0; i < 3; ++i) {
+      xy[i] = board_.markers[used[i]].position;
+      uv[i] = cand(used[i]).uv;
+    }
+    H = affine_from_3(xy, uv);
+  }
+  if (!H) return std::nullopt;
+  double cost = 0;
+  for (std::size_t k : used) {
+    const Eigen::Vector2d& xy = board_.markers[k].position;
+    const Eigen::Vector3d p = *H * Eigen::Vector3d(xy.x(), xy.y(), 1.0);
+    if (p.z() <= 0) return std::nullopt;
+    const Eigen::Matrix2d J = jacobian(*H, xy);
+    const double det = J.determinant();
+    // A board seen from its printed side keeps its orientation.
+    if (!(det > 0)) return std::nullopt;
+    const double expected = std::sqrt(det) * board_.outer_size;
+    const double ratio = cand(k).size_px / expected;
+    // The measured area does not change with blur, and the map includes the foreshortening,
+    // so only occlusion, noise and the perspective an affine map misses move this ratio.
+    if (ratio < 0.7 || ratio > 1.45) return std::nullopt;
+    cost += std::pow(std::log(ratio), 2);
+    // The marker's own shape against the local map: both give the image of the inner
+    // square. Compared by the eigenvalues of model^-1 * seen (1 and 1 when they agree);
+    // motion blur stretches the seen shape by up to about 2.
+    const Eigen::Matrix2d Jin = J * board_.inner_size;
+    const Eigen::Matrix2d seen = cand(k).shape * cand(k).shape.transpose();
+    const Eigen::Matrix2d model = Jin * Jin.transpose();
+    const Eigen::Matrix2d rel = model.inverse() * seen;
+    const double tr = rel.trace();
+    const double disc = std::sqrt(std::max(0.0, tr * tr / 4 - rel.determinant()));
+    const double l1 = tr / 2 + disc;
+    const double l2 = tr / 2 - disc;
+    if (!(l2 > 0)) return std::nullopt;
+    const double shape = std::max(std::abs(std::log(l1)), std::abs(std::log(l2)));
+    if (shape > std::log(2.5)) return std::nullopt;
+    cost += 0.5 * shape * shape;
+  }
+  return cost;
+}
+
+BoardMatch BoardMatcher::match(const std::vector<MarkerCandidate>& cands,
+                               const MarkerPrior& prior) const {
+  // Options per marker: compatible candidates, the nearest to the prior (else the best
+  // ring) first, at most four.
+  std::array<std::vector<int>, 4> options;
+  for (std::size_t k = 0; k < 4; ++k) {
+    for (std::size_t i = 0; i < cands.size(); ++i) {
+      if (cands[i].markers & (1u << k)) options[k].push_back(static_cast<int>(i));
+    }
+    const auto score = [&](int i) {
+      const MarkerCandidate& c = cands[static_cast<std::size_t>(i)];
+      return prior[k] ? (c.uv - *prior[k]).squaredNorm() : -c.ring - 1e-3 * c.size_px;
+    };
+    std::sort(options[k].begin(), options[k].end(), [&](int a, int b) { return score(a) < score(b); });
+    if (options[k].size() > 4) options[k].resize(4);
+  }
+
+  BoardMatch best;
+  best.cost = std::numeric_limits<double>::infinity();
+  std::array<int, 4> pick{-1, -1, -1, -1};
+  const auto evaluate = [&]() {
+    int count = 0;
+    for (int p : pick) count += p >= 0 ? 1 : 0;
+    // No fit can make a set cost less than its count alone: skip what cannot win.
+    if (count == 0 || -1000.0 * count >= best.cost) return;
+    if (count <= 2) {
+      // One or two markers alone could be look-alikes anywhere: the board is acquired with
+      // three, and kept with fewer only near where tracking expects its markers.
+      for (std::size_t k = 0; k < 4; ++k) {
+        if (pick[k] < 0) continue;
+        const MarkerCandidate& c = cands[static_cast<std::size_t>(pick[k])];
+        if (!prior[k] || (c.uv - *prior[k]).norm() > std::max(8.0, 3.0 * c.size_px)) return;
+      }
+    }
+    const std::optional<double> fit = fit_cost(cands, pick);
+    if (!fit) return;
+    // More markers first; but a marker that moved unlike the others since the last frame
+    // costs more than leaving it out: the board moves as a whole, a look-alike does not
+    // move with it.
+    double cost = -1000.0 * count + 10.0 * *fit;
+    std::vector<double> jx, jy;
+    for (std::size_t k = 0; k < 4; ++k) {
+      if (pick[k] < 0 || !prior[k]) continue;
+      const Eigen::Vector2d jump = cands[static_cast<std::size_t>(pick[k])].uv - *prior[k];
+      jx.push_back(jump.x());
+      jy.push_back(jump.y());
+    }
+    const auto median = [](std::vector<double> v) {
+      std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+      return v[v.size() / 2];
+    };
+    const Eigen::Vector2d common = jx.empty() ? Eigen::Vector2d::Zero()
+                                              : Eigen::Vector2d(median(jx), median(jy));
+    for (std::size_t k = 0; k < 4; ++k) {
+      if (!prior[k]) continue;
+      if (pick[k] < 0) {
+        cost += 300.0;  // a tracked marker dropped: kept only if the rest is clearly better
+        continue;
+      }
+      const MarkerCandidate& c = cands[static_cast<std::size_t>(pick[k])];
+      const double odd = (c.uv - *prior[k] - common).norm() / std::max(1.0, c.size_px);
+      cost += odd > 3.0 ? 1500.0 : odd * odd;
+    }
+    if (cost < best.cost) best = {pick, count, cost};
+  };
+  const auto search = [&](auto&& self, std::size_t k) -> void {
+    if (k == 4) {
+      evaluate();
+      return;
+    }
+    for (int i : options[k]) {
+      if (std::find(pick.begin(), pick.begin() + static_cast<long>(k), i) != pick.begin() + static_cast<long>(k)) continue;
+      pick[k] = i;
+      self(self, k + 1);
+    }
+    pick[k] = -1;
+    self(self, k + 1);
+  };
+  search(search, 0);
+  if (best.count == 0) best = BoardMatch{};
+  return best;
+}
+
+}  // namespace markerservo

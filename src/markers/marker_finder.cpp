@@ -1,0 +1,221 @@
+#include "markerservo/markers/marker_finder.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <array>
+#include <cmath>
+#include <numbers>
+
+namespace markerservo {
+namespace {
+
+constexpr int kRingSamples = 16;
+
+// How far from the line between the outer and the inner colour a pixel may lie, as a
+// fraction of that line's squared length, and still be a mix of the two.
+constexpr float kOffLine = 0.35f * 0.35f;
+
+
+/// sRGB 8-bit to linear light, for mixing colours the way the optics mix them.
+const std::array<float, 256>& linear_table() {
+  static const std::array<float, 256> table = [] {
+    std::array<float, 256> t{};
+    for (int i = 0; i < 256; ++i) {
+      const double s = i / 255.0;
+      t[static_cast<std::size_t>(i)] =
+          static_cast<float>(s <= 0.04045 ? s / 12.92 : std::pow((s + 0.055) / 1.055, 2.4));
+    }
+    return t;
+  }();
+  return table;
+}
+
+const std::array<Eigen::Vector2d, kRingSamples>& ring_directions() {
+  static const std::array<Eigen::Vector2d, kRingSamples> dirs = [] {
+    std::array<Eigen::Vector2d, kRingSamples> d;
+    for (int i = 0; i < kRingSamples; ++i) {
+      const double a = 2 * std::numbers::pi * (i + 0.5) / kRingSamples;
+      d[static_cast<std::size_t>(i)] = {std::cos(a), std::sin(a)};
+    }
+    return d;
+  }();
+  return dirs;
+}
+
+/// Radius, in units of the inner square's side, of a circle that lies in the band between a
+/// square of side `a` and a concentric square of side `b` > a, whatever their rotation.
+double band_radius(double a, double b) {
+  const double corner = std::numbers::sqrt2 / 2 * a;
+  return corner < 0.5 * b ? 0.5 * (corner + 0.5 * b) : 0.25 * (a + b);
+}
+
+}  // namespace
+
+MarkerFinder::MarkerFinder(const BoardModel& board, const ColourLut& lut)
+    : lut_(lut),
+      outer_ratio_(board.outer_size / board.inner_size),
+      filter_ratio_(board.filter_size > 0 ? board.filter_size / board.inner_size : 0.0) {
+  for (std::size_t k = 0; k < 4; ++k) {
+    const MarkerSpec& m = board.markers[k];
+    Kind kind{lut.class_of(m.inner), lut.class_of(m.outer),
+              m.filter ? lut.class_of(*m.filter) : std::uint8_t{0},
+              static_cast<std::uint8_t>(1u << k)};
+    bool merged = false;
+    for (Kind& existing : kinds_) {
+      if (existing.inner == kind.inner && existing.outer == kind.outer &&
+          existing.filter == kind.filter) {
+        existing.markers = static_cast<std::uint8_t>(existing.markers | kind.markers);
+        merged = true;
+      }
+    }
+    if (!merged) kinds_.push_back(kind);
+    inner_classes_.set(kind.inner);
+  }
+}
+
+std::vector<MarkerCandidate> MarkerFinder::find(const cv::Mat& bgr, const std::vector<Blob>& blobs,
+                                                std::uint8_t wanted) const {
+  std::vector<MarkerCandidate> out;
+  for (const Blob& blob : blobs) {
+    if (blob.touches_border || std::sqrt(blob.area) < kMinInnerPx) continue;
+    for (const Kind& kind : kinds_) {
+      if (kind.inner != blob.cls || (kind.markers & wanted) == 0) continue;
+      MarkerCandidate c;
+      c.markers = static_cast<std::uint8_t>(kind.markers & wanted);
+      if (refine(bgr, blob, kind, c)) out.push_back(c);
+    }
+  }
+  return out;
+}
+
+bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind,
+                          MarkerCandidate& c) const {
+  // The blob's moments give the affine image of the unit square: a square of side 1 has
+  // covariance I / 12, so L L^T = 12 * covariance maps unit-square coordinates to pixels.
+  const Eigen::LLT<Eigen::Matrix2d> llt(12.0 * blob.covariance);
+  if (llt.info() != Eigen::Success) return false;
+  Eigen::Matrix2d L = llt.matrixL();
+  if (!(std::abs(L.determinant()) > 1.0)) return false;
+  Eigen::Vector2d centre = blob.centroid;
+  const double ring_r = band_radius(1.0, outer_ratio_);
+  const auto& lin = linear_table();
+  const auto colour_at = [&](int u, int v) {
+    const cv::Vec3b px = bgr.at<cv::Vec3b>(v, u);
+    return Eigen::Vector3f(lin[px[0]], lin[px[1]], lin[px[2]]);
+  };
+
+  // The ring: most of a circle between the inner square and the outer one (in the square's
+  // own affine frame, whatever its rotation) must be of the outer colour, and so for the
+  // filter ring. A blob of the inner colour elsewhere has no such ring.
+  const auto ring_fraction = [&](double radius, std::uint8_t cls, Eigen::Vector3f* colour) {
+    int hits = 0;
+    Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+    for (const Eigen::Vector2d& dir : ring_directions()) {
+      const Eigen::Vector2d p = centre + L * (radius * dir);
+      const int u = static_cast<int>(std::lround(p.x()));
+      const int v = static_cast<int>(std::lround(p.y()));
+      if (u < 0 || v < 0 || u >= bgr.cols || v >= bgr.rows) continue;
+      const cv::Vec3b px = bgr.at<cv::Vec3b>(v, u);
+      if (lut_.classify(px[0], px[1], px[2]) != cls) continue;
+      ++hits;
+      if (colour != nullptr) sum += colour_at(u, v);
+    }
+    if (colour != nullptr && hits > 0) *colour = sum / static_cast<float>(hits);
+    return static_cast<double>(hits) / kRingSamples;
+  };
+  // A first look with the blob's own size, which the coarse grid overstates by up to a
+  // cell: a face or a book of the inner colour is dropped here, before the costly part.
+  Eigen::Vector3f outer_colour = Eigen::Vector3f::Zero();
+  if (ring_fraction(ring_r * 0.9, kind.outer, &outer_colour) < 0.5) return false;
+  // And the outer square ends: beyond its corners lies the plate (or, for a marker at the
+  // plate's edge, partly the room). A blob on a wall of the outer colour fails here.
+  const double beyond = 0.5 * std::numbers::sqrt2 * (filter_ratio_ > 0 ? filter_ratio_ : outer_ratio_) + 0.3;
+  if (ring_fraction(beyond, filter_ratio_ > 0 ? kind.filter : kind.outer, nullptr) > 0.75) return false;
+
+  // The inner colour, from a few samples in the middle of the square.
+  Eigen::Vector3f inner_colour = Eigen::Vector3f::Zero();
+  int inner_n = 0;
+  for (double a : {-0.2, 0.0, 0.2}) {
+    for (double b : {-0.2, 0.0, 0.2}) {
+      const Eigen::Vector2d p = centre + L * Eigen::Vector2d(a, b);
+      const int u = static_cast<int>(std::lround(p.x()));
+      const int v = static_cast<int>(std::lround(p.y()));
+      if (u < 0 || v < 0 || u >= bgr.cols || v >= bgr.rows) continue;
+      const cv::Vec3b px = bgr.at<cv::Vec3b>(v, u);
+      if (lut_.classify(px[0], px[1], px[2]) != kind.inner) continue;
+      inner_colour += colour_at(u, v);
+      ++inner_n;
+    }
+  }
+  if (inner_n == 0) return false;
+  inner_colour /= static_cast<float>(inner_n);
+  const Eigen::Vector3f d = inner_colour - outer_colour;
+  const float d2 = d.squaredNorm();
+  if (!(d2 > 1e-6f)) return false;
+  const Eigen::Vector3f w = d / d2;
+  const float w0 = -outer_colour.dot(w);
+
+  // Sub-pixel centre: each pixel of an ellipse around the square (inside the ring) weighs
+  // by how much of the inner colour it holds, its linear colour placed between the outer
+  // and the inner colour. The optics mix colours linearly, so this centroid is the
+  // centroid of the square's image and the sum of the weights its area. The classified
+  // blob only seeds it: sampled on a grid without its mixed edge pixels, its size and
+  // position are a pixel or so off, which the ellipse's margin absorbs.
+  // A second pass re-centres the ellipse on the first estimate; it matters for strongly
+  // tilted or blurred squares, whose blob is furthest from the truth.
+  for (int pass = 0; pass < 2; ++pass) {
+    const Eigen::Matrix2d Q = (L * L.transpose()).inverse() / (ring_r * ring_r);
+    const double qa = Q(0, 0), qb = Q(0, 1), qc = Q(1, 1);
+    const double det_q = qa * qc - qb * qb;
+    if (!(det_q > 0)) return false;
+    const double half_h = std::sqrt(qa / det_q);
+    // A marker close to the camera covers thousands of pixels; a sparser grid of them
+    // measures its centre as well, at a bounded cost.
+    const int stride = std::max(1, static_cast<int>(half_h / 24.0));
+    const int v0 = std::max(0, static_cast<int>(std::ceil(centre.y() - half_h)));
+    const int v1 = std::min(bgr.rows - 1, static_cast<int>(std::floor(centre.y() + half_h)));
+    double sw = 0, su = 0, sv = 0;
+    for (int v = v0; v <= v1; v += stride) {
+      const double dy = v - centre.y();
+      const double disc = qb * qb * dy * dy - qa * (qc * dy * dy - 1.0);
+      if (disc < 0) continue;
+      const double root = std::sqrt(disc);
+      const int u0 = std::max(0, static_cast<int>(std::ceil(centre.x() + (-qb * dy - root) / qa)));
+      const int u1 = std::min(bgr.cols - 1, static_cast<int>(std::floor(centre.x() + (-qb * dy + root) / qa)));
+      const auto* row = bgr.ptr<cv::Vec3b>(v);
+      float row_w = 0, row_u = 0;
+      for (int u = u0; u <= u1; u += stride) {
+        const Eigen::Vector3f p(lin[row[u][0]], lin[row[u][1]], lin[row[u][2]]);
+        const float mix = p.dot(w) + w0;
+        // Only colours on the way from the outer to the inner colour count: the plate, a
+        // finger or glare in the window are off that line, and would weigh as inner.
+        if ((p - outer_colour - mix * d).squaredNorm() > kOffLine * d2) continue;
+        const float a = std::clamp(mix, 0.0f, 1.0f);
+        row_w += a;
+        row_u += a * static_cast<float>(u);
+      }
+      sw += row_w;
+      su += row_u;
+      sv += static_cast<double>(row_w) * v;
+    }
+    if (!(sw > 0.5)) return false;
+    const Eigen::Vector2d moved = Eigen::Vector2d(su / sw, sv / sw) - centre;
+    centre += moved;
+    L *= std::sqrt(sw * stride * stride / std::abs(L.determinant()));
+    if (moved.norm() < 0.25) break;
+  }
+
+  // The same ring test at the measured size and place.
+  c.ring = ring_fraction(ring_r, kind.outer, nullptr);
+  if (c.ring < 0.75) return false;
+  if (kind.filter != 0 &&
+      ring_fraction(band_radius(outer_ratio_, filter_ratio_), kind.filter, nullptr) < 0.6) {
+    return false;
+  }
+  c.uv = centre;
+  c.size_px = outer_ratio_ * std::sqrt(std::abs(L.determinant()));
+  c.shape = L;
+  return true;
+}
+
+}  // namespace markerservo

@@ -1,0 +1,349 @@
+#include "markerservo/source/frame_source.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <filesystem>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <opencv2/videoio/registry.hpp>
+#include <vector>
+
+#include "markerservo/core/error.hpp"
+#include "markerservo/synth/footage.hpp"
+#include "markerservo/synth/renderer.hpp"
+
+namespace markerservo {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr double kDefaultFps = 30.0;
+constexpr std::array<const char*, 10> kImageExtensions{".png",  ".jpg", ".jpeg", ".bmp", ".tif",
+                                                       ".tiff", ".ppm", ".pgm",  ".pnm", ".webp"};
+
+bool is_image_file(const fs::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return std::find(kImageExtensions.begin(), kImageExtensions.end(), ext) != kImageExtensions.end();
+}
+
+class VideoSource final : public FrameSource {
+ public:
+  explicit VideoSource(const std::string& spec) : spec_(spec) {
+    // FFmpeg reads every common container; OpenCV's own reader covers Motion JPEG .avi
+    // without it. Other backends (GStreamer) are left out: on a file that is not a video
+    // they print pages of warnings before giving up.
+    std::vector<cv::VideoCaptureAPIs> apis;
+    for (const cv::VideoCaptureAPIs api : {cv::CAP_FFMPEG, cv::CAP_OPENCV_MJPEG}) {
+      if (cv::videoio_registry::hasBackend(api)) apis.push_back(api);
+    }
+    if (apis.empty()) apis.push_back(cv::CAP_ANY);
+    for (const cv::VideoCaptureAPIs api : apis) {
+      if (capture_.open(spec, api) && capture_.isOpened()) break;
+    }
+    if (!capture_.isOpened())
+      throw Error(fmt::format("--input = {}: cannot open this video", spec));
+    // The first frame is read now, so that a file which opens but holds nothing decodable
+    // is an error of open_source, not an empty sequence.
+    pending_ = read_frame();
+    if (!pending_)
+      throw Error(fmt::format("--input = {}: no frame of this video can be decoded", spec));
+    const double fps = capture_.get(cv::CAP_PROP_FPS);
+    fps_ = fps > 0 && fps <= 1000 ? fps : kDefaultFps;
+    const double count = capture_.get(cv::CAP_PROP_FRAME_COUNT);
+    if (count >= 1 && count < 1e9) count_ = static_cast<int>(count);
+    size_ = pending_->size();
+  }
+
+  std::optional<cv::Mat> next() override {
+    if (pending_) {
+      std::optional<cv::Mat> frame = std::move(pending_);
+      pending_.reset();
+      return frame;
+    }
+    return read_frame();
+  }
+  double fps() const override { return fps_; }
+  cv::Size size() const override { return size_; }
+  std::string description() const override {
+    return fmt::format("video {} ({}x{}, {:g} fps)", spec_, size_.width, size_.height, fps_);
+  }
+  std::optional<int> frame_count() const override { return count_; }
+
+ private:
+  std::optional<cv::Mat> read_frame() {
+    cv::Mat raw;
+    while (capture_.read(raw)) {
+      if (std::optional<cv::Mat> frame = to_bgr8(raw)) return frame;
+      count_skipped();
+    }
+    return std::nullopt;
+  }
+
+  std::string spec_;
+  cv::VideoCapture capture_;
+  std::optional<cv::Mat> pending_;
+  double fps_ = kDefaultFps;
+  std::optional<int> count_;
+  cv::Size size_;
+};
+
+class ImageSequence final : public FrameSource {
+ public:
+  ImageSequence(const std::string& spec, std::vector<fs::path> files)
+      : spec_(spec), files_(std::move(files)) {
+    pending_ = read_frame();
+    if (!pending_) {
+      throw Error(
+          fmt::format("--input = {}: none of its {} images can be decoded", spec, files_.size()));
+    }
+    size_ = pending_->size();
+  }
+
+  std::optional<cv::Mat> next() override {
+    if (pending_) {
+      std::optional<cv::Mat> frame = std::move(pending_);
+      pending_.reset();
+      return frame;
+    }
+    return read_frame();
+  }
+  double fps() const override { return kDefaultFps; }
+  cv::Size size() const override { return size_; }
+  std::string description() const override {
+    return fmt::format("{} images {} ({}x{})", files_.size(), spec_, size_.width, size_.height);
+  }
+  std::optional<int> frame_count() const override { return static_cast<int>(files_.size()); }
+
+ private:
+  std::optional<cv::Mat> read_frame() {
+    while (index_ < files_.size()) {
+      // IMREAD_UNCHANGED keeps 16-bit and alpha images as they are; to_bgr8 converts them.
+      const cv::Mat raw = cv::imread(files_[index_++].string(), cv::IMREAD_UNCHANGED);
+      if (std::optional<cv::Mat> frame = to_bgr8(raw)) return frame;
+      count_skipped();
+    }
+    return std::nullopt;
+  }
+
+  std::string spec_;
+  std::vector<fs::path> files_;
+  std::size_t index_ = 0;
+  std::optional<cv::Mat> pending_;
+  cv::Size size_;
+};
+
+class SynthSource final : public FrameSource {
+ public:
+  SynthSource(const Config& config, const std::string& scenario, const std::string& lighting,
+              std::uint64_t seed)
+      : camera_(config.camera),
+        board_(config.board),
+        scenario_(scenario, seed),
+        lighting_(lighting_preset(lighting)),
+        renderer_(config.camera, config.board, lighting_, RenderOptions{}, seed),
+        seed_(seed),
+        total_(footage_frames(scenario_, kDefaultFps, 0)),
+        armed_(scenario_.at(0.0).T_camera_board) {}
+
+  std::optional<cv::Mat> next() override {
+    if (ready_ == frames_.size()) render_batch();
+    if (ready_ == frames_.size()) return std::nullopt;
+    truth_ = truths_[ready_];
+    return std::move(frames_[ready_++]);
+  }
+  double fps() const override { return kDefaultFps; }
+  cv::Size size() const override { return {camera_.width, camera_.height}; }
+  std::string description() const override {
+    return fmt::format("synth {} under {} light, seed {} ({}x{}, {} frames)", scenario_.name(),
+                       lighting_.name, seed_, camera_.width, camera_.height, total_);
+  }
+  std::optional<int> frame_count() const override { return total_; }
+  std::optional<FrameTruth> truth() const override { return truth_; }
+
+ private:
+  CameraModel camera_;
+  BoardModel board_;
+  Scenario scenario_;
+  Lighting lighting_;
+  SceneRenderer renderer_;
+  std::uint64_t seed_;
+  int total_;
+  Eigen::Isometry3d armed_;
+  // Renders the next few frames in parallel. The same instants, truth and noise seed per
+  // frame as render_footage, so a synth: source gives the frames `synth` writes as PNG.
+  void render_batch() {
+    const int threads = std::max(1, cv::getNumThreads());
+    const int count = std::min(2 * threads, total_ - index_);
+    frames_.assign(static_cast<std::size_t>(std::max(0, count)), cv::Mat());
+    truths_.assign(frames_.size(), FrameTruth{});
+    ready_ = 0;
+    std::vector<std::vector<SceneState>> shutters(frames_.size());
+    for (std::size_t k = 0; k < frames_.size(); ++k) {
+      const int i = index_ + static_cast<int>(k);
+      const double t = i / kDefaultFps;
+      double blur = 0;
+      shutters[k] = shutter_states(scenario_, camera_, board_, t, lighting_.exposure_time, blur);
+      truths_[k] = compute_truth(camera_, board_, scenario_.at(t), armed_, i, t, blur);
+    }
+    cv::parallel_for_(cv::Range(0, count), [&](const cv::Range& r) {
+      for (int k = r.start; k < r.end; ++k) {
+        const auto j = static_cast<std::size_t>(k);
+        frames_[j] = renderer_.render(shutters[j], static_cast<std::uint64_t>(index_ + k));
+      }
+    });
+    index_ += std::max(0, count);
+  }
+
+  int index_ = 0;  // next frame to render
+  std::vector<cv::Mat> frames_;
+  std::vector<FrameTruth> truths_;
+  std::size_t ready_ = 0;  // next of frames_ to return
+  std::optional<FrameTruth> truth_;
+};
+
+std::vector<std::string> split(const std::string& text, char separator) {
+  std::vector<std::string> parts;
+  std::size_t begin = 0;
+  while (true) {
+    const std::size_t end = text.find(separator, begin);
+    parts.push_back(text.substr(begin, end == std::string::npos ? std::string::npos : end - begin));
+    if (end == std::string::npos) return parts;
+    begin = end + 1;
+  }
+}
+
+std::unique_ptr<FrameSource> open_synth(const std::string& spec, const Config& config) {
+  const std::vector<std::string> parts = split(spec.substr(6), ':');
+  if (parts.size() > 3 || parts[0].empty()) {
+    throw Error(fmt::format("--input = {}: must be synth:SCENARIO[:LIGHTING[:SEED]]", spec));
+  }
+  const std::string& scenario = parts[0];
+  const std::string lighting = parts.size() > 1 ? parts[1] : "afternoon";
+  std::uint64_t seed = 1;
+  const auto& catalogue = scenario_catalogue();
+  if (std::none_of(catalogue.begin(), catalogue.end(),
+                   [&](const ScenarioInfo& s) { return s.name == scenario; })) {
+    std::vector<std::string> names;
+    for (const ScenarioInfo& s : catalogue) names.push_back(s.name);
+    throw Error(fmt::format("--input = {}: unknown scenario \"{}\"; known are {}", spec, scenario,
+                            fmt::join(names, ", ")));
+  }
+  const auto& presets = lighting_names();
+  if (std::find(presets.begin(), presets.end(), lighting) == presets.end()) {
+    throw Error(fmt::format("--input = {}: unknown lighting \"{}\"; known are {}", spec, lighting,
+                            fmt::join(presets, ", ")));
+  }
+  if (parts.size() > 2) {
+    const std::string& text = parts[2];
+    const bool digits =
+        !text.empty() && text.size() <= 19 &&
+        std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
+    if (!digits) {
+      throw Error(
+          fmt::format("--input = {}: seed \"{}\" must be a non-negative integer", spec, text));
+    }
+    seed = std::stoull(text);
+  }
+  return std::make_unique<SynthSource>(config, scenario, lighting, seed);
+}
+
+/// The files of a printf pattern with one %d, %Nd or %0Nd conversion, from 0 (or 1) on.
+std::vector<fs::path> pattern_files(const std::string& spec) {
+  const std::size_t percent = spec.find('%');
+  std::size_t i = percent + 1;
+  const bool zero = i < spec.size() && spec[i] == '0';
+  std::size_t width = 0;
+  while (i < spec.size() && std::isdigit(static_cast<unsigned char>(spec[i])) != 0) {
+    width = 10 * width + static_cast<std::size_t>(spec[i] - '0');
+    ++i;
+  }
+  if (i >= spec.size() || spec[i] != 'd' || width > 12 ||
+      spec.find('%', i + 1) != std::string::npos) {
+    throw Error(fmt::format(
+        "--input = {}: an image pattern needs exactly one %d, %Nd or %0Nd, e.g. frame_%06d.png",
+        spec));
+  }
+  const std::string prefix = spec.substr(0, percent);
+  const std::string suffix = spec.substr(i + 1);
+  const auto name = [&](int n) {
+    return fs::path(prefix +
+                    (zero ? fmt::format("{:0{}d}", n, width) : fmt::format("{:{}d}", n, width)) +
+                    suffix);
+  };
+  int n = fs::exists(name(0)) ? 0 : 1;
+  std::vector<fs::path> files;
+  for (; fs::exists(name(n)); ++n) files.push_back(name(n));
+  if (files.empty()) {
+    throw Error(fmt::format("--input = {}: neither {} nor {} exists", spec, name(0).string(),
+                            name(1).string()));
+  }
+  return files;
+}
+
+std::vector<fs::path> folder_files(const std::string& spec) {
+  std::vector<fs::path> files;
+  std::error_code ec;
+  for (const fs::directory_entry& e : fs::directory_iterator(spec, ec)) {
+    if (e.is_regular_file() && is_image_file(e.path())) files.push_back(e.path());
+  }
+  if (ec)
+    throw Error(fmt::format("--input = {}: cannot list this folder ({})", spec, ec.message()));
+  if (files.empty()) {
+    throw Error(fmt::format("--input = {}: no images in this folder ({})", spec,
+                            fmt::join(kImageExtensions, ", ")));
+  }
+  std::sort(files.begin(), files.end(),
+            [](const fs::path& a, const fs::path& b) { return a.filename() < b.filename(); });
+  return files;
+}
+
+}  // namespace
+
+std::optional<cv::Mat> to_bgr8(const cv::Mat& image) {
+  if (image.empty() || image.dims != 2) return std::nullopt;
+  const int channels = image.channels();
+  if (channels != 1 && channels != 3 && channels != 4) return std::nullopt;
+  cv::Mat eight;
+  switch (image.depth()) {
+    case CV_8U:
+      eight = image;
+      break;
+    case CV_16U:
+      image.convertTo(eight, CV_8U, 1.0 / 257.0);
+      break;
+    case CV_32F:
+    case CV_64F:
+      image.convertTo(eight, CV_8U, 255.0);
+      break;
+    default:
+      return std::nullopt;
+  }
+  if (channels == 3) return eight;
+  cv::Mat bgr;
+  cv::cvtColor(eight, bgr, channels == 1 ? cv::COLOR_GRAY2BGR : cv::COLOR_BGRA2BGR);
+  return bgr;
+}
+
+std::unique_ptr<FrameSource> open_source(const std::string& spec, const Config& config) {
+  if (spec.rfind("synth:", 0) == 0) return open_synth(spec, config);
+  if (spec.empty()) throw Error("--input = \"\": names no video, folder, image pattern or synth:");
+  if (spec.find('%') != std::string::npos && !fs::exists(spec)) {
+    return std::make_unique<ImageSequence>(spec, pattern_files(spec));
+  }
+  std::error_code ec;
+  const fs::file_status status = fs::status(spec, ec);
+  if (!fs::exists(status)) throw Error(fmt::format("--input = {}: no such file or folder", spec));
+  if (fs::is_directory(status)) return std::make_unique<ImageSequence>(spec, folder_files(spec));
+  if (is_image_file(spec))
+    return std::make_unique<ImageSequence>(spec, std::vector<fs::path>{spec});
+  return std::make_unique<VideoSource>(spec);
+}
+
+}  // namespace markerservo

@@ -1,0 +1,196 @@
+// `detect` and `eval` through the real binary: outputs, figures and error messages.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/videoio.hpp>
+#include <sstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+struct Result {
+  int code = -1;
+  std::string output;  // stdout and stderr
+};
+
+Result run(const std::string& args) {
+  const std::string command = std::string(MARKERSERVO_CLI) + " " + args + " 2>&1";
+  Result r;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return r;
+  std::array<char, 4096> buffer{};
+  std::size_t n = 0;
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.output.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Footage rendered once for all tests: 24 frames of the board held still, 320x240.
+class CliEval : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("markerservo_cli_eval_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+    const Result r = run("synth --scenario still --lighting clean --frames 24 --size 320x240 -o " +
+                         video().string() + " --truth " + truth().string());
+    ASSERT_EQ(r.code, 0) << r.output;
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+
+  static fs::path video() { return dir_ / "still.avi"; }
+  static fs::path truth() { return dir_ / "still.csv"; }
+
+  static fs::path dir_;
+};
+
+fs::path CliEval::dir_;
+
+TEST_F(CliEval, HelpSucceeds) {
+  for (const char* cmd : {"detect", "eval"}) {
+    const Result r = run(std::string(cmd) + " --help");
+    EXPECT_EQ(r.code, 0) << r.output;
+    EXPECT_THAT(r.output, HasSubstr("--input"));
+  }
+  EXPECT_THAT(run("--help").output, HasSubstr("eval"));
+}
+
+TEST_F(CliEval, DetectWritesTheCsvAndAnAnnotatedVideo) {
+  const fs::path csv = dir_ / "d.csv";
+  const fs::path annotated = dir_ / "annotated.avi";
+  const Result r = run("detect --input " + video().string() + " --csv " + csv.string() +
+                       " --annotated " + annotated.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("frames are 320x240: the default camera scaled to them"));
+  EXPECT_THAT(r.output, HasSubstr("detect: 24 frames, all four markers found in "));
+  EXPECT_THAT(r.output, HasSubstr("ms per frame on average (fast detector)"));
+
+  const std::string text = read_text(csv);
+  EXPECT_EQ(text.rfind("frame,marker,found,u,v,status,size_px\n0,A,", 0), 0u)
+      << text.substr(0, 200);
+  EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1 + 24 * 4);
+  EXPECT_THAT(text, HasSubstr("\n23,D,"));
+
+  cv::VideoCapture capture(annotated.string());
+  ASSERT_TRUE(capture.isOpened());
+  EXPECT_EQ(capture.get(cv::CAP_PROP_FRAME_COUNT), 24);
+  EXPECT_EQ(capture.get(cv::CAP_PROP_FRAME_WIDTH), 320);
+}
+
+TEST_F(CliEval, EvalReportsTheFiguresFromVideoOrCsvAlike) {
+  const fs::path report = dir_ / "report";
+  const fs::path json = dir_ / "eval.json";
+  const Result r =
+      run("eval --input " + video().string() + " --truth " + truth().string() + " --report " +
+          report.string() + " --json " + json.string() + " --detector reference");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("| frames | 24 | 616 | 574 | 750 |"));
+  EXPECT_THAT(r.output, HasSubstr("| wrong detection | "));
+  EXPECT_THAT(r.output, HasSubstr("eval: report " + (report / "report.md").string()));
+  EXPECT_THAT(read_text(report / "report.md"), HasSubstr("reference detector"));
+  EXPECT_GT(fs::file_size(report / "error_timeline.png"), 5000u);
+  EXPECT_GT(fs::file_size(report / "found_strip.png"), 2000u);
+  const nlohmann::json j = nlohmann::json::parse(read_text(json));
+  EXPECT_EQ(j.at("frames"), 24);
+  EXPECT_EQ(j.at("timeline").size(), 24u);
+  EXPECT_TRUE(j.contains("mean_ms"));
+
+  // The CSV of detect, evaluated, gives the same figures.
+  const fs::path csv = dir_ / "ref.csv";
+  ASSERT_EQ(
+      run("detect --detector reference --input " + video().string() + " --csv " + csv.string())
+          .code,
+      0);
+  const fs::path json_csv = dir_ / "eval_csv.json";
+  const Result from_csv = run("eval --detections " + csv.string() + " --truth " + truth().string() +
+                              " --json " + json_csv.string());
+  ASSERT_EQ(from_csv.code, 0) << from_csv.output;
+  const nlohmann::json k = nlohmann::json::parse(read_text(json_csv));
+  for (const char* key : {"frames", "one_missed", "two_or_more_missed", "wrong", "detected"}) {
+    EXPECT_EQ(k.at(key), j.at(key)) << key;
+  }
+  EXPECT_NEAR(k.at("error_px").at("rms").get<double>(), j.at("error_px").at("rms").get<double>(),
+              1e-4);
+  EXPECT_FALSE(k.contains("mean_ms"));
+}
+
+TEST_F(CliEval, EvalOfASynthInputNeedsNoTruthFile) {
+  const Result r = run("eval --input synth:still:clean:3 --frames 4 --no-tracking");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("synth still under clean light, seed 3"));
+  EXPECT_THAT(r.output, HasSubstr("| frames | 4 | 616 |"));
+  // --frames also cuts a longer truth file.
+  const Result cut =
+      run("eval --input " + video().string() + " --truth " + truth().string() + " --frames 5");
+  ASSERT_EQ(cut.code, 0) << cut.output;
+  EXPECT_THAT(cut.output, HasSubstr("| frames | 5 | 616 |"));
+}
+
+TEST_F(CliEval, BadUsageExitsWithTwoAndSaysWhy) {
+  Result r = run("detect --input /nonexistent/clip.avi");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.output, HasSubstr("--input = /nonexistent/clip.avi: no such file or folder"));
+
+  const fs::path garbage = dir_ / "garbage.avi";
+  std::ofstream(garbage) << std::string(5000, 'x');
+  r = run("detect --input " + garbage.string() + " --csv ''");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.output, HasSubstr("--input = " + garbage.string() + ": cannot open this video"));
+
+  r = run("detect --input " + video().string() + " --annotated out.gif");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.output, HasSubstr("--annotated = out.gif: unknown video type \".gif\""));
+
+  EXPECT_EQ(run("detect --input " + video().string() + " --detector magic").code, 2);
+  EXPECT_EQ(run("detect").code, 2);
+
+  r = run("eval --truth " + truth().string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.output, HasSubstr("--input or --detections: give exactly one"));
+  EXPECT_EQ(run("eval --input " + video().string() + " --detections x.csv").code, 2);
+
+  r = run("eval --input " + video().string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.output, HasSubstr("--truth: required, unless --input is synth:"));
+
+  // A truth of other footage: 24 frames detected, 2 in the truth.
+  const fs::path short_truth = dir_ / "short.csv";
+  ASSERT_EQ(
+      run("synth --scenario still --frames 2 --size 320x240 -o '' --truth " + short_truth.string())
+          .code,
+      0);
+  r = run("eval --input " + video().string() + " --truth " + short_truth.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.output, HasSubstr("detections have 24 frames, the truth 2"));
+
+  const fs::path bad_csv = dir_ / "bad.csv";
+  std::ofstream(bad_csv) << "frame,marker,found,u,v\n0,A,1,x,2\n";
+  r = run("eval --detections " + bad_csv.string() + " --truth " + truth().string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.output, HasSubstr("line 2, column 4 (u) = \"x\": not a finite number"));
+
+  r = run("eval --input " + video().string() + " --truth " + truth().string() +
+          " --accurate-px -1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.output, HasSubstr("--accurate-px = -1: must be in (0, 1000) px"));
+}
+
+}  // namespace

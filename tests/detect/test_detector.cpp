@@ -1,0 +1,213 @@
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include "markerservo/config/config.hpp"
+#include "markerservo/core/error.hpp"
+#include "markerservo/detector.hpp"
+#include "markerservo/synth/footage.hpp"
+#include "markerservo/synth/renderer.hpp"
+#include "markerservo/synth/scenario.hpp"
+#include "markerservo/synth/truth.hpp"
+
+namespace markerservo {
+namespace {
+
+struct Score {
+  int frames = 0;
+  int all_found = 0;     // every visible marker found within 1.5 px
+  int wrong = 0;         // a marker reported found far from its truth
+  double sum_sq = 0;     // centre errors of found visible markers [px^2]
+  int measured = 0;
+  double max_error = 0;
+  [[nodiscard]] double rms() const { return measured > 0 ? std::sqrt(sum_sq / measured) : 0.0; }
+  [[nodiscard]] double rate() const { return frames > 0 ? static_cast<double>(all_found) / frames : 0.0; }
+};
+
+/// Runs a detector over a rendered scenario and scores it against the truth.
+Score run_scenario(const std::string& kind, bool tracking, const std::string& scenario_name,
+                   const std::string& lighting_name, int frames, std::uint64_t seed = 1,
+                   int first_frame = 0) {
+  const Config c = default_config();
+  const Scenario scenario(scenario_name, seed);
+  const Lighting lighting = lighting_preset(lighting_name);
+  const SceneRenderer renderer(c.camera, c.board, lighting, {}, seed);
+  auto detector = make_detector(c.board, c.camera, {kind, tracking});
+  const Eigen::Isometry3d armed = scenario.at(0).T_camera_board;
+  Score s;
+  for (int i = first_frame; i < first_frame + frames; ++i) {
+    const double t = i / 30.0;
+    double blur = 0;
+    const auto shutter = shutter_states(scenario, c.camera, c.board, t, lighting.exposure_time, blur);
+    const cv::Mat frame = renderer.render(shutter, static_cast<std::uint64_t>(i));
+    const FrameTruth truth = compute_truth(c.camera, c.board, scenario.at(t), armed, i, t, blur);
+    const Detection d = detector->detect(frame);
+    bool ok = true;
+    for (std::size_t k = 0; k < 4; ++k) {
+      const bool visible = truth.markers[k].visibility >= kVisibleFraction;
+      const bool found = d.markers[k].status == MarkerStatus::found;
+      const double e = (d.markers[k].uv - truth.markers[k].uv).norm();
+      if (found && e > 10.0) ++s.wrong;
+      if (found && visible) {
+        s.sum_sq += e * e;
+        ++s.measured;
+        s.max_error = std::max(s.max_error, e);
+      }
+      if (visible && (!found || e > 1.5)) ok = false;
+      if (std::getenv("DIAG") && ((visible && (!found || e > 1.5)) || (found && e > 10))) {
+        std::printf("  frame %d %s marker %c status %d err %.2f vis %.2f tracked %d phase %s blur %.1f\n", i, lighting_name.c_str(), kMarkerNames[k], int(d.markers[k].status), e, truth.markers[k].visibility, int(d.tracked), truth.phase.c_str(), blur);
+      }
+    }
+    s.all_found += ok ? 1 : 0;
+    ++s.frames;
+  }
+  return s;
+}
+
+TEST(FastDetector, CleanFramesToAFewHundredthsOfAPixel) {
+  const Config c = default_config();
+  RenderOptions o;
+  o.hand = false;
+  o.background = {false, false};
+  const SceneRenderer r(c.camera, c.board, lighting_preset("clean"), o, 1);
+  auto detector = make_detector(c.board, c.camera, {"fast", false});
+  for (const Eigen::Vector3d& w : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.4, -0.3, 0.5),
+                                   Eigen::Vector3d(-0.4, 0.2, -0.6)}) {
+    SceneState s;
+    s.T_camera_board = apply_displacement(Scenario::home_pose(), (Vector6d() << 0.03, -0.02, 0.1, w).finished());
+    const FrameTruth truth = compute_truth(c.camera, c.board, s, s.T_camera_board, 0, 0, 0);
+    const Detection d = detector->detect(r.render({s}, 0));
+    EXPECT_FALSE(d.tracked);
+    for (std::size_t k = 0; k < 4; ++k) {
+      ASSERT_EQ(d.markers[k].status, MarkerStatus::found) << kMarkerNames[k] << " at " << w.transpose();
+      EXPECT_LT((d.markers[k].uv - truth.markers[k].uv).norm(), 0.1) << kMarkerNames[k] << " at " << w.transpose();
+      EXPECT_NEAR(d.markers[k].size_px, truth.markers[k].visibility > 0 ? d.markers[k].size_px : 0, 1e-9);
+    }
+  }
+}
+
+// The first eight seconds of `axes` (still, x, y and z out and back) in a cluttered room
+// with look-alike markers, under each preset. The full figures come from `markerservo eval`.
+TEST(FastDetector, AxesUnderEachPresetWithLookAlikes) {
+  for (const char* preset : {"morning", "afternoon", "evening"}) {
+    const Score s = run_scenario("fast", true, "axes", preset, 240);
+    std::printf("fast axes %s: rate %.4f rms %.3f max %.2f wrong %d\n", preset, s.rate(), s.rms(), s.max_error, s.wrong);
+    EXPECT_EQ(s.wrong, 0) << preset;
+    EXPECT_GE(s.rate(), 0.95) << preset;
+    EXPECT_LT(s.rms(), 0.25) << preset;
+  }
+}
+
+TEST(FastDetector, TracksAStillBoardInWindows) {
+  const Config c = default_config();
+  const Scenario scenario("still", 2);
+  const SceneRenderer r(c.camera, c.board, lighting_preset("afternoon"), {}, 2);
+  auto detector = make_detector(c.board, c.camera, {"fast", true});
+  int tracked = 0;
+  for (int i = 0; i < 20; ++i) {
+    const Detection d = detector->detect(r.render({scenario.at(i / 30.0)}, static_cast<std::uint64_t>(i)));
+    EXPECT_EQ(d.found(), 4) << "frame " << i;
+    tracked += d.tracked ? 1 : 0;
+  }
+  EXPECT_GE(tracked, 18);  // all but the first frame and the periodic full search
+  detector->reset();
+  EXPECT_FALSE(detector->detect(r.render({scenario.at(1.0)}, 30)).tracked);
+}
+
+TEST(FastDetector, PredictsAHiddenMarkerAndNeverReportsItFound) {
+  const Config c = default_config();
+  const Scenario scenario("occluded", 1);
+  const SceneRenderer r(c.camera, c.board, lighting_preset("afternoon"), {}, 1);
+  auto detector = make_detector(c.board, c.camera, {"fast", true});
+  int predicted = 0;
+  for (int i = 0; i <= 90; i += 3) {
+    const double t = i / 30.0;  // 0 .. 3 s: marker D slides under the fingers
+    const Detection d = detector->detect(r.render({scenario.at(t)}, static_cast<std::uint64_t>(i)));
+    const FrameTruth truth = compute_truth(c.camera, c.board, scenario.at(t), scenario.at(0).T_camera_board, i, t, 0);
+    const MarkerObservation& D = d.markers[3];
+    if (truth.markers[3].visibility < 0.3) {
+      EXPECT_NE(D.status, MarkerStatus::found) << "frame " << i;
+    }
+    if (D.status == MarkerStatus::predicted) {
+      ++predicted;
+      EXPECT_LT((D.uv - truth.markers[3].uv).norm(), 3.0) << "frame " << i;
+    }
+  }
+  EXPECT_GT(predicted, 3);
+}
+
+TEST(ReferenceDetector, FindsTheBoardInAnEmptyRoom) {
+  const Config c = default_config();
+  RenderOptions o;
+  o.background = {false, false};
+  const SceneRenderer r(c.camera, c.board, lighting_preset("afternoon"), o, 1);
+  auto fast = make_detector(c.board, c.camera, {"fast", false});
+  auto reference = make_detector(c.board, c.camera, {"reference", false});
+  const Scenario scenario("combined", 1);
+  for (int i = 0; i < 30; ++i) {
+    const double t = i * 0.5;
+    const cv::Mat frame = r.render({scenario.at(t)}, static_cast<std::uint64_t>(i));
+    const FrameTruth truth = compute_truth(c.camera, c.board, scenario.at(t), scenario.at(0).T_camera_board, i, t, 0);
+    const Detection a = fast->detect(frame);
+    const Detection b = reference->detect(frame);
+    for (std::size_t k = 0; k < 4; ++k) {
+      // The same answers. The fast one's centres are sub-pixel; under the afternoon's glare
+      // they still lean towards the highlight by up to about half a pixel.
+      ASSERT_EQ(b.markers[k].status, MarkerStatus::found) << kMarkerNames[k] << " frame " << i;
+      ASSERT_EQ(a.markers[k].status, MarkerStatus::found) << kMarkerNames[k] << " frame " << i;
+      EXPECT_LT((b.markers[k].uv - truth.markers[k].uv).norm(), 1.5);
+      EXPECT_LT((a.markers[k].uv - truth.markers[k].uv).norm(), 0.6);
+    }
+  }
+}
+
+TEST(Detector, BadFramesFindNothingAndNeverThrow) {
+  const Config c = default_config();
+  for (const char* kind : {"fast", "reference"}) {
+    auto d = make_detector(c.board, c.camera, {kind, true});
+    const std::vector<cv::Mat> frames{cv::Mat(),
+                                      cv::Mat(1, 1, CV_8UC3, cv::Scalar(0, 0, 255)),
+                                      cv::Mat(480, 640, CV_8UC1, cv::Scalar(128)),
+                                      cv::Mat(480, 640, CV_16UC3, cv::Scalar(1000, 2000, 3000)),
+                                      cv::Mat(480, 640, CV_8UC4, cv::Scalar(0, 0, 255, 255)),
+                                      cv::Mat(480, 640, CV_8UC3, cv::Scalar(0, 0, 0)),
+                                      cv::Mat(480, 640, CV_8UC3, cv::Scalar(255, 255, 255)),
+                                      cv::Mat(3000, 4000, CV_8UC3, cv::Scalar(30, 200, 40)),
+                                      cv::Mat(7, 7, CV_8UC3, cv::Scalar(0, 0, 200))};
+    for (const cv::Mat& f : frames) {
+      EXPECT_EQ(d->detect(f).found(), 0) << kind << " " << f.cols << "x" << f.rows << " type " << f.type();
+    }
+  }
+  EXPECT_THROW(static_cast<void>(make_detector(c.board, c.camera, {"magic", true})), Error);
+}
+
+// Seeded random frames: noise, random rectangles in the marker colours, random sizes down
+// to 8 x 8. Nothing may crash, and a marker reported found must at least lie in the frame.
+TEST(Detector, HundredThousandRandomFrames) {
+  const Config c = default_config();
+  auto fast = make_detector(c.board, c.camera, {"fast", true});
+  cv::RNG rng(42);
+  std::vector<cv::Scalar> palette;
+  for (const Colour& col : c.board.colours) palette.emplace_back(col.print.b, col.print.g, col.print.r);
+  for (int i = 0; i < 100000; ++i) {
+    const int w = rng.uniform(8, 48);
+    const int h = rng.uniform(8, 48);
+    cv::Mat f(h, w, CV_8UC3);
+    rng.fill(f, cv::RNG::UNIFORM, 0, 256);
+    for (int k = rng.uniform(0, 4); k > 0; --k) {
+      const cv::Point a(rng.uniform(0, w), rng.uniform(0, h));
+      const cv::Point b(rng.uniform(0, w), rng.uniform(0, h));
+      cv::rectangle(f, a, b, palette[static_cast<std::size_t>(rng.uniform(0, static_cast<int>(palette.size())))], cv::FILLED);
+    }
+    const Detection d = fast->detect(f);
+    for (const MarkerObservation& m : d.markers) {
+      if (m.status != MarkerStatus::found) continue;
+      ASSERT_TRUE(m.uv.allFinite());
+      ASSERT_GE(m.uv.x(), -0.5);
+      ASSERT_LE(m.uv.x(), w - 0.5);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace markerservo

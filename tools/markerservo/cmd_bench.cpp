@@ -1,0 +1,269 @@
+// `markerservo bench`: times the detectors and their peers per frame on one core.
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+#include "common.hpp"
+#include "markerservo/bench/harness.hpp"
+#include "markerservo/core/error.hpp"
+
+namespace markerservo::cli {
+namespace {
+
+struct BenchArgs {
+  std::string config;
+  std::string json;
+  int frames = 30;
+  int repeat = 5;
+  std::string sizes = "640x480,1280x720,1920x1080";
+  std::string scenario = "tour";
+  std::string lighting = "afternoon";
+  bool quick = false;
+};
+
+std::vector<cv::Size> parse_sizes(const std::string& text) {
+  std::vector<cv::Size> sizes;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    int w = 0;
+    int h = 0;
+    char x = 0;
+    char extra = 0;
+    if (std::sscanf(item.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x' || w < 16 ||
+        h < 16 || w > 8192 || h > 8192) {
+      throw Error(fmt::format(
+          "--sizes = \"{}\": \"{}\" must be WIDTHxHEIGHT, each in [16, 8192], e.g. 1280x720", text,
+          item));
+    }
+    sizes.emplace_back(w, h);
+  }
+  if (sizes.empty()) {
+    throw Error(fmt::format("--sizes = \"{}\": give at least one WIDTHxHEIGHT", text));
+  }
+  return sizes;
+}
+
+std::string size_text(int w, int h) { return fmt::format("{}x{}", w, h); }
+
+nlohmann::ordered_json to_json(const bench::BenchReport& r) {
+  nlohmann::ordered_json entries = nlohmann::ordered_json::array();
+  const int frames = r.frame_set.frames;
+  for (const bench::EntryResult& e : r.entries) {
+    const cv::Size size(e.width, e.height);
+    nlohmann::ordered_json j = {{"name", e.name},
+                                {"width", e.width},
+                                {"height", e.height},
+                                {"median_ms", e.median_ms},
+                                {"p90_ms", e.p90_ms},
+                                {"mean_ms", e.mean_ms},
+                                {"min_ms", e.min_ms},
+                                {"cpu_median_ms", e.cpu_median_ms},
+                                {"cpu_p90_ms", e.cpu_p90_ms},
+                                {"samples", e.samples},
+                                {"frames", frames},
+                                {"repeats", r.repeats},
+                                {"threads", r.threads},
+                                {"cpu", r.cpu},
+                                {"what", e.what},
+                                {"found_per_frame", e.found_per_frame},
+                                {"tracked_fraction", e.tracked_fraction},
+                                {"scenario", r.frame_set.scenario},
+                                {"lighting", r.frame_set.lighting}};
+    const double vs_fast = bench::median_ratio(r, size, e.name, "fast_full");
+    if (vs_fast > 0) j["ratio_to_fast_full"] = vs_fast;
+    const double vs_hsv = bench::median_ratio(r, size, e.name, "bgr2hsv");
+    if (vs_hsv > 0) j["ratio_to_bgr2hsv"] = vs_hsv;
+    entries.push_back(j);
+  }
+  for (const bench::TagCheck& c : r.tag_checks) {
+    entries.push_back({{"name", c.name + "_tag36h11"},
+                       {"width", c.width},
+                       {"height", c.height},
+                       {"median_ms", c.median_ms},
+                       {"p90_ms", c.p90_ms},
+                       {"threads", r.threads},
+                       {"cpu", r.cpu},
+                       {"what", fmt::format("{} on the first frame with a tag36h11 tag (id {}, "
+                                            "{} px) pasted in: the peer's sanity check",
+                                            c.name, c.tag_id, c.tag_px)},
+                       {"tag_id", c.tag_id},
+                       {"tag_px", c.tag_px},
+                       {"tag_found", c.found},
+                       {"detections", c.detections}});
+  }
+  return entries;
+}
+
+std::string verdict(bool ok) { return ok ? "met" : "NOT met"; }
+
+void print_report(const bench::BenchReport& r, const std::vector<cv::Size>& sizes) {
+  fmt::print("bench: one thread (cv::setNumThreads(1)) on {}\n", r.cpu);
+  fmt::print(
+      "bench: {} frames of scenario \"{}\" under {} light with clutter, in clips of {} "
+      "consecutive frames spread over the scenario; {} interleaved rounds per size\n",
+      r.frame_set.frames, r.frame_set.scenario, r.frame_set.lighting, r.frame_set.clip_length,
+      r.repeats);
+  fmt::print(
+      "bench: aruco and apriltag times include the BGR-to-grey conversion; "
+      "fast_tracking leaves out the first frame of each clip\n\n");
+  fmt::print("{:<11}{:<15}{:>11}{:>10}{:>12}{:>12}  {}\n", "size", "entry", "median ms", "p90 ms",
+             "cpu med ms", "/fast_full", "found per frame");
+  for (const cv::Size& s : sizes) {
+    bool first = true;
+    for (const bench::EntryResult& e : r.entries) {
+      if (e.width != s.width || e.height != s.height) continue;
+      const double ratio = bench::median_ratio(r, s, e.name, "fast_full");
+      std::string note;
+      if (e.name == "fast_full" || e.name == "fast_tracking" || e.name == "reference") {
+        note = fmt::format("{:.2f} markers", e.found_per_frame);
+      } else if (e.name == "aruco" || e.name == "apriltag") {
+        note = fmt::format("{:.2f} tags", e.found_per_frame);
+      }
+      if (e.name == "fast_tracking") {
+        note += fmt::format(", {:.0f} % tracked", 100.0 * e.tracked_fraction);
+      }
+      fmt::print("{:<11}{:<15}{:>11.3f}{:>10.3f}{:>12.3f}{:>12}  {}\n",
+                 first ? size_text(s.width, s.height) : "", e.name, e.median_ms, e.p90_ms,
+                 e.cpu_median_ms, ratio > 0 ? fmt::format("{:.2f}", ratio) : "-", note);
+      first = false;
+    }
+  }
+
+  double worst = 0;
+  for (const bench::EntryResult& e : r.entries) {
+    if (e.cpu_median_ms > 0) worst = std::max(worst, e.median_ms / e.cpu_median_ms - 1);
+  }
+  if (worst > 0.1) {
+    fmt::print(
+        "\nbench: the machine was busy: a wall-clock median exceeds its CPU-time median "
+        "by {:.0f} %; the CPU times are the cost on one core\n",
+        100 * worst);
+  }
+
+  fmt::print("\ntargets (issue 3, wall-clock medians):\n");
+  for (const cv::Size& s : sizes) {
+    const bench::EntryResult* fast = bench::find_entry(r, s, "fast_full");
+    const bench::EntryResult* track = bench::find_entry(r, s, "fast_tracking");
+    if (fast == nullptr || track == nullptr) continue;
+    const double hsv = bench::median_ratio(r, s, "fast_full", "bgr2hsv");
+    const double aruco = bench::median_ratio(r, s, "aruco", "fast_full");
+    const double april = bench::median_ratio(r, s, "apriltag", "fast_full");
+    std::string line = fmt::format("  {:<10} ", size_text(s.width, s.height));
+    if (s == cv::Size(640, 480)) {
+      line += fmt::format("full {:.3f} ms (<= 0.35: {}), ", fast->median_ms,
+                          verdict(fast->median_ms <= 0.35));
+    }
+    line += fmt::format(
+        "full / bgr2hsv {:.2f} (about 1), aruco / full {:.1f} (> 8: {}), "
+        "apriltag / full {:.1f} (> 8: {}), tracking {:.3f} ms (<= 0.05: {})",
+        hsv, aruco, verdict(aruco > 8), april, verdict(april > 8), track->median_ms,
+        verdict(track->median_ms <= 0.05));
+    fmt::print("{}\n", line);
+  }
+
+  if (!r.tag_checks.empty()) {
+    fmt::print("\npeer check: a tag36h11 tag (id {}) pasted into the first frame of each size:\n",
+               r.tag_checks.front().tag_id);
+    for (const cv::Size& s : sizes) {
+      std::vector<std::string> parts;
+      for (const bench::TagCheck& c : r.tag_checks) {
+        if (c.width != s.width || c.height != s.height) continue;
+        parts.push_back(fmt::format("{} {} ({} px tag, {} detections, {:.2f} ms)", c.name,
+                                    c.found ? "found it" : "DID NOT find it", c.tag_px,
+                                    c.detections, c.median_ms));
+      }
+      if (parts.empty()) parts.emplace_back("left out: the image is too small for the tag");
+      fmt::print("  {:<10} {}\n", size_text(s.width, s.height), fmt::join(parts, "; "));
+    }
+  }
+}
+
+int run_bench(const BenchArgs& a, bool frames_given, bool repeat_given) {
+  const Config config = config_or_default(a.config);
+  bench::BenchOptions o;
+  o.sizes = parse_sizes(a.sizes);
+  o.frame_set.scenario = a.scenario;
+  o.frame_set.lighting = a.lighting;
+  o.frame_set.frames = a.frames;
+  o.repeats = a.repeat;
+  if (a.quick) {
+    if (!frames_given) o.frame_set.frames = 10;
+    if (!repeat_given) o.repeats = 2;
+    o.frame_set.supersample = 1;
+  }
+
+  const bool tty = isatty(fileno(stderr)) != 0;
+  auto progress = [tty](const bench::BenchProgress& p) {
+    const std::string what = fmt::format(
+        "bench: {} {}: {}/{}", size_text(p.size.width, p.size.height), p.stage, p.done, p.total);
+    if (tty) {
+      fmt::print(stderr, "\r{:<60}", what);
+    } else if (p.done == p.total) {
+      fmt::print(stderr, "{}\n", what);
+    }
+  };
+  // Opened first, so that a path that cannot be written fails before the long run.
+  std::ofstream out;
+  if (!a.json.empty()) {
+    out.open(a.json);
+    if (!out) throw std::runtime_error(fmt::format("--json = {}: cannot write this file", a.json));
+  }
+  const bench::BenchReport report = bench::run_bench(config, o, progress);
+  if (tty) fmt::print(stderr, "\r{:<60}\r", "");
+
+  print_report(report, o.sizes);
+  if (!a.json.empty()) {
+    out << to_json(report).dump(2) << '\n';
+    out.close();
+    if (!out) throw std::runtime_error(fmt::format("--json = {}: cannot write this file", a.json));
+    fmt::print("\nbench: json   {}\n", a.json);
+  }
+  return 0;
+}
+
+}  // namespace
+
+Action add_bench(CLI::App& app) {
+  auto args = std::make_shared<BenchArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "bench",
+      "Time per frame (median and 90th percentile) on one core, side by side on the same "
+      "synthetic frames: the fast detector with full-frame search (fast_full) and with "
+      "tracking (fast_tracking), the thesis's chain (reference), one BGR-to-HSV conversion "
+      "(bgr2hsv), OpenCV ArUco (aruco) and AprilTag 3 (apriltag), at each size.");
+  sub->add_option("--config", args->config,
+                  "configuration file: board and colours (default: built-in)");
+  sub->add_option("--json", args->json, "write the figures as a JSON array to this file");
+  CLI::Option* frames =
+      sub->add_option("--frames", args->frames, "frames per size, in clips of 5 consecutive frames")
+          ->capture_default_str()
+          ->check(CLI::Range(2, 100000));
+  CLI::Option* repeat =
+      sub->add_option("--repeat", args->repeat, "rounds over the frames per contender")
+          ->capture_default_str()
+          ->check(CLI::Range(1, 100000));
+  sub->add_option("--sizes", args->sizes, "comma-separated WIDTHxHEIGHT list")
+      ->capture_default_str();
+  sub->add_option("--scenario", args->scenario,
+                  "scenario the frames are sampled from (see synth --list)")
+      ->capture_default_str();
+  sub->add_option("--lighting", args->lighting, "morning | afternoon | evening | clean")
+      ->capture_default_str();
+  sub->add_flag("--quick", args->quick,
+                "a smoke run: 10 frames, 2 rounds (unless --frames or --repeat are given), "
+                "frames rendered with one ray per pixel");
+  return
+      [args, frames, repeat] { return run_bench(*args, frames->count() > 0, repeat->count() > 0); };
+}
+
+}  // namespace markerservo::cli
