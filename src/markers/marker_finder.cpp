@@ -125,12 +125,15 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   };
   // A first look with the blob's own size, which the coarse grid overstates by up to a
   // cell: a face or a book of the inner colour is dropped here, before the costly part.
+  // A few cells misplace a small blob's moments by a pixel or two: the first look asks
+  // less of it, the test at the measured size below decides.
+  const bool small = blob.area < 100.0;
   Eigen::Vector3f outer_colour = Eigen::Vector3f::Zero();
-  if (ring_fraction(ring_r * 0.9, kind.outer, &outer_colour) < 0.5) return false;
+  if (ring_fraction(ring_r * 0.9, kind.outer, &outer_colour) < (small ? 0.25 : 0.5)) return false;
   // And the outer square ends: beyond its corners lies the plate (or, for a marker at the
   // plate's edge, partly the room). A blob on a wall of the outer colour fails here.
   const double beyond = 0.5 * std::numbers::sqrt2 * (filter_ratio_ > 0 ? filter_ratio_ : outer_ratio_) + 0.3;
-  if (ring_fraction(beyond, filter_ratio_ > 0 ? kind.filter : kind.outer, nullptr) > 0.75) return false;
+  if (ring_fraction(beyond, filter_ratio_ > 0 ? kind.filter : kind.outer, nullptr) > 0.5) return false;
 
   // The inner colour, from a few samples in the middle of the square.
   Eigen::Vector3f inner_colour = Eigen::Vector3f::Zero();
@@ -206,8 +209,11 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   }
 
   // The same ring test at the measured size and place.
+  // A small marker's ring is only a few pixels wide and its samples lie within a pixel of
+  // an edge, where blur mixes the colours: it needs fewer of them in the outer colour.
   c.ring = ring_fraction(ring_r, kind.outer, nullptr);
-  if (c.ring < 0.75) return false;
+  const double inner_side = std::sqrt(std::abs(L.determinant()));
+  if (c.ring < (inner_side >= 10.0 ? 0.75 : 0.5)) return false;
   if (kind.filter != 0 &&
       ring_fraction(band_radius(outer_ratio_, filter_ratio_), kind.filter, nullptr) < 0.6) {
     return false;
