@@ -180,13 +180,15 @@ BoardMatch BoardMatcher::match(const std::vector<MarkerCandidate>& cands,
     for (int p : pick) count += p >= 0 ? 1 : 0;
     // No fit can make a set cost less than its count alone: skip what cannot win.
     if (count == 0 || -1000.0 * count >= best.cost) return;
-    if (count <= 2) {
-      // One or two markers alone could be look-alikes anywhere: the board is acquired with
-      // three, and kept with fewer only near where tracking expects its markers.
+    // One or two markers cannot be checked against the board: any blob pair of the right
+    // colours would do, a look-alike included. The board is found with three or more; two
+    // are kept only right where tracking expects both (as when the others leave the image).
+    if (count < 2) return;
+    if (count == 2) {
       for (std::size_t k = 0; k < 4; ++k) {
         if (pick[k] < 0) continue;
         const MarkerCandidate& c = cands[static_cast<std::size_t>(pick[k])];
-        if (!prior[k] || (c.uv - *prior[k]).norm() > std::max(8.0, 3.0 * c.size_px)) return;
+        if (!prior[k] || (c.uv - *prior[k]).norm() > c.size_px + 2.0) return;
       }
     }
     const std::optional<double> fit = fit_cost(cands, pick);

@@ -1,6 +1,7 @@
 #include "markerservo/markers/marker_finder.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <array>
 #include <cmath>
@@ -108,10 +109,19 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   // own affine frame, whatever its rotation) must be of the outer colour, and so for the
   // filter ring. A blob of the inner colour elsewhere has no such ring.
   const auto ring_fraction = [&](double radius, std::uint8_t cls, Eigen::Vector3f* colour) {
+    // Motion blur stretches the square along the motion and smears its inner colour over
+    // the ring at both ends: a stretched shape is judged by the samples on its sides.
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(L * L.transpose());
+    const Eigen::Vector2d major = eig.eigenvectors().col(1);
+    const bool stretched = eig.eigenvalues()(1) > 2.0 * eig.eigenvalues()(0);
     int hits = 0;
+    int used = 0;
     Eigen::Vector3f sum = Eigen::Vector3f::Zero();
     for (const Eigen::Vector2d& dir : ring_directions()) {
-      const Eigen::Vector2d p = centre + L * (radius * dir);
+      const Eigen::Vector2d offset = L * (radius * dir);
+      if (stretched && std::abs(offset.normalized().dot(major)) > 0.7) continue;
+      ++used;
+      const Eigen::Vector2d p = centre + offset;
       const int u = static_cast<int>(std::lround(p.x()));
       const int v = static_cast<int>(std::lround(p.y()));
       if (u < 0 || v < 0 || u >= bgr.cols || v >= bgr.rows) continue;
@@ -121,19 +131,29 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
       if (colour != nullptr) sum += colour_at(u, v);
     }
     if (colour != nullptr && hits > 0) *colour = sum / static_cast<float>(hits);
-    return static_cast<double>(hits) / kRingSamples;
+    return used > 0 ? static_cast<double>(hits) / used : 0.0;
   };
-  // A first look with the blob's own size, which the coarse grid overstates by up to a
-  // cell: a face or a book of the inner colour is dropped here, before the costly part.
-  // A few cells misplace a small blob's moments by a pixel or two: the first look asks
-  // less of it, the test at the measured size below decides.
+  // A few cells misplace a small blob's moments by a pixel or two, and JPEG's halved
+  // chroma bleeds its colour a pixel outwards: the first look tries a few radii for it;
+  // the test at the measured size below decides.
   const bool small = blob.area < 100.0;
   Eigen::Vector3f outer_colour = Eigen::Vector3f::Zero();
-  if (ring_fraction(ring_r * 0.9, kind.outer, &outer_colour) < (small ? 0.25 : 0.5)) return false;
+  double first_look = ring_fraction(ring_r * 0.9, kind.outer, &outer_colour);
+  if (small) {
+    for (double f : {0.6, 0.75}) {
+      Eigen::Vector3f colour = Eigen::Vector3f::Zero();
+      const double hits = ring_fraction(ring_r * f, kind.outer, &colour);
+      if (hits > first_look) {
+        first_look = hits;
+        outer_colour = colour;
+      }
+    }
+  }
+  if (first_look < 0.5) return false;
   // And the outer square ends: beyond its corners lies the plate (or, for a marker at the
   // plate's edge, partly the room). A blob on a wall of the outer colour fails here.
   const double beyond = 0.5 * std::numbers::sqrt2 * (filter_ratio_ > 0 ? filter_ratio_ : outer_ratio_) + 0.3;
-  if (ring_fraction(beyond, filter_ratio_ > 0 ? kind.filter : kind.outer, nullptr) > 0.5) return false;
+  if (ring_fraction(beyond, filter_ratio_ > 0 ? kind.filter : kind.outer, nullptr) > 0.75) return false;
 
   // The inner colour, from a few samples in the middle of the square.
   Eigen::Vector3f inner_colour = Eigen::Vector3f::Zero();
@@ -213,7 +233,9 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   // an edge, where blur mixes the colours: it needs fewer of them in the outer colour.
   c.ring = ring_fraction(ring_r, kind.outer, nullptr);
   const double inner_side = std::sqrt(std::abs(L.determinant()));
-  if (c.ring < (inner_side >= 10.0 ? 0.75 : 0.5)) return false;
+  // Motion blur smears the inner colour over the ring along the motion: the ring then
+  // holds on the sides only. The board model, not the ring, rejects what gets through.
+  if (c.ring < (inner_side >= 10.0 ? 0.6 : 0.5)) return false;
   if (kind.filter != 0 &&
       ring_fraction(band_radius(outer_ratio_, filter_ratio_), kind.filter, nullptr) < 0.6) {
     return false;

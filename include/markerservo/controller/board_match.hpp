@@ -25,7 +25,9 @@ using MarkerPrior = std::array<std::optional<Eigen::Vector2d>, 4>;
 /// same orientation (a printed board is never seen mirrored), marker sizes and shapes that
 /// agree with the homography of the set, a plausible perspective. A look-alike marker, a
 /// blob of the outer colour or a hand cannot satisfy all of it. Prefers more markers, then
-/// the better fit, then closeness to the prior.
+/// the better fit, then markers that moved with the others since the last frame. Two
+/// markers cannot be checked against the board: they are kept only where tracking expects
+/// them, one never.
 class BoardMatcher {
  public:
   explicit BoardMatcher(const BoardModel& board);
