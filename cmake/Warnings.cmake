@@ -14,5 +14,7 @@ if(MARKERSERVO_SANITIZE)
   endif()
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
                       -fno-omit-frame-pointer)
+  # Tests that render much footage render less of it under the sanitizers (10x slower).
+  add_compile_definitions(MARKERSERVO_SANITIZED=1)
   add_link_options(-fsanitize=address,undefined)
 endif()

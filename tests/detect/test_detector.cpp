@@ -89,8 +89,13 @@ TEST(FastDetector, CleanFramesToAFewHundredthsOfAPixel) {
 // The first eight seconds of `axes` (still, x, y and z out and back) in a cluttered room
 // with look-alike markers, under each preset. The full figures come from `markerservo eval`.
 TEST(FastDetector, AxesUnderEachPresetWithLookAlikes) {
+#ifdef MARKERSERVO_SANITIZED
+  constexpr int kFrames = 40;  // the still phase and the start of x: memory errors show alike
+#else
+  constexpr int kFrames = 240;
+#endif
   for (const char* preset : {"morning", "afternoon", "evening"}) {
-    const Score s = run_scenario("fast", true, "axes", preset, 240);
+    const Score s = run_scenario("fast", true, "axes", preset, kFrames);
     std::printf("fast axes %s: rate %.4f rms %.3f max %.2f wrong %d\n", preset, s.rate(), s.rms(), s.max_error, s.wrong);
     EXPECT_EQ(s.wrong, 0) << preset;
     EXPECT_GE(s.rate(), 0.95) << preset;
