@@ -14,7 +14,7 @@ colours:
   # apart, and the black outer squares have no hue at all: a colour cast cannot swap them.
   # Value bounds are multiples of 8 (lower) or one less (upper): they then fall between the
   # cells of the fused classifier's table, which decides those pixels without an HSV test.
-  red:    {print: "#d42a2a", h: [170, 10],  s: [90, 255],  v: [72, 255]}
+  red:    {print: "#d42a2a", h: [170, 10],  s: [125, 255], v: [72, 255]}
   yellow: {print: "#f4d01c", h: [15, 38],   s: [70, 255],  v: [104, 255]}
   green:  {print: "#23a04a", h: [45, 95],   s: [60, 255],  v: [48, 255]}
   blue:   {print: "#2463e6", h: [100, 130], s: [90, 255],  v: [80, 255]}
