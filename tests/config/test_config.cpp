@@ -92,7 +92,7 @@ TEST(Config, ErrorsNameTheKeyTheValueAndWhatIsAllowed) {
 TEST(Config, BoardAndColourErrors) {
   EXPECT_EQ(error_of(with("h: [170, 10]", "h: [190, 10]")),
             "colours.red.h = [190, 10]: must be a pair [low, high] of integers in [0, 180]");
-  EXPECT_EQ(error_of(with("s: [90, 255]", "s: [200, 100]")),
+  EXPECT_EQ(error_of(with("s: [125, 255]", "s: [200, 100]")),
             "colours.red.s = [200, 100]: low must not exceed high");
   EXPECT_EQ(error_of(with("print: \"#d42a2a\"", "print: red")),
             "colours.red.print = \"red\": must be an sRGB colour written \"#rrggbb\"");
