@@ -157,16 +157,39 @@ std::optional<double> BoardMatcher::fit_cost(const std::vector<MarkerCandidate>&
 
 BoardMatch BoardMatcher::match(const std::vector<MarkerCandidate>& cands,
                                const MarkerPrior& prior) const {
-  // Options per marker: compatible candidates, the nearest to the prior (else the best
-  // ring) first, at most four.
+  // Options per marker: compatible candidates, at most four, the likeliest first. With a
+  // prior, the nearest to it. Without, the ones that sit where the board would put them
+  // relative to the marker with the fewest candidates (the anchor): at the model's distance
+  // in units of marker size, and of about the anchor's size. A room full of blobs of one
+  // inner colour then cannot crowd the real marker out of the four.
   std::array<std::vector<int>, 4> options;
   for (std::size_t k = 0; k < 4; ++k) {
     for (std::size_t i = 0; i < cands.size(); ++i) {
       if (cands[i].markers & (1u << k)) options[k].push_back(static_cast<int>(i));
     }
+  }
+  std::size_t anchor = 4;
+  for (std::size_t k = 0; k < 4; ++k) {
+    if (!options[k].empty() && (anchor == 4 || options[k].size() < options[anchor].size())) anchor = k;
+  }
+  for (std::size_t k = 0; k < 4; ++k) {
     const auto score = [&](int i) {
       const MarkerCandidate& c = cands[static_cast<std::size_t>(i)];
-      return prior[k] ? (c.uv - *prior[k]).squaredNorm() : -c.ring - 1e-3 * c.size_px;
+      if (prior[k]) return (c.uv - *prior[k]).squaredNorm();
+      if (anchor == 4 || anchor == k || options[anchor].size() > 4) return -c.ring - 1e-3 * c.size_px;
+      const double model = (board_.markers[k].position - board_.markers[anchor].position).norm() /
+                           board_.outer_size;
+      double best_fit = std::numeric_limits<double>::infinity();
+      for (int a : options[anchor]) {
+        const MarkerCandidate& m = cands[static_cast<std::size_t>(a)];
+        if (a == i) continue;
+        const double mean = 0.5 * (m.size_px + c.size_px);
+        const double distance = std::log(std::max(1e-6, (c.uv - m.uv).norm() / mean) / model);
+        const double size = std::log(c.size_px / m.size_px);
+        // Foreshortening shortens distances more than sizes: shorter is allowed more.
+        best_fit = std::min(best_fit, std::pow(std::max(distance, 0.5 * distance), 2) + size * size);
+      }
+      return best_fit - 0.1 * c.ring;
     };
     std::sort(options[k].begin(), options[k].end(), [&](int a, int b) { return score(a) < score(b); });
     if (options[k].size() > 4) options[k].resize(4);
