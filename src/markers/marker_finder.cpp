@@ -1,7 +1,6 @@
 #include "markerservo/markers/marker_finder.hpp"
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <array>
 #include <cmath>
@@ -108,12 +107,19 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   // The ring: most of a circle between the inner square and the outer one (in the square's
   // own affine frame, whatever its rotation) must be of the outer colour, and so for the
   // filter ring. A blob of the inner colour elsewhere has no such ring.
+  // Motion blur stretches the square along the motion and smears its inner colour over
+  // the ring at both ends: a stretched shape is judged by the samples on its sides. The
+  // shape's axes, in closed form for a symmetric 2 x 2 matrix; rescaling L keeps them.
+  const Eigen::Matrix2d S = L * L.transpose();
+  const double half_gap = std::sqrt(0.25 * (S(0, 0) - S(1, 1)) * (S(0, 0) - S(1, 1)) + S(0, 1) * S(0, 1));
+  const double mean_var = 0.5 * (S(0, 0) + S(1, 1));
+  const double l_major = mean_var + half_gap;
+  const double l_minor = mean_var - half_gap;
+  const bool stretched = l_major > 2.0 * l_minor;
+  const Eigen::Vector2d major =
+      std::abs(S(0, 1)) > 1e-12 ? Eigen::Vector2d(S(0, 1), l_major - S(0, 0)).normalized()
+      : (S(0, 0) >= S(1, 1) ? Eigen::Vector2d(1, 0) : Eigen::Vector2d(0, 1));
   const auto ring_fraction = [&](double radius, std::uint8_t cls, Eigen::Vector3f* colour) {
-    // Motion blur stretches the square along the motion and smears its inner colour over
-    // the ring at both ends: a stretched shape is judged by the samples on its sides.
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(L * L.transpose());
-    const Eigen::Vector2d major = eig.eigenvectors().col(1);
-    const bool stretched = eig.eigenvalues()(1) > 2.0 * eig.eigenvalues()(0);
     int hits = 0;
     int used = 0;
     Eigen::Vector3f sum = Eigen::Vector3f::Zero();
@@ -139,8 +145,8 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   const bool small = blob.area < 100.0;
   Eigen::Vector3f outer_colour = Eigen::Vector3f::Zero();
   double first_look = ring_fraction(ring_r * 0.9, kind.outer, &outer_colour);
-  if (small) {
-    for (double f : {0.6, 0.75}) {
+  if (small && first_look < 0.5) {
+    for (double f : {0.75, 0.6}) {
       Eigen::Vector3f colour = Eigen::Vector3f::Zero();
       const double hits = ring_fraction(ring_r * f, kind.outer, &colour);
       if (hits > first_look) {
