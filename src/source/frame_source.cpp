@@ -33,7 +33,33 @@ bool is_image_file(const fs::path& path) {
   return std::find(kImageExtensions.begin(), kImageExtensions.end(), ext) != kImageExtensions.end();
 }
 
-class VideoSource final : public FrameSource {
+/// A source that decodes its first frame up front, so that opening fails with a clear
+/// message instead of the first read, and hands it out first.
+class PrimedSource : public FrameSource {
+ public:
+  std::optional<cv::Mat> next() final {
+    if (pending_) {
+      std::optional<cv::Mat> frame = std::move(pending_);
+      pending_.reset();
+      return frame;
+    }
+    return read_frame();
+  }
+
+ protected:
+  /// Decodes the first frame; false when there is none. Call from the derived constructor.
+  bool prime() {
+    pending_ = read_frame();
+    return pending_.has_value();
+  }
+  [[nodiscard]] cv::Size first_size() const { return pending_ ? pending_->size() : cv::Size(); }
+
+ private:
+  virtual std::optional<cv::Mat> read_frame() = 0;
+  std::optional<cv::Mat> pending_;
+};
+
+class VideoSource final : public PrimedSource {
  public:
   explicit VideoSource(const std::string& spec) : spec_(spec) {
     // FFmpeg reads every common container; OpenCV's own reader covers Motion JPEG .avi
@@ -51,24 +77,16 @@ class VideoSource final : public FrameSource {
       throw Error(fmt::format("--input = {}: cannot open this video", spec));
     // The first frame is read now, so that a file which opens but holds nothing decodable
     // is an error of open_source, not an empty sequence.
-    pending_ = read_frame();
-    if (!pending_)
+    if (!prime()) {
       throw Error(fmt::format("--input = {}: no frame of this video can be decoded", spec));
+    }
     const double fps = capture_.get(cv::CAP_PROP_FPS);
     fps_ = fps > 0 && fps <= 1000 ? fps : kDefaultFps;
     const double count = capture_.get(cv::CAP_PROP_FRAME_COUNT);
     if (count >= 1 && count < 1e9) count_ = static_cast<int>(count);
-    size_ = pending_->size();
+    size_ = first_size();
   }
 
-  std::optional<cv::Mat> next() override {
-    if (pending_) {
-      std::optional<cv::Mat> frame = std::move(pending_);
-      pending_.reset();
-      return frame;
-    }
-    return read_frame();
-  }
   double fps() const override { return fps_; }
   cv::Size size() const override { return size_; }
   std::string description() const override {
@@ -77,7 +95,7 @@ class VideoSource final : public FrameSource {
   std::optional<int> frame_count() const override { return count_; }
 
  private:
-  std::optional<cv::Mat> read_frame() {
+  std::optional<cv::Mat> read_frame() override {
     cv::Mat raw;
     while (capture_.read(raw)) {
       if (std::optional<cv::Mat> frame = to_bgr8(raw)) return frame;
@@ -88,32 +106,22 @@ class VideoSource final : public FrameSource {
 
   std::string spec_;
   cv::VideoCapture capture_;
-  std::optional<cv::Mat> pending_;
   double fps_ = kDefaultFps;
   std::optional<int> count_;
   cv::Size size_;
 };
 
-class ImageSequence final : public FrameSource {
+class ImageSequence final : public PrimedSource {
  public:
   ImageSequence(const std::string& spec, std::vector<fs::path> files)
       : spec_(spec), files_(std::move(files)) {
-    pending_ = read_frame();
-    if (!pending_) {
+    if (!prime()) {
       throw Error(
           fmt::format("--input = {}: none of its {} images can be decoded", spec, files_.size()));
     }
-    size_ = pending_->size();
+    size_ = first_size();
   }
 
-  std::optional<cv::Mat> next() override {
-    if (pending_) {
-      std::optional<cv::Mat> frame = std::move(pending_);
-      pending_.reset();
-      return frame;
-    }
-    return read_frame();
-  }
   double fps() const override { return kDefaultFps; }
   cv::Size size() const override { return size_; }
   std::string description() const override {
@@ -122,7 +130,7 @@ class ImageSequence final : public FrameSource {
   std::optional<int> frame_count() const override { return static_cast<int>(files_.size()); }
 
  private:
-  std::optional<cv::Mat> read_frame() {
+  std::optional<cv::Mat> read_frame() override {
     while (index_ < files_.size()) {
       // IMREAD_UNCHANGED keeps 16-bit and alpha images as they are; to_bgr8 converts them.
       const cv::Mat raw = cv::imread(files_[index_++].string(), cv::IMREAD_UNCHANGED);
@@ -135,7 +143,6 @@ class ImageSequence final : public FrameSource {
   std::string spec_;
   std::vector<fs::path> files_;
   std::size_t index_ = 0;
-  std::optional<cv::Mat> pending_;
   cv::Size size_;
 };
 

@@ -1,5 +1,7 @@
 // The program's contract: exit codes and messages, through the real binary.
 #include <gtest/gtest.h>
+
+#include "run_cli.hpp"
 #include <sys/wait.h>
 
 #include <array>
@@ -12,23 +14,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = -1;
-  std::string output;  // stdout and stderr
-};
+using Result = markerservo::test::CliResult;
 
-Result run(const std::string& args) {
-  const std::string command = std::string(MARKERSERVO_CLI) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return r;
-  std::array<char, 4096> buffer{};
-  std::size_t n = 0;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+Result run(const std::string& args) { return markerservo::test::run_cli(args); }
 
 fs::path temp_dir() {
   const fs::path p = fs::temp_directory_path() / ("markerservo_cli_" + std::to_string(::getpid()));

@@ -1,0 +1,31 @@
+#pragma once
+// Runs the real markerservo program for the CLI tests.
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <string>
+
+namespace markerservo::test {
+
+struct CliResult {
+  int code = -1;
+  std::string output;  // stdout and stderr
+};
+
+/// Runs `markerservo ARGS` through the shell; exit code and everything it printed.
+inline CliResult run_cli(const std::string& args) {
+  const std::string command = std::string(MARKERSERVO_CLI) + " " + args + " 2>&1";
+  CliResult r;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return r;
+  std::array<char, 4096> buffer{};
+  std::size_t n = 0;
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.output.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+}  // namespace markerservo::test
