@@ -147,7 +147,8 @@ class FastDetector final : public Detector {
       const cv::Rect clipped = window & cv::Rect(0, 0, frame.cols, frame.rows);
       const std::size_t before = candidates.size();
       if (clipped.area() > 0) {
-        const int step = size >= 28 ? 2 : 1;
+        // About seven grid cells across a marker, whatever its size in pixels.
+        const int step = std::clamp(static_cast<int>(size / 14.0), 1, 8);
         lut_.classify(frame, clipped, step, classes_);
         for (MarkerCandidate& c : finder_.find(frame, find_blobs(classes_, clipped.tl(), step, finder_.inner_classes()),
                                                static_cast<std::uint8_t>(1u << k))) {
