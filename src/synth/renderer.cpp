@@ -1,6 +1,7 @@
 #include "markerservo/synth/renderer.hpp"
 
 #include <algorithm>
+#include <Eigen/Geometry>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -77,6 +78,8 @@ struct SceneRenderer::Exposure {
   Eigen::Vector2f spec_xy;   // where the light's mirror image sits on the board [m]
   float spec_peak = 0;
   HandShape hand;
+  Eigen::AlignedBox2f fingers_box;  // board-plane bounds of the fingers and of the forearm,
+  Eigen::AlignedBox2f forearm_box;  // outside which HandShape::front and back are 0
 
   /// Where the ray through normalised image point (x, y) meets the board plane, in board
   /// coordinates; false when the plane is behind the camera along that ray.
@@ -202,6 +205,16 @@ void SceneRenderer::render_board(const std::vector<SceneState>& shutter, cv::Mat
       e.spec_peak = static_cast<float>(lighting_.specular) * cos_in;
     }
     e.hand = HandShape(shutter[k].hand, board_);
+    for (const Capsule& c : e.hand.fingers) {
+      for (const Eigen::Vector2f& end : {c.a, c.b}) {
+        e.fingers_box.extend(end - Eigen::Vector2f::Constant(c.radius));
+        e.fingers_box.extend(end + Eigen::Vector2f::Constant(c.radius));
+      }
+    }
+    for (const Eigen::Vector2f& end : {e.hand.forearm.a, e.hand.forearm.b}) {
+      e.forearm_box.extend(end - Eigen::Vector2f::Constant(e.hand.forearm.radius));
+      e.forearm_box.extend(end + Eigen::Vector2f::Constant(e.hand.forearm.radius));
+    }
 
     // The image box that can show anything of the board or the hand.
     std::vector<Eigen::Vector2f> outline;
@@ -260,7 +273,7 @@ void SceneRenderer::render_board(const std::vector<SceneState>& shutter, cv::Mat
 
   // Region of a board-plane point, and the hand's rim shading where the hand is hit.
   auto classify = [&](const Exposure& e, const Eigen::Vector2f& q, float& shade) -> int {
-    if (draw_hand) {
+    if (draw_hand && e.fingers_box.contains(q)) {
       shade = e.hand.front(q);
       if (shade > 0) return kHandFront;
     }
@@ -274,7 +287,7 @@ void SceneRenderer::render_board(const std::vector<SceneState>& shutter, cv::Mat
       }
       return kPlate;
     }
-    if (draw_hand) {
+    if (draw_hand && e.forearm_box.contains(q)) {
       shade = e.hand.back(q);
       if (shade > 0) return kHandBack;
     }
