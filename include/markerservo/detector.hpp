@@ -29,7 +29,9 @@ class Detector {
   virtual void reset() = 0;
 };
 
-/// A detector for `board` seen by `camera`; throws Error for an unknown kind.
+/// A detector for `board` seen by `camera`; throws Error for an unknown kind. Both detectors
+/// work in the pixels of the frames they get; the camera is part of the contract for the
+/// depth and pose estimates that build on the detections.
 [[nodiscard]] std::unique_ptr<Detector> make_detector(const BoardModel& board,
                                                       const CameraModel& camera,
                                                       const DetectorOptions& options = {});

@@ -51,8 +51,6 @@ class Painter {
 };
 
 void paint_room(Painter& p, cv::Mat& img) {
-  const int w = img.cols;
-  const int h = img.rows;
   img.setTo(p.muted());
   // Low-frequency texture on the wall: plaster, shadows.
   cv::Mat noise(8, 8, CV_32F);
@@ -111,8 +109,6 @@ void paint_room(Painter& p, cv::Mat& img) {
     }
     cv::polylines(img, line, false, cv::Scalar(30, 30, 30), std::max(1, p.px(3)), cv::LINE_AA);
   }
-  (void)w;
-  (void)h;
 }
 
 void paint_distractors(Painter& p, cv::Mat& img, const BoardModel& board) {
