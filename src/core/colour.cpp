@@ -1,9 +1,23 @@
 #include "markerservo/core/colour.hpp"
 
+#include <array>
 #include <cctype>
+#include <cmath>
 #include <fmt/format.h>
 
 namespace markerservo {
+
+const std::array<float, 256>& srgb_to_linear_table() {
+  static const std::array<float, 256> table = [] {
+    std::array<float, 256> t{};
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      const double s = static_cast<double>(i) / 255.0;
+      t[i] = static_cast<float>(s <= 0.04045 ? s / 12.92 : std::pow((s + 0.055) / 1.055, 2.4));
+    }
+    return t;
+  }();
+  return table;
+}
 
 bool parse_hex_rgb(const std::string& text, Rgb& out) {
   if (text.size() != 7 || text[0] != '#') {

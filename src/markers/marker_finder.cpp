@@ -16,19 +16,6 @@ constexpr int kRingSamples = 16;
 constexpr float kOffLine = 0.35f * 0.35f;
 
 
-/// sRGB 8-bit to linear light, for mixing colours the way the optics mix them.
-const std::array<float, 256>& linear_table() {
-  static const std::array<float, 256> table = [] {
-    std::array<float, 256> t{};
-    for (int i = 0; i < 256; ++i) {
-      const double s = i / 255.0;
-      t[static_cast<std::size_t>(i)] =
-          static_cast<float>(s <= 0.04045 ? s / 12.92 : std::pow((s + 0.055) / 1.055, 2.4));
-    }
-    return t;
-  }();
-  return table;
-}
 
 const std::array<Eigen::Vector2d, kRingSamples>& ring_directions() {
   static const std::array<Eigen::Vector2d, kRingSamples> dirs = [] {
@@ -98,10 +85,12 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   if (!(std::abs(L.determinant()) > 1.0)) return false;
   Eigen::Vector2d centre = blob.centroid;
   const double ring_r = band_radius(1.0, outer_ratio_);
-  const auto& lin = linear_table();
+  // Colours are mixed in linear light, the way the optics mix them.
+  const std::array<float, 256>& table = srgb_to_linear_table();
+  const auto lin = [&table](std::uint8_t v) { return table[v]; };
   const auto colour_at = [&](int u, int v) {
     const cv::Vec3b px = bgr.at<cv::Vec3b>(v, u);
-    return Eigen::Vector3f(lin[px[0]], lin[px[1]], lin[px[2]]);
+    return Eigen::Vector3f(lin(px[0]), lin(px[1]), lin(px[2]));
   };
 
   // The ring: most of a circle between the inner square and the outer one (in the square's
@@ -214,7 +203,7 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
       const auto* row = bgr.ptr<cv::Vec3b>(v);
       float row_w = 0, row_u = 0;
       for (int u = u0; u <= u1; u += stride) {
-        const Eigen::Vector3f p(lin[row[u][0]], lin[row[u][1]], lin[row[u][2]]);
+        const Eigen::Vector3f p(lin(row[u][0]), lin(row[u][1]), lin(row[u][2]));
         const float mix = p.dot(w) + w0;
         // Only colours on the way from the outer to the inner colour count: the plate, a
         // finger or glare in the window are off that line, and would weigh as inner.

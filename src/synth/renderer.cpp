@@ -63,11 +63,6 @@ const SrgbEncoder& encoder() {
 
 }  // namespace
 
-float srgb_to_linear(std::uint8_t v) {
-  const double s = v / 255.0;
-  return static_cast<float>(s <= 0.04045 ? s / 12.92 : std::pow((s + 0.055) / 1.055, 2.4));
-}
-
 /// One instant of the shutter, in the float form the inner loop wants.
 struct SceneRenderer::Exposure {
   Eigen::Matrix3f R;  // board to camera

@@ -37,6 +37,12 @@ struct Rgb {
   bool operator==(const Rgb&) const = default;
 };
 
+/// sRGB 8-bit value to linear light [0, 1] (the IEC 61966-2-1 curve), all 256 of them.
+[[nodiscard]] const std::array<float, 256>& srgb_to_linear_table();
+
+/// sRGB 8-bit value to linear light [0, 1].
+[[nodiscard]] inline float srgb_to_linear(std::uint8_t v) { return srgb_to_linear_table()[v]; }
+
 /// Parses "#rrggbb"; returns false on any other text.
 bool parse_hex_rgb(const std::string& text, Rgb& out);
 

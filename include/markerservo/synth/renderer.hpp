@@ -54,7 +54,4 @@ class SceneRenderer {
   std::vector<Eigen::Vector3f> albedo_;       // linear BGR albedo per region id
 };
 
-/// sRGB 8-bit value to linear [0, 1].
-[[nodiscard]] float srgb_to_linear(std::uint8_t v);
-
 }  // namespace markerservo
