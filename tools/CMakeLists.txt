@@ -1,6 +1,7 @@
 add_executable(markerservo_cli
   markerservo/main.cpp
   markerservo/common.cpp
+  markerservo/progress.cpp
   markerservo/cmd_board.cpp
   markerservo/cmd_synth.cpp
   markerservo/cmd_detect.cpp

@@ -1,12 +1,12 @@
 // `markerservo synth`: renders footage of the hand-held board with ground truth.
 #include <fmt/format.h>
-#include <unistd.h>
 
-#include <chrono>
 #include <cstdio>
+#include <optional>
 
 #include "commands.hpp"
 #include "common.hpp"
+#include "progress.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/synth/footage.hpp"
 
@@ -79,23 +79,13 @@ int run_synth(const SynthArgs& a) {
   o.truth = a.truth;
   o.threads = a.threads;
 
-  const bool tty = isatty(fileno(stderr)) != 0;
-  const auto start = std::chrono::steady_clock::now();
-  int last_decile = -1;
-  auto progress = [&](int done, int total) {
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    const double eta = done > 0 ? elapsed * (total - done) / done : 0.0;
-    const int decile = 10 * done / std::max(1, total);
-    if (tty) {
-      fmt::print(stderr, "\rsynth: {}/{} frames ({:3d} %), {:.1f} s elapsed, {:.1f} s left ", done,
-                 total, 100 * done / std::max(1, total), elapsed, eta);
-    } else if (decile != last_decile) {
-      fmt::print(stderr, "synth: {}/{} frames ({} %)\n", done, total, 100 * done / std::max(1, total));
-    }
-    last_decile = decile;
-  };
-  const FootageSummary s = render_footage(config, o, progress);
-  if (tty) fmt::print(stderr, "\n");
+  // The frame count comes with the first report, from the scenario's length.
+  std::optional<ProgressLine> line;
+  const FootageSummary s = render_footage(config, o, [&line](int done, int total) {
+    if (!line) line.emplace("synth", total);
+    line->update(done);
+  });
+  if (line) line->finish();
   fmt::print("synth: scenario {} under {} light, seed {}, {}x{} at {} fps\n", a.scenario,
              a.lighting, a.seed, config.camera.width, config.camera.height, a.fps);
   fmt::print("synth: {} frames in {:.1f} s ({:.1f} ms per frame); largest blur {:.1f} px; {} "

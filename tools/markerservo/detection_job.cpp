@@ -1,9 +1,9 @@
 #include "detection_job.hpp"
 
-#include <fmt/format.h>
-#include <unistd.h>
+#include "progress.hpp"
 
-#include <chrono>
+#include <fmt/format.h>
+
 #include <cstdio>
 
 #include "common.hpp"
@@ -58,42 +58,14 @@ DetectionRun run_with_progress(DetectionSetup& setup, const DetectorArgs& args,
   std::optional<int> total = source.frame_count();
   if (total && args.frames > 0) total = std::min(*total, args.frames);
   if (!total && args.frames > 0) total = args.frames;
-  const bool tty = isatty(fileno(stderr)) != 0;
-  const auto start = std::chrono::steady_clock::now();
-  int last_step = -1;
-  double last_print = -1;
   fmt::print(stderr, "{}: {}\n", name, source.description());
+  ProgressLine line(name, total);
   const auto progress = [&](int i, const cv::Mat& frame, const Detection& d) {
     if (on_frame) on_frame(i, frame, d);
-    const int done = i + 1;
-    const double elapsed =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (tty) {
-      // A redraw at most every 0.1 s: the fast detector runs thousands of frames a second.
-      if (elapsed - last_print < 0.1 && !(total && done == *total)) return;
-      last_print = elapsed;
-      if (total) {
-        fmt::print(stderr, "\r{}: {}/{} frames ({:3d} %), {:.1f} s elapsed ", name, done, *total,
-                   100 * done / std::max(1, *total), elapsed);
-      } else {
-        fmt::print(stderr, "\r{}: {} frames, {:.1f} s elapsed ", name, done, elapsed);
-      }
-      return;
-    }
-    // Not a terminal: a line per tenth (or per 500 frames when the length is unknown).
-    const int step = total ? 10 * done / std::max(1, *total) : done / 500;
-    if (step != last_step) {
-      if (total) {
-        fmt::print(stderr, "{}: {}/{} frames ({} %)\n", name, done, *total,
-                   100 * done / std::max(1, *total));
-      } else {
-        fmt::print(stderr, "{}: {} frames\n", name, done);
-      }
-      last_step = step;
-    }
+    line.update(i + 1);
   };
   DetectionRun run = run_detector(source, *setup.detector, args.frames, progress);
-  if (tty) fmt::print(stderr, "\n");
+  line.finish();
   if (run.skipped > 0) {
     fmt::print(stderr,
                "{}: warning: {} frames could not be decoded or converted to BGR 8-bit and "
