@@ -220,19 +220,21 @@ BoardMatch BoardMatcher::match(const std::vector<MarkerCandidate>& cands,
     // costs more than leaving it out: the board moves as a whole, a look-alike does not
     // move with it.
     double cost = -1000.0 * count + 10.0 * *fit;
-    std::vector<double> jx, jy;
+    std::array<double, 4> jx{}, jy{};
+    long jumps = 0;
     for (std::size_t k = 0; k < 4; ++k) {
       if (pick[k] < 0 || !prior[k]) continue;
       const Eigen::Vector2d jump = cands[static_cast<std::size_t>(pick[k])].uv - *prior[k];
-      jx.push_back(jump.x());
-      jy.push_back(jump.y());
+      jx[static_cast<std::size_t>(jumps)] = jump.x();
+      jy[static_cast<std::size_t>(jumps)] = jump.y();
+      ++jumps;
     }
-    const auto median = [](std::vector<double> v) {
-      std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-      return v[v.size() / 2];
+    const auto median = [jumps](std::array<double, 4> v) {
+      std::nth_element(v.begin(), v.begin() + jumps / 2, v.begin() + jumps);
+      return v[static_cast<std::size_t>(jumps / 2)];
     };
-    const Eigen::Vector2d common = jx.empty() ? Eigen::Vector2d::Zero()
-                                              : Eigen::Vector2d(median(jx), median(jy));
+    const Eigen::Vector2d common =
+        jumps == 0 ? Eigen::Vector2d::Zero() : Eigen::Vector2d(median(jx), median(jy));
     for (std::size_t k = 0; k < 4; ++k) {
       if (!prior[k]) continue;
       if (pick[k] < 0) {
