@@ -18,6 +18,9 @@ add_library(markerservo
   blobs/run_blobs.cpp
   markers/marker_finder.cpp
   controller/board_match.cpp
+  features/point_features.cpp
+  servo/interaction.cpp
+  servo/control_law.cpp
   detector.cpp
   board_print/board_print.cpp
   synth/background.cpp

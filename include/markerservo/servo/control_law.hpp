@@ -1,0 +1,76 @@
+#pragma once
+
+#include <Eigen/Geometry>
+#include <memory>
+#include <string>
+
+#include "markerservo/config/config.hpp"
+#include "markerservo/core/pose.hpp"
+#include "markerservo/features/point_features.hpp"
+#include "markerservo/markers/detection.hpp"
+#include "markerservo/servo/interaction.hpp"
+
+namespace markerservo {
+
+/// The control laws of the thesis and their successors.
+enum class LawKind {
+  triangles,      ///< the thesis's four triangles, each a 6x6 solve, median of the solutions
+  least_squares,  ///< damped pseudo-inverse of the interaction matrix of every visible point
+  pose,           ///< board pose by PnP with the board model; displacement from the poses
+  geometric,      ///< the thesis's chapter 4.1: centre shift, triangle angle, distance ratios
+};
+
+/// Parses "triangles" | "least_squares" | "pose" | "geometric"; throws Error otherwise.
+[[nodiscard]] LawKind parse_law(const std::string& name);
+
+/// The name parse_law reads.
+[[nodiscard]] const char* law_name(LawKind kind);
+
+/// Why a law gave no answer, or that it gave one.
+enum class LawStatus {
+  ok,               ///< the displacement is valid
+  not_armed,        ///< arm() has not succeeded yet
+  too_few_markers,  ///< fewer than three measured markers shared with the armed pose (four
+                    ///< for the geometric law)
+  singular,         ///< the features do not determine a displacement (degenerate layout)
+};
+
+/// A short lower-case name of a status, as written in CSV files.
+[[nodiscard]] const char* status_name(LawStatus status);
+
+/// A law's answer for one frame.
+struct LawResult {
+  LawStatus status = LawStatus::not_armed;
+  /// The board's displacement from its armed pose in the product's twist convention: the
+  /// board centre's translation in camera axes [m] and the rotation vector about it [rad]
+  /// (see board_displacement). IBVS laws give the camera velocity of one unit step of
+  /// v_c = -L_e^+ e (eq. 4.5, lambda = 1 per second), moved to the board centre.
+  Vector6d displacement = Vector6d::Zero();
+  int points = 0;  ///< measured markers the law used
+};
+
+/// Turns the markers of a frame into the board's displacement from the armed pose.
+class ControlLaw {
+ public:
+  virtual ~ControlLaw() = default;
+
+  /// Takes the detection as the desired pose s* (the thesis's resetInitial). Needs all four
+  /// markers found; returns false, and stays as it was, otherwise.
+  virtual bool arm(const Detection& detection) = 0;
+
+  /// The displacement of the board in `detection` from the armed pose.
+  [[nodiscard]] virtual LawResult displacement(const Detection& detection) = 0;
+
+  /// Forgets the armed pose.
+  virtual void disarm() = 0;
+
+  [[nodiscard]] virtual bool armed() const = 0;
+};
+
+/// The law `servo.law` names, with the configured interaction and depth, for `board` seen by
+/// `camera`.
+[[nodiscard]] std::unique_ptr<ControlLaw> make_control_law(const ServoConfig& servo,
+                                                           const CameraModel& camera,
+                                                           const BoardModel& board);
+
+}  // namespace markerservo

@@ -1,0 +1,35 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+
+#include "markerservo/core/pose.hpp"
+#include "markerservo/features/point_features.hpp"
+
+namespace markerservo {
+
+/// Interaction matrix of an image point (eq. 4.11): the rate of its normalised coordinates
+/// s = (x, y) for the camera's velocity v_c = (v, w) in its own frame, s_dot = L_p v_c.
+/// Precondition: Z > 0 [m].
+[[nodiscard]] Eigen::Matrix<double, 2, 6> point_interaction(const Eigen::Vector2d& s, double Z);
+
+/// Where L_e is evaluated (chapter 4.2.2).
+enum class InteractionAt {
+  current,  ///< L_x: the current features and depths
+  desired,  ///< L_e*: the armed features and depths (the thesis's choice)
+  mean,     ///< (L_x + L_e*) / 2
+};
+
+/// Parses "current" | "desired" | "mean"; throws Error for anything else.
+[[nodiscard]] InteractionAt parse_interaction(const std::string& name);
+
+/// Stacked interaction matrix (eq. 4.12) and error e = s - s* over the points `ids` (rows
+/// 2k, 2k+1 for ids[k]), evaluated as `at` says. Precondition: every id is valid in both.
+void stack_interaction(const PointFeatures& current, const PointFeatures& desired, const int* ids,
+                       int n, InteractionAt at, Eigen::MatrixXd& L, Eigen::VectorXd& e);
+
+/// Changes the reference point of a camera twist: from the camera origin to `centre` (a point
+/// in the camera frame [m]), v_centre = v_origin + w x centre; w is unchanged.
+[[nodiscard]] Vector6d twist_about(const Vector6d& twist_origin, const Eigen::Vector3d& centre);
+
+}  // namespace markerservo

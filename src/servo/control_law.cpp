@@ -1,0 +1,369 @@
+#include "markerservo/servo/control_law.hpp"
+
+#include <Eigen/Dense>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <vector>
+
+#include "markerservo/core/error.hpp"
+
+namespace markerservo {
+
+LawKind parse_law(const std::string& name) {
+  if (name == "triangles") return LawKind::triangles;
+  if (name == "least_squares") return LawKind::least_squares;
+  if (name == "pose") return LawKind::pose;
+  if (name == "geometric") return LawKind::geometric;
+  throw Error("servo.law = " + name + ": must be one of triangles, least_squares, pose, geometric");
+}
+
+const char* law_name(LawKind kind) {
+  switch (kind) {
+    case LawKind::triangles:
+      return "triangles";
+    case LawKind::least_squares:
+      return "least_squares";
+    case LawKind::pose:
+      return "pose";
+    case LawKind::geometric:
+      return "geometric";
+  }
+  return "?";
+}
+
+const char* status_name(LawStatus status) {
+  switch (status) {
+    case LawStatus::ok:
+      return "ok";
+    case LawStatus::not_armed:
+      return "not_armed";
+    case LawStatus::too_few_markers:
+      return "too_few_markers";
+    case LawStatus::singular:
+      return "singular";
+  }
+  return "?";
+}
+
+namespace {
+
+LawResult fail(LawStatus status, int points = 0) {
+  LawResult r;
+  r.status = status;
+  r.points = points;
+  return r;
+}
+
+/// What every feature-based law shares: the armed features s*, their depths and the armed
+/// board centre.
+class FeatureLaw : public ControlLaw {
+ public:
+  FeatureLaw(const ServoConfig& servo, const CameraModel& camera, const BoardModel& board)
+      : camera_(camera),
+        board_(board),
+        constant_depth_(servo.depth == "constant" ? servo.constant_depth : 0.0) {}
+
+  bool arm(const Detection& detection) override {
+    const PointFeatures f = features(detection);
+    Eigen::Vector3d centre;
+    if (f.count() < 4 || !board_centre(f, board_, centre)) return false;
+    desired_ = f;
+    armed_detection_ = detection;
+    c_star_ = centre;
+    armed_ = true;
+    return true;
+  }
+
+  void disarm() override { armed_ = false; }
+  [[nodiscard]] bool armed() const override { return armed_; }
+
+ protected:
+  [[nodiscard]] PointFeatures features(const Detection& d) const {
+    return make_features(d, camera_, board_, constant_depth_);
+  }
+
+  /// Markers measured now and at arming, in order A..D; returns their number.
+  int shared_ids(const PointFeatures& current, std::array<int, 4>& ids) const {
+    int n = 0;
+    for (int i = 0; i < 4; ++i) {
+      if (current.shared(desired_, i)) ids[n++] = i;
+    }
+    return n;
+  }
+
+  CameraModel camera_;
+  BoardModel board_;
+  double constant_depth_;
+  bool armed_ = false;
+  PointFeatures desired_;
+  Detection armed_detection_;
+  Eigen::Vector3d c_star_ = Eigen::Vector3d::Zero();  // armed board centre, camera frame [m]
+};
+
+/// The thesis's chapter 5.4.2: a 6x6 solve of eq. 4.5 per triangle of markers, the median
+/// of the solutions per axis.
+class TrianglesLaw final : public FeatureLaw {
+ public:
+  TrianglesLaw(const ServoConfig& servo, const CameraModel& camera, const BoardModel& board)
+      : FeatureLaw(servo, camera, board), at_(parse_interaction(servo.interaction)) {}
+
+  LawResult displacement(const Detection& detection) override {
+    if (!armed_) return fail(LawStatus::not_armed);
+    const PointFeatures current = features(detection);
+    std::array<int, 4> ids{};
+    const int n = shared_ids(current, ids);
+    if (n < 3) return fail(LawStatus::too_few_markers, n);
+
+    // Four markers: ABC, ABD, ACD, BCD. Three: the three cyclic orders of the triangle, as
+    // the thesis did (they permute the rows of one system, so they agree).
+    std::vector<std::array<int, 3>> triangles;
+    if (n == 4) {
+      triangles = {{ids[0], ids[1], ids[2]},
+                   {ids[0], ids[1], ids[3]},
+                   {ids[0], ids[2], ids[3]},
+                   {ids[1], ids[2], ids[3]}};
+    } else {
+      triangles = {{ids[0], ids[1], ids[2]}, {ids[1], ids[2], ids[0]}, {ids[2], ids[0], ids[1]}};
+    }
+    std::vector<Vector6d> solutions;
+    Eigen::MatrixXd L;
+    Eigen::VectorXd e;
+    for (const auto& t : triangles) {
+      stack_interaction(current, desired_, t.data(), 3, at_, L, e);
+      const Eigen::FullPivLU<Eigen::Matrix<double, 6, 6>> lu(L);
+      if (!lu.isInvertible() || lu.rcond() < 1e-9) continue;
+      const Vector6d v_c = -lu.solve(e);
+      if (v_c.allFinite()) solutions.push_back(twist_about(v_c, c_star_));
+    }
+    if (solutions.empty()) return fail(LawStatus::singular, n);
+    LawResult r;
+    r.status = LawStatus::ok;
+    r.points = n;
+    std::vector<double> axis(solutions.size());
+    for (int k = 0; k < 6; ++k) {
+      for (std::size_t j = 0; j < solutions.size(); ++j) axis[j] = solutions[j][k];
+      std::sort(axis.begin(), axis.end());
+      const std::size_t m = axis.size();
+      r.displacement[k] = m % 2 == 1 ? axis[m / 2] : 0.5 * (axis[m / 2 - 1] + axis[m / 2]);
+    }
+    return r;
+  }
+
+ private:
+  InteractionAt at_;
+};
+
+/// Eq. 4.5 over every visible point with a damped pseudo-inverse: the damping rises smoothly
+/// from zero as the smallest singular value falls below a threshold, so a near-singular
+/// layout gives a small command instead of a huge one.
+class LeastSquaresLaw final : public FeatureLaw {
+ public:
+  LeastSquaresLaw(const ServoConfig& servo, const CameraModel& camera, const BoardModel& board)
+      : FeatureLaw(servo, camera, board), at_(parse_interaction(servo.interaction)) {}
+
+  LawResult displacement(const Detection& detection) override {
+    if (!armed_) return fail(LawStatus::not_armed);
+    const PointFeatures current = features(detection);
+    std::array<int, 4> ids{};
+    const int n = shared_ids(current, ids);
+    if (n < 3) return fail(LawStatus::too_few_markers, n);
+    Eigen::MatrixXd L;
+    Eigen::VectorXd e;
+    stack_interaction(current, desired_, ids.data(), n, at_, L, e);
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(L, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    const Eigen::VectorXd& sigma = svd.singularValues();
+    // Threshold relative to the largest singular value.
+    const double eps = 1e-3 * sigma[0];
+    const double s_min = sigma[sigma.size() - 1];
+    const double lambda2 = s_min < eps ? (1 - (s_min / eps) * (s_min / eps)) * eps * eps : 0.0;
+    if (!(sigma[0] > 0)) return fail(LawStatus::singular, n);
+    Eigen::VectorXd inv(sigma.size());
+    for (int k = 0; k < sigma.size(); ++k) inv[k] = sigma[k] / (sigma[k] * sigma[k] + lambda2);
+    const Vector6d v_c = -(svd.matrixV() * inv.asDiagonal() * svd.matrixU().transpose() * e);
+    if (!v_c.allFinite()) return fail(LawStatus::singular, n);
+    LawResult r;
+    r.status = LawStatus::ok;
+    r.points = n;
+    r.displacement = twist_about(v_c, c_star_);
+    return r;
+  }
+
+ private:
+  InteractionAt at_;
+};
+
+/// The board pose by PnP on the marker centres and the board model, and the displacement
+/// between the armed and the current pose (board_displacement).
+class PoseLaw final : public ControlLaw {
+ public:
+  /// A mirror solution this much closer to the last pose than the best one wins [rad].
+  static constexpr double kFlipAngle = 0.2;
+
+  PoseLaw(const CameraModel& camera, const BoardModel& board)
+      : K_(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1),
+        distortion_(camera.distortion.begin(), camera.distortion.end()),
+        points_(board.marker_points()) {}
+
+  bool arm(const Detection& detection) override {
+    if (detection.found() < 4) return false;
+    Eigen::Isometry3d T;
+    if (!solve(detection, nullptr, T)) return false;
+    T_armed_ = T;
+    T_last_ = T;
+    armed_ = true;
+    return true;
+  }
+
+  LawResult displacement(const Detection& detection) override {
+    if (!armed_) return fail(LawStatus::not_armed);
+    const int n = detection.found();
+    if (n < 3) return fail(LawStatus::too_few_markers, n);
+    Eigen::Isometry3d T;
+    if (!solve(detection, &T_last_, T)) return fail(LawStatus::singular, n);
+    T_last_ = T;
+    LawResult r;
+    r.status = LawStatus::ok;
+    r.points = n;
+    r.displacement = board_displacement(T_armed_, T);
+    return r;
+  }
+
+  void disarm() override { armed_ = false; }
+  [[nodiscard]] bool armed() const override { return armed_; }
+
+ private:
+  bool solve(const Detection& d, const Eigen::Isometry3d* guess, Eigen::Isometry3d& T) const {
+    std::vector<cv::Point3d> object;
+    std::vector<cv::Point2d> image;
+    for (int i = 0; i < 4; ++i) {
+      const MarkerObservation& m = d.markers[i];
+      if (m.status != MarkerStatus::found || !m.uv.allFinite()) continue;
+      object.emplace_back(points_[i].x(), points_[i].y(), points_[i].z());
+      image.emplace_back(m.uv.x(), m.uv.y());
+    }
+    cv::Mat rvec, tvec;
+    if (object.size() == 4) {
+      // A planar target: IPPE gives both mirror solutions, best first. Near fronto-parallel
+      // they differ little and noise decides; further out a noisy frame can prefer the
+      // mirror, which is then far from the last pose: take the continuous one.
+      std::vector<cv::Mat> rvecs, tvecs;
+      std::vector<double> errors;
+      cv::Mat reprojection;
+      const int found =
+          cv::solvePnPGeneric(object, image, K_, distortion_, rvecs, tvecs, false,
+                              cv::SOLVEPNP_IPPE, cv::noArray(), cv::noArray(), reprojection);
+      if (found < 1) return false;
+      int best = 0;
+      if (found > 1 && guess != nullptr &&
+          reprojection.at<double>(1) < 2.0 * reprojection.at<double>(0) + 0.5) {
+        if (angle_to(rvecs[0], *guess) > angle_to(rvecs[1], *guess) + kFlipAngle) best = 1;
+      }
+      rvec = rvecs[best];
+      tvec = tvecs[best];
+    } else {
+      if (guess == nullptr) return false;
+      // Three points: P3P is ambiguous; refine from the last pose instead.
+      Eigen::AngleAxisd aa(guess->linear());
+      const Eigen::Vector3d r0 = aa.angle() * aa.axis();
+      rvec = (cv::Mat_<double>(3, 1) << r0.x(), r0.y(), r0.z());
+      tvec = (cv::Mat_<double>(3, 1) << guess->translation().x(), guess->translation().y(),
+              guess->translation().z());
+      if (!cv::solvePnP(object, image, K_, distortion_, rvec, tvec, true, cv::SOLVEPNP_ITERATIVE)) {
+        return false;
+      }
+    }
+    Eigen::Vector3d r, t;
+    cv::cv2eigen(cv::Mat(rvec.reshape(1, 3)), r);
+    cv::cv2eigen(cv::Mat(tvec.reshape(1, 3)), t);
+    if (!r.allFinite() || !t.allFinite() || !(t.z() > 0)) return false;
+    T = Eigen::Isometry3d::Identity();
+    T.linear() = exp_so3(r);
+    T.translation() = t;
+    return true;
+  }
+
+  static double angle_to(const cv::Mat& rvec, const Eigen::Isometry3d& guess) {
+    Eigen::Vector3d r;
+    cv::cv2eigen(cv::Mat(rvec.reshape(1, 3)), r);
+    return log_so3(exp_so3(r) * guess.linear().transpose()).norm();
+  }
+
+  cv::Matx33d K_;
+  std::vector<double> distortion_;
+  std::array<Eigen::Vector3d, 4> points_;
+  bool armed_ = false;
+  Eigen::Isometry3d T_armed_ = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d T_last_ = Eigen::Isometry3d::Identity();
+};
+
+/// The thesis's chapter 4.1, with depth: the centre's shift gives x and y, the signed angle
+/// between each marker's ray from the centre then and now gives the rotation about z (eq.
+/// 4.1 loses the sign), the ratio of the board's longer side gives z, and the shortening of
+/// the other side gives the tilt, its sign from which markers look bigger (chapter 5.3).
+class GeometricLaw final : public FeatureLaw {
+ public:
+  using FeatureLaw::FeatureLaw;
+
+  LawResult displacement(const Detection& detection) override {
+    if (!armed_) return fail(LawStatus::not_armed);
+    const PointFeatures current = features(detection);
+    std::array<int, 4> ids{};
+    const int n = shared_ids(current, ids);
+    if (n < 4) return fail(LawStatus::too_few_markers, n);
+    std::array<double, 4> w{};
+    board_centre_weights(board_, desired_.valid, w);
+    Eigen::Vector2d O = Eigen::Vector2d::Zero(), O_star = Eigen::Vector2d::Zero();
+    for (int i = 0; i < 4; ++i) {
+      O += w[i] * current.s[i];
+      O_star += w[i] * desired_.s[i];
+    }
+    double rz_sum = 0;
+    for (int i = 0; i < 4; ++i) {
+      const Eigen::Vector2d a = desired_.s[i] - O_star, b = current.s[i] - O;
+      rz_sum += std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b));
+    }
+    const auto side = [](const PointFeatures& f, int i, int j) { return (f.s[i] - f.s[j]).norm(); };
+    // A-B and D-C are the horizontal sides, A-D and B-C the vertical ones.
+    const double h = side(current, 0, 1) + side(current, 3, 2);
+    const double v = side(current, 0, 3) + side(current, 1, 2);
+    const double h_star = side(desired_, 0, 1) + side(desired_, 3, 2);
+    const double v_star = side(desired_, 0, 3) + side(desired_, 1, 2);
+    if (!(h_star > 0 && v_star > 0 && h > 0 && v > 0)) return fail(LawStatus::singular, n);
+    const double rh = h / h_star, rv = v / v_star;
+    const double scale = std::max(rh, rv);  // the side that turned least
+    const double Z_star = c_star_.z();
+    const double Z = Z_star / scale;
+    const auto size = [&](int i) { return detection.markers[i].size_px; };
+    const double top_minus_bottom = size(0) + size(1) - size(2) - size(3);
+    const double right_minus_left = size(1) + size(2) - size(0) - size(3);
+    LawResult r;
+    r.status = LawStatus::ok;
+    r.points = n;
+    r.displacement << O.x() * Z - O_star.x() * Z_star, O.y() * Z - O_star.y() * Z_star, Z - Z_star,
+        std::copysign(std::acos(std::min(1.0, rv / scale)), top_minus_bottom),
+        std::copysign(std::acos(std::min(1.0, rh / scale)), right_minus_left), rz_sum / 4;
+    return r;
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<ControlLaw> make_control_law(const ServoConfig& servo, const CameraModel& camera,
+                                             const BoardModel& board) {
+  switch (parse_law(servo.law)) {
+    case LawKind::triangles:
+      return std::make_unique<TrianglesLaw>(servo, camera, board);
+    case LawKind::least_squares:
+      return std::make_unique<LeastSquaresLaw>(servo, camera, board);
+    case LawKind::pose:
+      return std::make_unique<PoseLaw>(camera, board);
+    case LawKind::geometric:
+      return std::make_unique<GeometricLaw>(servo, camera, board);
+  }
+  throw Error("servo.law = " + servo.law + ": unknown");
+}
+
+}  // namespace markerservo
