@@ -43,6 +43,8 @@ servo:
   gain_angular: 1.0       # [1/s]: commanded rad/s per radian of rotation
   dead_zone_linear: 0.01  # [m]
   dead_zone_angular: 0.035  # [rad]
+  sensitivity: [1, 1, 1, 1, 1, 1]  # per-axis factor on the gains: x, y, z, rx, ry, rz
+  normalise: false        # the thesis's normalisation: each part at its maximum speed
 
 limits:
   linear_speed: 0.25      # [m/s], ISO 10218-1 reduced speed

@@ -21,7 +21,9 @@ add_library(markerservo
   features/point_features.cpp
   servo/interaction.cpp
   servo/control_law.cpp
+  shaping/twist_shaping.cpp
   detector.cpp
+  servo_controller.cpp
   board_print/board_print.cpp
   synth/background.cpp
   synth/footage.cpp

@@ -33,4 +33,5 @@ add_test(NAME package.install_and_consume
 set_tests_properties(package.install_and_consume PROPERTIES LABELS package TIMEOUT 300)
 markerservo_test(test_detect detect/test_detector.cpp)
 markerservo_test(test_classify classify/test_hsv.cpp)
-markerservo_test(test_servo servo/test_interaction.cpp servo/test_control_law.cpp)
+markerservo_test(test_servo servo/test_interaction.cpp servo/test_control_law.cpp
+                            servo/test_twist_shaping.cpp servo/test_servo_controller.cpp)

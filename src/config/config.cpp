@@ -92,6 +92,34 @@ class Section {
     return n.Scalar();
   }
 
+  bool flag(const std::string& k, bool fallback) const {
+    if (!has(k)) return fallback;
+    const YAML::Node n = node_[k];
+    bool v = false;
+    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, v)) fail(key(k), n, "must be true or false");
+    return v;
+  }
+
+  /// A list of exactly N real numbers, each in [lo, hi].
+  template <std::size_t N>
+  std::array<double, N> numbers(const std::string& k, const std::array<double, N>& fallback,
+                                double lo, double hi) const {
+    if (!has(k)) return fallback;
+    const YAML::Node n = node_[k];
+    const std::string rule = fmt::format("must be a list of {} numbers in [{}, {}]", N, lo, hi);
+    if (!n.IsSequence() || n.size() != N) fail(key(k), n, rule);
+    std::array<double, N> out{};
+    for (std::size_t i = 0; i < N; ++i) {
+      double v = 0;
+      if (!n[i].IsScalar() || !YAML::convert<double>::decode(n[i], v) || !std::isfinite(v) ||
+          v < lo || v > hi) {
+        fail(key(k), n, rule);
+      }
+      out[i] = v;
+    }
+    return out;
+  }
+
   std::string text(const std::string& k, const std::string& fallback) const {
     if (!has(k)) return fallback;
     const YAML::Node n = node_[k];
@@ -284,6 +312,8 @@ ServoConfig read_servo(const Section& s) {
   c.gain_angular = s.number("gain_angular", c.gain_angular, 0.0, 100.0, true);
   c.dead_zone_linear = s.number("dead_zone_linear", c.dead_zone_linear, 0.0, 1.0);
   c.dead_zone_angular = s.number("dead_zone_angular", c.dead_zone_angular, 0.0, 3.14);
+  c.sensitivity = s.numbers<6>("sensitivity", c.sensitivity, 0.0, 100.0);
+  c.normalise = s.flag("normalise", c.normalise);
   return c;
 }
 
@@ -354,7 +384,7 @@ Config parse_config(const std::string& yaml_text, const std::string& origin) {
   }
   c.servo = read_servo(sub("servo", {"law", "interaction", "depth", "constant_depth",
                                      "gain_linear", "gain_angular", "dead_zone_linear",
-                                     "dead_zone_angular"}));
+                                     "dead_zone_angular", "sensitivity", "normalise"}));
   c.limits = read_limits(
       sub("limits", {"linear_speed", "angular_speed", "linear_accel", "angular_accel",
                      "watchdog_ms"}));
@@ -433,6 +463,10 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "gain_angular" << YAML::Value << c.servo.gain_angular;
   e << YAML::Key << "dead_zone_linear" << YAML::Value << c.servo.dead_zone_linear;
   e << YAML::Key << "dead_zone_angular" << YAML::Value << c.servo.dead_zone_angular;
+  e << YAML::Key << "sensitivity" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+  for (double k : c.servo.sensitivity) e << k;
+  e << YAML::EndSeq;
+  e << YAML::Key << "normalise" << YAML::Value << c.servo.normalise;
   e << YAML::EndMap;
 
   e << YAML::Key << "limits" << YAML::Value << YAML::BeginMap;

@@ -53,6 +53,8 @@ TEST(Config, RoundTripsThroughYaml) {
   for (auto& m : c.board.markers) m.outer = "black";
   c.board.markers[3].inner = "red";
   c.servo.law = "triangles";
+  c.servo.sensitivity = {1, 1, 2.5, 1, 1, 0.5};
+  c.servo.normalise = true;
   c.limits.linear_speed = 0.1;
   c.axes.map = {"-x", "z", "y", "-rx", "rz", "ry"};
   EXPECT_EQ(parse_config(to_yaml(c)), c);
@@ -82,6 +84,12 @@ TEST(Config, ErrorsNameTheKeyTheValueAndWhatIsAllowed) {
             "limits.linear_speed = .nan: must be a number in (0, 10]");
   EXPECT_EQ(error_of("servo: {law: magic}"),
             "servo.law = \"magic\": must be one of triangles, least_squares, pose, geometric");
+  EXPECT_EQ(error_of("servo: {sensitivity: [1, 1, 1]}"),
+            "servo.sensitivity = [1, 1, 1]: must be a list of 6 numbers in [0, 100]");
+  EXPECT_EQ(error_of("servo: {sensitivity: [1, 1, 1, 1, 1, -2]}"),
+            "servo.sensitivity = [1, 1, 1, 1, 1, -2]: must be a list of 6 numbers in [0, 100]");
+  EXPECT_EQ(error_of("servo: {normalise: maybe}"),
+            "servo.normalise = \"maybe\": must be true or false");
   EXPECT_EQ(error_of("axes: {map: [x, x, z, rx, ry, rz]}").rfind("axes.map = [x, x, z, rx, ry, rz]: must be a list of 6 signed camera axes", 0), 0u);
   EXPECT_EQ(error_of("camera: [1, 2]"),
             "camera = [1, 2]: must be a map with keys width, height, hfov_deg, fx, fy, cx, cy, "

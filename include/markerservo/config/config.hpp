@@ -20,6 +20,8 @@ struct ServoConfig {
   double gain_angular = 1.0;          ///< commanded rate per rotation [1/s]
   double dead_zone_linear = 0.01;     ///< displacement below which an axis reads zero [m]
   double dead_zone_angular = 0.035;   ///< rotation below which an axis reads zero [rad]
+  std::array<double, 6> sensitivity{1, 1, 1, 1, 1, 1};  ///< per-axis factor on the gains x..rz [-]
+  bool normalise = false;  ///< the thesis's normalisation: each part at its maximum speed
   bool operator==(const ServoConfig&) const = default;
 };
 

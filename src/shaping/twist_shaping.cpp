@@ -1,0 +1,58 @@
+#include "markerservo/shaping/twist_shaping.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "markerservo/core/error.hpp"
+
+namespace markerservo {
+
+Vector6d apply_dead_zone(const Vector6d& displacement, double linear, double angular) {
+  Vector6d out;
+  for (int k = 0; k < 6; ++k) {
+    const double zone = k < 3 ? linear : angular;
+    const double a = std::abs(displacement[k]) - zone;
+    out[k] = a > 0 ? std::copysign(a, displacement[k]) : 0.0;
+  }
+  return out;
+}
+
+Vector6d shape_twist(const Vector6d& displacement, const ServoConfig& servo,
+                     const LimitsConfig& limits) {
+  const Vector6d d = apply_dead_zone(displacement, servo.dead_zone_linear, servo.dead_zone_angular);
+  Vector6d twist;
+  for (int k = 0; k < 6; ++k) {
+    twist[k] = (k < 3 ? servo.gain_linear : servo.gain_angular) * servo.sensitivity[k] * d[k];
+  }
+  if (servo.normalise) {
+    const double v = twist.head<3>().norm(), w = twist.tail<3>().norm();
+    if (v > 0) twist.head<3>() *= limits.linear_speed / v;
+    if (w > 0) twist.tail<3>() *= limits.angular_speed / w;
+  }
+  return twist;
+}
+
+namespace {
+
+int axis_index(const std::string& bare) {
+  static const char* names[] = {"x", "y", "z", "rx", "ry", "rz"};
+  for (int k = 0; k < 6; ++k) {
+    if (bare == names[k]) return k;
+  }
+  throw Error("axes.map entry " + bare + ": must be one of x, y, z, rx, ry, rz");
+}
+
+}  // namespace
+
+Vector6d map_axes(const AxesConfig& axes, const Vector6d& twist_camera) {
+  Vector6d out;
+  for (int i = 0; i < 6; ++i) {
+    const std::string& a = axes.map[i];
+    const bool negative = !a.empty() && a[0] == '-';
+    const int k = axis_index(negative || (!a.empty() && a[0] == '+') ? a.substr(1) : a);
+    out[i] = negative ? -twist_camera[k] : twist_camera[k];
+  }
+  return out;
+}
+
+}  // namespace markerservo
