@@ -38,6 +38,8 @@ add_library(markerservo
   eval/detection_run.cpp
   eval/overlay.cpp
   eval/plot.cpp
+  eval/twist_eval.cpp
+  eval/closed_loop.cpp
 )
 add_library(markerservo::markerservo ALIAS markerservo)
 target_compile_features(markerservo PUBLIC cxx_std_20)

@@ -1,5 +1,6 @@
 #include "markerservo/servo_controller.hpp"
 
+#include "markerservo/core/error.hpp"
 #include "markerservo/shaping/twist_shaping.hpp"
 
 namespace markerservo {
@@ -13,6 +14,7 @@ ServoController::ServoController(const Config& config, std::unique_ptr<Detector>
       law_(make_control_law(config.servo, config.camera, config.board)) {}
 
 ServoOutput ServoController::update(const cv::Mat& frame) {
+  if (!detector_) throw Error("ServoController: made without a detector; give it detections");
   return update(detector_->detect(frame));
 }
 

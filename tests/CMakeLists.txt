@@ -18,7 +18,8 @@ target_link_libraries(test_board_print PRIVATE PNG::PNG)
 markerservo_test(test_synth synth/test_renderer.cpp synth/test_scenario.cpp synth/test_truth.cpp
                             synth/test_footage.cpp)
 markerservo_test(test_source source/test_frame_source.cpp)
-markerservo_test(test_eval eval/test_detection_eval.cpp eval/test_plot.cpp eval/test_detection_run.cpp)
+markerservo_test(test_eval eval/test_detection_eval.cpp eval/test_plot.cpp eval/test_detection_run.cpp
+                           eval/test_twist_eval.cpp)
 target_link_libraries(test_source PRIVATE fmt::fmt)
 target_link_libraries(test_eval PRIVATE fmt::fmt)
 markerservo_test(test_cli cli/test_cli.cpp)
@@ -34,4 +35,5 @@ set_tests_properties(package.install_and_consume PROPERTIES LABELS package TIMEO
 markerservo_test(test_detect detect/test_detector.cpp)
 markerservo_test(test_classify classify/test_hsv.cpp)
 markerservo_test(test_servo servo/test_interaction.cpp servo/test_control_law.cpp
-                            servo/test_twist_shaping.cpp servo/test_servo_controller.cpp)
+                            servo/test_twist_shaping.cpp servo/test_servo_controller.cpp
+                            servo/test_closed_loop.cpp)

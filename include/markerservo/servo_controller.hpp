@@ -32,7 +32,8 @@ class ServoController {
   /// The fast detector with tracking, the law, gains and dead zones of `config`.
   explicit ServoController(const Config& config);
 
-  /// As above with a detector of the caller's.
+  /// As above with a detector of the caller's; with none (nullptr) it takes detections made
+  /// elsewhere only, and update(frame) throws Error.
   ServoController(const Config& config, std::unique_ptr<Detector> detector);
 
   /// Detects the board in the next frame of a sequence and computes its twist.

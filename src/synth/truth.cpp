@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <fmt/os.h>
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -11,9 +12,8 @@
 
 namespace markerservo {
 
-FrameTruth compute_truth(const CameraModel& camera, const BoardModel& board,
-                         const SceneState& mid, const Eigen::Isometry3d& armed, int frame,
-                         double time, double blur_px) {
+FrameTruth compute_truth(const CameraModel& camera, const BoardModel& board, const SceneState& mid,
+                         const Eigen::Isometry3d& armed, int frame, double time, double blur_px) {
   FrameTruth t;
   t.frame = frame;
   t.time = time;
@@ -31,8 +31,8 @@ FrameTruth compute_truth(const CameraModel& camera, const BoardModel& board,
     int seen = 0;
     for (int i = 0; i < kGrid; ++i) {
       for (int j = 0; j < kGrid; ++j) {
-        const Eigen::Vector2d q =
-            c + board.inner_size * Eigen::Vector2d((i + 0.5) / kGrid - 0.5, (j + 0.5) / kGrid - 0.5);
+        const Eigen::Vector2d q = c + board.inner_size * Eigen::Vector2d((i + 0.5) / kGrid - 0.5,
+                                                                         (j + 0.5) / kGrid - 0.5);
         if (hand.front(q.cast<float>()) > 0) continue;
         const Eigen::Vector3d pq = mid.T_camera_board * Eigen::Vector3d(q.x(), q.y(), 0.0);
         if (pq.z() <= 0) continue;
@@ -46,6 +46,24 @@ FrameTruth compute_truth(const CameraModel& camera, const BoardModel& board,
     m.visibility = static_cast<double>(seen) / (kGrid * kGrid);
   }
   return t;
+}
+
+Detection ideal_detection(const CameraModel& camera, const BoardModel& board,
+                          const Eigen::Isometry3d& T_camera_board) {
+  Detection d;
+  const auto points = board.marker_points();
+  const double f = std::sqrt(camera.fx * camera.fy);
+  for (int i = 0; i < 4; ++i) {
+    const Eigen::Vector3d p = T_camera_board * points[i];
+    if (!(p.z() > 0)) continue;
+    const Eigen::Vector2d uv = camera.project(p);
+    if (uv.x() < -0.5 || uv.y() < -0.5 || uv.x() > camera.width - 0.5 ||
+        uv.y() > camera.height - 0.5) {
+      continue;
+    }
+    d.markers[i] = {MarkerStatus::found, uv, f * board.outer_size / p.z()};
+  }
+  return d;
 }
 
 void write_truth_csv(const std::filesystem::path& path, const std::vector<FrameTruth>& frames) {
@@ -74,7 +92,8 @@ std::vector<FrameTruth> read_truth_csv(const std::filesystem::path& path) {
   std::string line;
   std::getline(in, line);
   if (line.rfind("frame,time,phase,", 0) != 0) {
-    throw Error(fmt::format("--truth = {}: line 1 is not a markerservo truth header", path.string()));
+    throw Error(
+        fmt::format("--truth = {}: line 1 is not a markerservo truth header", path.string()));
   }
   constexpr std::size_t kColumns = 16 + 12 + 1;
   std::vector<FrameTruth> frames;
@@ -108,7 +127,8 @@ std::vector<FrameTruth> read_truth_csv(const std::filesystem::path& path) {
     f.phase = cells[2];
     f.T_camera_board = Eigen::Isometry3d::Identity();
     f.T_camera_board.translation() = Eigen::Vector3d(v[3], v[4], v[5]);
-    f.T_camera_board.linear() = Eigen::Quaterniond(v[6], v[7], v[8], v[9]).normalized().toRotationMatrix();
+    f.T_camera_board.linear() =
+        Eigen::Quaterniond(v[6], v[7], v[8], v[9]).normalized().toRotationMatrix();
     for (int i = 0; i < 6; ++i) f.displacement[i] = v[10 + static_cast<std::size_t>(i)];
     for (std::size_t k = 0; k < 4; ++k) {
       f.markers[k].uv = {v[16 + 3 * k], v[17 + 3 * k]};

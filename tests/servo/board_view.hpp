@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "markerservo/config/config.hpp"
-#include "markerservo/markers/detection.hpp"
+#include "markerservo/synth/truth.hpp"
 
 namespace markerservo::testing {
 
@@ -15,19 +15,9 @@ inline Eigen::Isometry3d home_pose() {
   return T;
 }
 
-/// What a perfect detector reports for the board at T_camera_board: each centre projected,
-/// each size the outer side at that marker's depth.
+/// What a perfect detector reports for the board at T_camera_board.
 inline Detection perfect_detection(const Config& config, const Eigen::Isometry3d& T_camera_board) {
-  Detection d;
-  const auto points = config.board.marker_points();
-  const double f = std::sqrt(config.camera.fx * config.camera.fy);
-  for (int i = 0; i < 4; ++i) {
-    const Eigen::Vector3d p = T_camera_board * points[i];
-    d.markers[i].status = MarkerStatus::found;
-    d.markers[i].uv = config.camera.project(p);
-    d.markers[i].size_px = f * config.board.outer_size / p.z();
-  }
-  return d;
+  return ideal_detection(config.camera, config.board, T_camera_board);
 }
 
 }  // namespace markerservo::testing

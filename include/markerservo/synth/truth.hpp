@@ -9,6 +9,7 @@
 #include "markerservo/core/board.hpp"
 #include "markerservo/core/camera.hpp"
 #include "markerservo/core/pose.hpp"
+#include "markerservo/markers/detection.hpp"
 #include "markerservo/synth/scenario.hpp"
 
 namespace markerservo {
@@ -37,6 +38,12 @@ inline constexpr double kVisibleFraction = 0.75;
 [[nodiscard]] FrameTruth compute_truth(const CameraModel& camera, const BoardModel& board,
                                        const SceneState& mid, const Eigen::Isometry3d& armed,
                                        int frame, double time, double blur_px);
+
+/// What a perfect detector reports for the board at T_camera_board: each centre projected
+/// (found when it falls inside the image, else missing) and each size the outer side at that
+/// marker's depth [px].
+[[nodiscard]] Detection ideal_detection(const CameraModel& camera, const BoardModel& board,
+                                        const Eigen::Isometry3d& T_camera_board);
 
 /// Writes the truth CSV: frame,time,phase, board pose (tx..tz [m], qw..qz), displacement
 /// (dx..dz [m], rx..rz [rad]), per marker M_u,M_v [px] and M_vis [0..1], blur_px.

@@ -1,0 +1,71 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "markerservo/config/config.hpp"
+#include "markerservo/core/pose.hpp"
+#include "markerservo/markers/detection.hpp"
+#include "markerservo/synth/truth.hpp"
+
+namespace markerservo {
+
+/// The twist check: how each commanded axis follows the six true displacement axes.
+struct TwistRegression {
+  /// Standardised regression coefficients: row i regresses commanded axis i on the six true
+  /// axes (columns), each variable scaled to unit standard deviation. A perfect controller
+  /// has the identity. Zero where an axis did not vary.
+  Eigen::Matrix<double, 6, 6> beta = Eigen::Matrix<double, 6, 6>::Zero();
+  Vector6d r_squared = Vector6d::Zero();  ///< per commanded axis [0..1]
+  std::array<bool, 6> moved{};            ///< true axis varied (standard deviation above zero)
+  int samples = 0;                        ///< frames with a valid command
+
+  /// Largest |beta(i, j)| with j != i over the row of commanded axis i.
+  [[nodiscard]] double max_cross(int i) const;
+};
+
+/// Regresses commanded[k] (six axes) on truth[k] (six axes) over the k given. Throws Error
+/// when the two differ in length.
+[[nodiscard]] TwistRegression regress_twist(const std::vector<Vector6d>& commanded,
+                                            const std::vector<Vector6d>& truth);
+
+/// A control law run over footage with truth.
+struct TwistEval {
+  std::string label;            ///< e.g. "least_squares (default)"
+  ServoConfig servo;            ///< the law, interaction, depth, gains and dead zones used
+  int arm_frame = -1;           ///< first frame with all four markers found; -1 for none
+  int frames = 0;               ///< frames after arming
+  int valid = 0;                ///< of those, frames with a command
+  std::vector<double> time;     ///< per frame from the arm frame on [s]
+  std::vector<Vector6d> twist;  ///< commanded controller twist per frame; NaN when invalid
+  std::vector<Vector6d> truth;  ///< true displacement from the arm frame's pose [m, rad]
+  TwistRegression regression;
+};
+
+/// Runs the law of `servo` on the detections (arming at the first frame with all four
+/// markers found, as `markerservo run` does) and regresses its commanded twist on the true
+/// displacement from the arm frame's pose. Throws Error when the two differ in length.
+[[nodiscard]] TwistEval evaluate_twist(const std::vector<Detection>& detections,
+                                       const std::vector<FrameTruth>& truth, const Config& config,
+                                       const ServoConfig& servo, const std::string& label);
+
+/// The thesis's law for comparison: four triangles, L at the desired pose, a constant depth
+/// (servo.constant_depth), gains and dead zones as configured.
+[[nodiscard]] ServoConfig thesis_servo(const ServoConfig& configured);
+
+/// Markdown: per law a line of own coefficients, worst cross coefficients and R-squared,
+/// then the 6x6 table of the first evaluation.
+[[nodiscard]] std::string twist_tables(const std::vector<TwistEval>& evals);
+
+/// Draws each axis's commanded twist beside its true displacement (scaled by the gain) over
+/// time into `png`, for the first evaluation.
+void write_twist_plot(const TwistEval& eval, const std::filesystem::path& png);
+
+/// The evaluations as JSON: per law the 6x6 beta (rows commanded axes), R-squared, samples.
+[[nodiscard]] nlohmann::json twist_to_json(const std::vector<TwistEval>& evals);
+
+}  // namespace markerservo
