@@ -37,7 +37,7 @@ board:
 servo:
   law: least_squares      # triangles | least_squares | pose | geometric
   interaction: mean       # current | desired | mean
-  depth: measured         # measured | constant
+  depth: measured         # measured (from the marker sizes) | per_marker | constant
   constant_depth: 0.8     # [m], used when depth = constant
   gain_linear: 1.0        # [1/s]: commanded m/s per metre of displacement
   gain_angular: 1.0       # [1/s]: commanded rad/s per radian of rotation

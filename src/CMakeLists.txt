@@ -38,6 +38,7 @@ add_library(markerservo
   eval/detection_run.cpp
   eval/overlay.cpp
   eval/plot.cpp
+  eval/twist_csv.cpp
   eval/twist_eval.cpp
   eval/closed_loop.cpp
 )

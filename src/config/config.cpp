@@ -306,7 +306,7 @@ ServoConfig read_servo(const Section& s) {
   ServoConfig c;
   c.law = s.choice("law", c.law, {"triangles", "least_squares", "pose", "geometric"});
   c.interaction = s.choice("interaction", c.interaction, {"current", "desired", "mean"});
-  c.depth = s.choice("depth", c.depth, {"measured", "constant"});
+  c.depth = s.choice("depth", c.depth, {"measured", "per_marker", "constant"});
   c.constant_depth = s.number("constant_depth", c.constant_depth, 0.0, 100.0, true);
   c.gain_linear = s.number("gain_linear", c.gain_linear, 0.0, 100.0, true);
   c.gain_angular = s.number("gain_angular", c.gain_angular, 0.0, 100.0, true);

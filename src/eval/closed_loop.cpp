@@ -73,14 +73,14 @@ ClosedLoopResult run_closed_loop(const Config& config, const ClosedLoopOptions& 
   for (int t = 0; t < o.trials; ++t) {
     ServoController controller(c, nullptr);
     if (!controller.arm(s_star)) throw Error("closed loop: cannot arm on the ideal board");
-    // The camera starts displaced: its pose in the armed camera frame is M0; the board is
-    // then seen at M0^-1 T*.
+    // The start: the board displaced from the armed view by up to max_offset_m and turned
+    // about its own centre by up to max_angle_deg (the product's displacement convention),
+    // as if the camera had moved by the inverse.
     const double offset = o.max_offset_m * std::cbrt(unit(rng));
     const double angle = o.max_angle_deg * std::numbers::pi / 180.0 * unit(rng);
-    Eigen::Isometry3d M0 = Eigen::Isometry3d::Identity();
-    M0.linear() = exp_so3(angle * random_direction());
-    M0.translation() = offset * random_direction();
-    Eigen::Isometry3d T = M0.inverse() * T_star;
+    Vector6d d0;
+    d0 << offset * random_direction(), angle * random_direction();
+    Eigen::Isometry3d T = apply_displacement(T_star, d0);
 
     ClosedLoopTrial trial;
     trial.start_offset_m = offset;

@@ -5,6 +5,8 @@
 #include <opencv2/calib3d.hpp>
 #include <vector>
 
+#include "markerservo/core/error.hpp"
+
 namespace markerservo {
 
 int PointFeatures::count() const {
@@ -28,18 +30,33 @@ Eigen::Vector2d normalise_pixel(const Eigen::Vector2d& uv, const CameraModel& ca
   return {out[0].x, out[0].y};
 }
 
+DepthMode parse_depth(const std::string& name) {
+  if (name == "measured") return DepthMode::board;
+  if (name == "per_marker") return DepthMode::per_marker;
+  if (name == "constant") return DepthMode::constant;
+  throw Error("servo.depth = " + name + ": must be one of measured, per_marker, constant");
+}
+
 PointFeatures make_features(const Detection& detection, const CameraModel& camera,
-                            const BoardModel& board, double constant_depth) {
+                            const BoardModel& board, DepthMode mode, double constant_depth) {
   PointFeatures f;
+  double sum = 0;
   for (int i = 0; i < 4; ++i) {
     const MarkerObservation& m = detection.markers[i];
     if (m.status != MarkerStatus::found || !m.uv.allFinite()) continue;
     const double Z =
-        constant_depth > 0 ? constant_depth : depth_from_size(m.size_px, camera, board);
+        mode == DepthMode::constant ? constant_depth : depth_from_size(m.size_px, camera, board);
     if (!(Z > 0) || !std::isfinite(Z)) continue;
     f.valid[i] = true;
     f.s[i] = normalise_pixel(m.uv, camera);
     f.Z[i] = Z;
+    sum += Z;
+  }
+  if (mode == DepthMode::board && f.count() > 0) {
+    const double Z = sum / f.count();
+    for (int i = 0; i < 4; ++i) {
+      if (f.valid[i]) f.Z[i] = Z;
+    }
   }
   return f;
 }

@@ -64,7 +64,8 @@ class FeatureLaw : public ControlLaw {
   FeatureLaw(const ServoConfig& servo, const CameraModel& camera, const BoardModel& board)
       : camera_(camera),
         board_(board),
-        constant_depth_(servo.depth == "constant" ? servo.constant_depth : 0.0) {}
+        depth_(parse_depth(servo.depth)),
+        constant_depth_(servo.constant_depth) {}
 
   bool arm(const Detection& detection) override {
     const PointFeatures f = features(detection);
@@ -82,7 +83,7 @@ class FeatureLaw : public ControlLaw {
 
  protected:
   [[nodiscard]] PointFeatures features(const Detection& d) const {
-    return make_features(d, camera_, board_, constant_depth_);
+    return make_features(d, camera_, board_, depth_, constant_depth_);
   }
 
   /// Markers measured now and at arming, in order A..D; returns their number.
@@ -96,6 +97,7 @@ class FeatureLaw : public ControlLaw {
 
   CameraModel camera_;
   BoardModel board_;
+  DepthMode depth_;
   double constant_depth_;
   bool armed_ = false;
   PointFeatures desired_;

@@ -4,10 +4,14 @@
 #include <fstream>
 
 #include "commands.hpp"
+#include "common.hpp"
 #include "detection_job.hpp"
 #include "markerservo/core/error.hpp"
+#include "markerservo/eval/closed_loop.hpp"
 #include "markerservo/eval/detection_csv.hpp"
 #include "markerservo/eval/detection_eval.hpp"
+#include "markerservo/eval/twist_eval.hpp"
+#include "progress.hpp"
 
 namespace markerservo::cli {
 namespace {
@@ -20,9 +24,55 @@ struct EvalArgs {
   std::string json;
   std::string title;
   EvalOptions options;
+  bool closed_loop = false;
+  ClosedLoopOptions loop;
 };
 
+/// Every law on the same detections: the configured one first, then the others, then the
+/// thesis's.
+std::vector<TwistEval> evaluate_laws(const std::vector<Detection>& detections,
+                                     const std::vector<FrameTruth>& truth, const Config& config) {
+  std::vector<TwistEval> evals;
+  evals.push_back(
+      evaluate_twist(detections, truth, config, config.servo, config.servo.law + " (configured)"));
+  for (const char* law : {"least_squares", "pose", "triangles", "geometric"}) {
+    if (config.servo.law == law) continue;
+    ServoConfig s = config.servo;
+    s.law = law;
+    evals.push_back(evaluate_twist(detections, truth, config, s, law));
+  }
+  evals.push_back(evaluate_twist(detections, truth, config, thesis_servo(config.servo),
+                                 "thesis: triangles, L at desired, constant depth"));
+  return evals;
+}
+
+int run_closed_loop_eval(const EvalArgs& a) {
+  const Config config = config_or_default(a.detector.config);
+  fmt::print(stderr, "eval: closed loop, law {}, {} trials\n", config.servo.law, a.loop.trials);
+  ProgressLine line("eval", a.loop.trials);
+  const ClosedLoopResult r = run_closed_loop(config, a.loop, [&](int t) { line.update(t + 1); });
+  line.finish();
+  fmt::print(
+      "eval: closed loop, law {} (L at {}, {} depth), gain {} /s, {} ms period: {} of {} trials "
+      "converged ({:.2f} %) from offsets up to {} m and {} deg; median {} steps; final feature "
+      "error median {:.4f} px, worst converged {:.4f} px (threshold {} px)\n",
+      config.servo.law, config.servo.interaction, config.servo.depth, a.loop.gain,
+      a.loop.period_s * 1000, r.converged, r.trials.size(), 100.0 * r.convergence_rate(),
+      a.loop.max_offset_m, a.loop.max_angle_deg, r.median_steps, r.median_final_error_px,
+      r.max_final_error_px, a.loop.converged_px);
+  if (!a.json.empty()) {
+    nlohmann::json j = closed_loop_to_json(r);
+    j["law"] = config.servo.law;
+    std::ofstream out(a.json);
+    out << j.dump(1) << "\n";
+    if (!out) throw Error(fmt::format("--json = {}: cannot write this file", a.json));
+    fmt::print("eval: json   {}\n", a.json);
+  }
+  return 0;
+}
+
 int run_eval(const EvalArgs& a) {
+  if (a.closed_loop) return run_closed_loop_eval(a);
   if (a.detector.input.empty() == a.detections.empty()) {
     throw Error(
         "--input or --detections: give exactly one, the frames to detect in or the CSV "
@@ -59,18 +109,37 @@ int run_eval(const EvalArgs& a) {
   }
   const DetectionReport report = evaluate_detections(detections, truth, a.options);
   const std::string title = a.title.empty() ? "Detection evaluation: " + source : a.title;
+  const std::vector<TwistEval> twists =
+      evaluate_laws(detections, truth, config_or_default(a.detector.config));
+  const std::string twist_md = twist_tables(twists);
 
   fmt::print("eval: {}\n\n{}\n", source, summary_table(report));
   if (mean_ms) fmt::print("eval: {:.3f} ms per frame on average\n", *mean_ms);
+  fmt::print(
+      "\nTwist check: each commanded axis regressed on the six true displacement axes\n\n{}\n",
+      twist_md);
   if (!a.report.empty()) {
     const std::vector<std::filesystem::path> files =
         write_detection_report(report, a.report, title);
+    // The twist check goes below the detection figures, with its plot.
+    const std::filesystem::path plot = std::filesystem::path(a.report) / "twist_timeline.png";
+    std::ofstream md(files.front(), std::ios::app);
+    md << "\n## Twist check\n\nEach commanded axis of the controller twist regressed on the "
+          "six axes of the board's true displacement from the armed pose (standardised "
+          "coefficients: own axis 1, others 0 for a perfect controller).\n\n"
+       << twist_md;
+    if (!twists.front().time.empty()) {
+      write_twist_plot(twists.front(), plot);
+      md << "\n![commanded twist against the true displacement](twist_timeline.png)\n";
+    }
+    if (!md) throw Error(fmt::format("--report = {}: cannot write report.md", a.report));
     fmt::print("eval: report {}\n", files.front().string());
   }
   if (!a.json.empty()) {
     nlohmann::json j = report_to_json(report);
     j["title"] = title;
     j["source"] = source;
+    j["twist"] = twist_to_json(twists);
     if (mean_ms) j["mean_ms"] = *mean_ms;
     std::ofstream out(a.json);
     out << j.dump(1) << "\n";
@@ -108,6 +177,25 @@ Action add_eval(CLI::App& app) {
                   "a marker further than this (or half the distance to its nearest neighbour) is a "
                   "wrong detection [px]")
       ->capture_default_str();
+  sub->add_flag("--closed-loop", args->closed_loop,
+                "instead: run the configured control law in closed loop with a free-flying "
+                "camera from seeded random offsets, and print the convergence rate and the "
+                "final feature error");
+  sub->add_option("--trials", args->loop.trials, "closed loop: trials")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--seed", args->loop.seed, "closed loop: random seed")->capture_default_str();
+  sub->add_option("--max-offset", args->loop.max_offset_m, "closed loop: largest start offset [m]")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  sub->add_option("--max-angle", args->loop.max_angle_deg,
+                  "closed loop: largest start rotation [deg]")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 90.0));
+  sub->add_option("--noise-px", args->loop.noise_px,
+                  "closed loop: Gaussian noise on the marker centres [px]")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   return [args] { return run_eval(*args); };
 }
 

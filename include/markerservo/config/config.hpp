@@ -14,7 +14,7 @@ namespace markerservo {
 struct ServoConfig {
   std::string law = "least_squares";  ///< triangles | least_squares | pose | geometric
   std::string interaction = "mean";   ///< where L_s is evaluated: current | desired | mean
-  std::string depth = "measured";     ///< measured (from marker size) | constant
+  std::string depth = "measured";     ///< measured (board depth from the marker sizes) | per_marker | constant
   double constant_depth = 0.8;        ///< depth used when depth = constant [m]
   double gain_linear = 1.0;           ///< commanded speed per displacement [1/s]
   double gain_angular = 1.0;          ///< commanded rate per rotation [1/s]

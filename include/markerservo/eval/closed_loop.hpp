@@ -51,9 +51,9 @@ struct ClosedLoopResult {
 
 /// Runs the configured law (servo.law, interaction, depth; no dead zones, loop gain from the
 /// options) in closed loop with a free-flying camera: the board at the armed pose of the
-/// synthetic scenarios (0.8 m, facing the camera) defines s*; each trial starts from a
-/// seeded random offset of the camera, and every period the camera moves by the twist about
-/// the board centre, until the RMS feature error falls below converged_px. A marker that
+/// synthetic scenarios (0.8 m, facing the camera) defines s*; each trial starts with the
+/// board at a seeded random displacement from it, and every period the camera moves by the twist
+/// about the board centre, until the RMS feature error falls below converged_px. A marker that
 /// leaves the image is not seen. `progress` is called after each trial with its index.
 [[nodiscard]] ClosedLoopResult run_closed_loop(const Config& config,
                                                const ClosedLoopOptions& options,

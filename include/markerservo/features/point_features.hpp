@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <string>
 
 #include "markerservo/core/board.hpp"
 #include "markerservo/core/camera.hpp"
@@ -36,10 +37,23 @@ struct PointFeatures {
 /// Normalised image coordinates of a pixel, distortion removed (eq. 4.6).
 [[nodiscard]] Eigen::Vector2d normalise_pixel(const Eigen::Vector2d& uv, const CameraModel& camera);
 
-/// The features of a detection: found markers only, depth from each marker's size (or
-/// `constant_depth` [m] for every point when it is positive, the thesis's assumption).
+/// Where the depth of each point comes from.
+enum class DepthMode {
+  board,       ///< the mean of the markers' depths from their sizes, for every point: the
+               ///< sizes measure the distance well but their differences, which carry the
+               ///< tilt, are below their noise (see README, "Control laws")
+  per_marker,  ///< each marker's own depth from its size
+  constant,    ///< one assumed depth for every point, the thesis's choice
+};
+
+/// Parses servo.depth: "measured" (board) | "per_marker" | "constant"; throws Error otherwise.
+[[nodiscard]] DepthMode parse_depth(const std::string& name);
+
+/// The features of a detection: found markers only (with a positive size unless the depth
+/// is constant), depths as `mode` says; `constant_depth` [m] for DepthMode::constant.
 [[nodiscard]] PointFeatures make_features(const Detection& detection, const CameraModel& camera,
-                                          const BoardModel& board, double constant_depth = 0);
+                                          const BoardModel& board, DepthMode mode,
+                                          double constant_depth = 0.8);
 
 /// Weights w (sum 1, smallest norm) that place the board centre as the affine combination
 /// sum w_i m_i = 0 of the marker positions m_i in the board frame, over the markers in
