@@ -28,6 +28,7 @@ add_library(markerservo
   synth/scenario.cpp
   synth/truth.cpp
   source/frame_source.cpp
+  safety/safety_filter.cpp
   eval/detection_csv.cpp
   eval/detection_eval.cpp
   eval/detection_run.cpp
