@@ -29,6 +29,9 @@ add_library(markerservo
   synth/truth.cpp
   source/frame_source.cpp
   safety/safety_filter.cpp
+  robot/arm_kinematics.cpp
+  robot/sim_arm.cpp
+  robot/sim_arm_sink.cpp
   eval/detection_csv.cpp
   eval/detection_eval.cpp
   eval/detection_run.cpp

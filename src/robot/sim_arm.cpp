@@ -1,0 +1,151 @@
+#include "markerservo/robot/sim_arm.hpp"
+
+#include <fmt/format.h>
+
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <sstream>
+
+#include "markerservo/core/error.hpp"
+
+namespace markerservo {
+namespace {
+
+void check_q(const ArmKinematics& k, const Vector6d& q) {
+  if (!q.allFinite() || !k.within_limits(q)) {
+    const Eigen::IOFormat f(Eigen::StreamPrecision, Eigen::DontAlignCols, ", ", ", ", "", "", "[",
+                            "]");
+    std::ostringstream os;
+    os << (q * 180.0 / std::numbers::pi).transpose().format(f);
+    throw Error(fmt::format("q = {} deg: must be finite and within the joint limits", os.str()));
+  }
+}
+
+}  // namespace
+
+DampedSolution damped_least_squares(const Matrix6d& J, const Vector6d& twist,
+                                    const ResolvedRateOptions& options) {
+  const Eigen::JacobiSVD<Matrix6d> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Vector6d sigma = svd.singularValues();  // descending
+  DampedSolution s;
+  s.sigma_min = sigma[5];
+  const double ratio = s.sigma_min / options.singular_threshold;
+  const double lambda2 =
+      ratio < 1 ? options.damping_max * options.damping_max * (1 - ratio * ratio) : 0.0;
+  s.damping = std::sqrt(lambda2);
+  const Vector6d ut_twist = svd.matrixU().transpose() * twist;
+  Vector6d gain;
+  for (Eigen::Index i = 0; i < 6; ++i) {
+    const double d = sigma[i] * sigma[i] + lambda2;
+    gain[i] = d > 0 ? sigma[i] / d : 0.0;
+  }
+  s.q_dot = svd.matrixV() * gain.cwiseProduct(ut_twist);
+  return s;
+}
+
+SimArm::SimArm(ArmKinematics kinematics, const Vector6d& q_home, const ResolvedRateOptions& options,
+               const Eigen::Isometry3d& T_flange_camera)
+    : kinematics_(std::move(kinematics)),
+      options_(options),
+      T_flange_camera_(T_flange_camera),
+      q_(q_home) {
+  auto positive = [](const char* key, double v) {
+    if (!std::isfinite(v) || v <= 0) {
+      throw Error(fmt::format("{} = {}: must be a finite number > 0", key, v));
+    }
+  };
+  positive("singular_threshold", options.singular_threshold);
+  positive("damping_max", options.damping_max);
+  positive("max_substep_s", options.max_substep_s);
+  check_q(kinematics_, q_);
+}
+
+Vector6d SimArm::rv6s_home() {
+  constexpr double deg = std::numbers::pi / 180.0;
+  Vector6d q;
+  q << 0, 0, 45 * deg, 0, 45 * deg, 0;
+  return q;
+}
+
+void SimArm::set_q(const Vector6d& q) {
+  check_q(kinematics_, q);
+  q_ = q;
+  q_dot_.setZero();
+}
+
+Eigen::Isometry3d SimArm::tool_pose() const { return kinematics_.T_base_tool(q_); }
+
+Eigen::Isometry3d SimArm::camera_pose() const {
+  return kinematics_.T_base_flange(q_) * T_flange_camera_;
+}
+
+ArmStep SimArm::step(const Vector6d& twist_base, double dt) {
+  if (!twist_base.allFinite() || !std::isfinite(dt) || dt < 0 || dt > 60) {
+    throw Error(
+        fmt::format("SimArm::step: dt = {} s: must be in [0, 60], with a finite twist", dt));
+  }
+  ArmStep result;
+  result.sigma_min = std::numeric_limits<double>::infinity();
+  q_dot_.setZero();
+  const auto n = static_cast<int>(std::ceil(dt / options_.max_substep_s - 1e-9));
+  const double h = n > 0 ? dt / n : 0.0;
+  const auto& joints = kinematics_.joints();
+  // The factor that brings every joint within its speed limit, with the joint that sets it.
+  auto speed_scale = [&joints](const Vector6d& q_dot, int& limiting) {
+    double scale = 1;
+    for (std::size_t i = 0; i < 6; ++i) {
+      const double v = std::abs(q_dot[static_cast<Eigen::Index>(i)]);
+      if (v * scale > joints[i].q_dot_max) {
+        scale = joints[i].q_dot_max / v;
+        limiting = static_cast<int>(i);
+      }
+    }
+    return scale;
+  };
+  for (int k = 0; k < n; ++k) {
+    // Midpoint rule: q_dot from J at the middle of the substep, second-order accurate, so a
+    // constant twist is followed to micrometres over seconds.
+    int limiting = -1;
+    const DampedSolution s0 = damped_least_squares(kinematics_.jacobian(q_), twist_base, options_);
+    const Vector6d q_mid = q_ + 0.5 * h * speed_scale(s0.q_dot, limiting) * s0.q_dot;
+    const DampedSolution s =
+        damped_least_squares(kinematics_.jacobian(q_mid), twist_base, options_);
+    result.sigma_min = std::min(result.sigma_min, s.sigma_min);
+    result.damping = std::max(result.damping, s.damping);
+    // One factor for the whole vector keeps the direction of motion.
+    limiting = -1;
+    double scale = speed_scale(s.q_dot, limiting);
+    bool at_limit = false;
+    for (std::size_t i = 0; i < 6; ++i) {
+      const auto e = static_cast<Eigen::Index>(i);
+      const double travel = s.q_dot[e] * scale * h;
+      const double room = travel > 0 ? joints[i].q_max - q_[e] : q_[e] - joints[i].q_min;
+      if (std::abs(travel) > room) {
+        scale *= std::max(room, 0.0) / std::abs(travel);
+        limiting = static_cast<int>(i);
+        at_limit = true;
+      }
+    }
+    q_dot_ = s.q_dot * scale;
+    for (std::size_t i = 0; i < 6; ++i) {
+      const auto e = static_cast<Eigen::Index>(i);
+      // Rounding must not carry a joint past its limit.
+      q_[e] = std::clamp(q_[e] + q_dot_[e] * h, joints[i].q_min, joints[i].q_max);
+    }
+    if (scale < result.scale) {
+      result.scale = scale;
+      result.limiting_joint = limiting;
+    }
+    result.at_joint_limit = result.at_joint_limit || at_limit;
+  }
+  if (n == 0) {
+    result.sigma_min =
+        damped_least_squares(kinematics_.jacobian(q_), Vector6d::Zero(), options_).sigma_min;
+  }
+  return result;
+}
+
+}  // namespace markerservo

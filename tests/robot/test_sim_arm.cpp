@@ -1,0 +1,256 @@
+#include <gtest/gtest.h>
+
+#include <Eigen/SVD>
+#include <limits>
+#include <numbers>
+
+#include "markerservo/core/error.hpp"
+#include "markerservo/robot/sim_arm.hpp"
+#include "markerservo/robot/sim_arm_sink.hpp"
+
+namespace markerservo {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+Vector6d twist(double vx, double vy, double vz, double wx, double wy, double wz) {
+  Vector6d t;
+  t << vx, vy, vz, wx, wy, wz;
+  return t;
+}
+
+SimArm home_arm() { return SimArm(ArmKinematics::rv6s(), SimArm::rv6s_home()); }
+
+Vector6d q_dot_max(const SimArm& arm) {
+  Vector6d m;
+  for (std::size_t i = 0; i < 6; ++i) {
+    m[static_cast<Eigen::Index>(i)] = arm.kinematics().joints()[i].q_dot_max;
+  }
+  return m;
+}
+
+/// Sends `twist` as valid commands every 10 ms from t = 0 to t = seconds (inclusive).
+void drive(SimArmSink& sink, const Vector6d& t, double seconds, double t0 = 0) {
+  const int n = static_cast<int>(std::lround(seconds / 0.01));
+  for (int k = 0; k <= n; ++k) {
+    TwistCommand c;
+    c.sequence = static_cast<std::uint64_t>(k);
+    c.time_s = t0 + k * 0.01;
+    c.valid = true;
+    c.twist = t;
+    sink.send(c);
+  }
+}
+
+TEST(SimArm, FollowsAConstantLinearTwistWithOrientationUnchanged) {
+  for (const Vector6d& v : {twist(0.05, 0, 0, 0, 0, 0), twist(0, -0.05, 0, 0, 0, 0),
+                            twist(0, 0, 0.05, 0, 0, 0), twist(-0.03, 0.02, -0.04, 0, 0, 0)}) {
+    SimArmSink sink(home_arm());
+    const Eigen::Isometry3d start = sink.tool_pose();
+    drive(sink, v, 1.0);
+    const Eigen::Isometry3d end = sink.tool_pose();
+    EXPECT_LT((end.translation() - start.translation() - v.head<3>()).norm(), 1e-5)
+        << v.transpose();
+    EXPECT_LT(log_so3(end.linear() * start.linear().transpose()).norm(), 1e-5);
+    ASSERT_EQ(sink.pose_log().size(), 101u);
+    EXPECT_NEAR(sink.pose_log()[50].time_s, 0.5, 1e-12);
+    EXPECT_NEAR(sink.pose_log()[50].p_base_tool.x() - start.translation().x(), 0.5 * v[0], 1e-5);
+  }
+}
+
+TEST(SimArm, ARotationTwistTurnsTheToolAboutItsCentre) {
+  for (const Vector6d& w :
+       {twist(0, 0, 0, 0, 0, 0.3), twist(0, 0, 0, 0.3, 0, 0), twist(0, 0, 0, 0, -0.2, 0.1)}) {
+    SimArmSink sink(home_arm());
+    const Eigen::Isometry3d start = sink.tool_pose();
+    drive(sink, w, 1.0);
+    const Eigen::Isometry3d end = sink.tool_pose();
+    EXPECT_LT((end.translation() - start.translation()).norm(), 1e-5) << w.transpose();
+    // Base-frame angular velocity: R(t) = exp(w t) R(0).
+    EXPECT_LT((log_so3(end.linear() * start.linear().transpose()) - w.tail<3>()).norm(), 1e-5);
+  }
+}
+
+TEST(SimArm, DampsAtTheWristSingularityWithBoundedJointSpeeds) {
+  // q5 = 0.5 deg: joints 4 and 6 nearly aligned. The twist along the lost direction (the
+  // left singular vector of the smallest singular value) needs |q_dot| = 0.2 / sigma_min
+  // from the plain inverse, far beyond the joint speeds.
+  SimArm arm(ArmKinematics::rv6s(), twist(0, 0, 45 * kDeg, 0, 0.5 * kDeg, 0));
+  const Matrix6d J = arm.kinematics().jacobian(arm.q());
+  const Eigen::JacobiSVD<Matrix6d> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Vector6d t = 0.2 * svd.matrixU().col(5);
+  const Vector6d q_dot_plain = J.inverse() * t;
+  ASSERT_GT(q_dot_plain.cwiseAbs().maxCoeff(), 10.0);  // the plain inverse would blow up
+
+  const DampedSolution s = damped_least_squares(J, t, ResolvedRateOptions{});
+  EXPECT_GT(s.damping, 0.0);
+  EXPECT_LE(s.q_dot.norm(), t.norm() / (2 * s.damping) + 1e-9);
+  EXPECT_LT((J * s.q_dot).norm(), t.norm());  // slower than commanded, not faster
+
+  const ArmStep step = arm.step(t, 0.01);
+  EXPECT_GT(step.damping, 0.0);
+  EXPECT_TRUE(arm.q_dot().allFinite());
+  EXPECT_TRUE((arm.q_dot().cwiseAbs().array() <= q_dot_max(arm).array() + 1e-12).all());
+  EXPECT_LT((arm.kinematics().jacobian(arm.q()) * arm.q_dot()).norm(), t.norm());
+}
+
+TEST(SimArm, ExactAwayFromSingularities) {
+  const SimArm arm = home_arm();
+  const Matrix6d J = arm.kinematics().jacobian(arm.q());
+  const Vector6d t = twist(0.1, -0.05, 0.02, 0.2, 0.1, -0.3);
+  const DampedSolution s = damped_least_squares(J, t, ResolvedRateOptions{});
+  EXPECT_EQ(s.damping, 0.0);
+  EXPECT_LT((J * s.q_dot - t).norm(), 1e-12);
+}
+
+TEST(SimArm, SlowsDownWhenPushedToTheFullyStretchedArm) {
+  // Outwards along +x at 0.25 m/s for 2 s: the wrist centre reaches the end of its reach
+  // (0.28 + sqrt(0.1^2 + 0.315^2) m from the shoulder) after about 1.2 s.
+  SimArm arm = home_arm();
+  const Vector6d t = twist(0.25, 0, 0, 0, 0, 0);
+  const Eigen::Vector3d shoulder(0.085, 0, 0.35);
+  const double reach = 0.28 + std::hypot(0.1, 0.315);
+  const Vector6d limits = q_dot_max(arm);
+  double last_speed = 0;
+  bool damped = false;
+  for (int k = 0; k < 200; ++k) {
+    const Eigen::Vector3d before = arm.tool_pose().translation();
+    const ArmStep s = arm.step(t, 0.01);
+    damped = damped || s.damping > 0;
+    ASSERT_TRUE(arm.q().allFinite());
+    ASSERT_TRUE((arm.q_dot().cwiseAbs().array() <= limits.array() + 1e-12).all()) << k;
+    ASSERT_TRUE(arm.kinematics().within_limits(arm.q()));
+    last_speed = (arm.tool_pose().translation() - before).norm() / 0.01;
+    ASSERT_LT(last_speed, 0.25 * (1 + 1e-6));
+  }
+  const Eigen::Vector3d wrist =
+      arm.kinematics().T_base_flange(arm.q()).translation() - 0.085 * Eigen::Vector3d(0, 0, -1);
+  EXPECT_TRUE(damped);
+  EXPECT_GT((wrist - shoulder).norm(), 0.97 * reach);
+  EXPECT_LT(last_speed, 0.05);  // stalled at the boundary, not blown up
+}
+
+TEST(SimArm, StopsAtAJointLimitWithoutPassingIt) {
+  // J1 at 168 deg of its 170. The twist turns the arm about the base z axis (q1 at 0.5 rad/s)
+  // while lifting the tool 2 cm/s (J2, J3, J5): at the J1 limit the whole arm stops, the
+  // other joints too, so the tool never leaves the commanded path.
+  Vector6d q0 = SimArm::rv6s_home();
+  q0[0] = 168 * kDeg;
+  SimArm arm(ArmKinematics::rv6s(), q0);
+  const double omega = 0.5;
+  auto command = [&](double w) {
+    Vector6d t;
+    t.head<3>() = w * Eigen::Vector3d::UnitZ().cross(arm.tool_pose().translation()) +
+                  Eigen::Vector3d(0, 0, w > 0 ? 0.02 : -0.02);
+    t.tail<3>() = w * Eigen::Vector3d::UnitZ();
+    return t;
+  };
+  int reached = -1;
+  Vector6d q_at_limit = Vector6d::Zero();
+  for (int k = 0; k < 100; ++k) {
+    const ArmStep s = arm.step(command(omega), 0.01);
+    ASSERT_LE(arm.q()[0], 170 * kDeg);
+    ASSERT_TRUE(arm.kinematics().within_limits(arm.q()));
+    if (s.at_joint_limit) {
+      EXPECT_EQ(s.limiting_joint, 0);
+      if (reached < 0) {
+        reached = k;
+        q_at_limit = arm.q();
+      } else {
+        EXPECT_EQ(arm.q(), q_at_limit) << k;  // nothing moves any more
+        EXPECT_EQ(arm.q_dot(), Vector6d::Zero());
+      }
+    }
+  }
+  // 2 deg at 0.5 rad/s: 70 ms.
+  EXPECT_GE(reached, 5);
+  EXPECT_LE(reached, 8);
+  EXPECT_NEAR(arm.q()[0], 170 * kDeg, 1e-9);
+  EXPECT_GT((q_at_limit.tail<5>() - q0.tail<5>()).norm(), 1e-3);  // the lift moved J2..J6
+  // Away from the limit is followed.
+  for (int k = 0; k < 10; ++k) arm.step(command(-omega), 0.01);
+  EXPECT_NEAR(arm.q()[0], 170 * kDeg - omega * 0.1, 1e-3);
+}
+
+TEST(SimArm, JointSpeedLimitsScaleTheWholeVectorKeepingTheDirection) {
+  SimArm arm = home_arm();
+  const Vector6d t = twist(10, 0, 5, 0, 0, 20);  // far beyond every joint speed
+  const Matrix6d J = arm.kinematics().jacobian(arm.q());
+  const ArmStep s = arm.step(t, 1e-5);
+  EXPECT_LT(s.scale, 1.0);
+  EXPECT_GE(s.limiting_joint, 0);
+  const Vector6d achieved = J * arm.q_dot();
+  const Vector6d limits = q_dot_max(arm);
+  EXPECT_TRUE((arm.q_dot().cwiseAbs().array() <= limits.array() + 1e-12).all());
+  EXPECT_NEAR((arm.q_dot().cwiseAbs().array() / limits.array()).maxCoeff(), 1.0, 1e-9);
+  EXPECT_LT((achieved.normalized() - t.normalized()).norm(), 1e-4);
+}
+
+TEST(SimArmSink, HaltsOnInvalidCommandsAndHoldsACommandAtMostMaxHold) {
+  SimArmSink sink(home_arm(), 0.1);
+  const double x0 = sink.tool_pose().translation().x();
+  TwistCommand c;
+  c.valid = true;
+  c.twist = twist(0.05, 0, 0, 0, 0, 0);
+  c.time_s = 0;
+  sink.send(c);
+  c.valid = false;
+  c.twist.setZero();
+  c.time_s = 0.1;
+  sink.send(c);  // the first command held for 0.1 s: 5 mm
+  EXPECT_NEAR(sink.tool_pose().translation().x() - x0, 0.005, 1e-6);
+  c.time_s = 0.5;
+  sink.send(c);
+  EXPECT_NEAR(sink.tool_pose().translation().x() - x0, 0.005, 1e-6);
+  // A "valid" command with NaN is taken as a halt, never integrated.
+  c.valid = true;
+  c.twist[1] = std::numeric_limits<double>::quiet_NaN();
+  c.time_s = 0.6;
+  sink.send(c);
+  c.twist = twist(0.05, 0, 0, 0, 0, 0);
+  c.time_s = 0.7;
+  sink.send(c);
+  EXPECT_NEAR(sink.tool_pose().translation().x() - x0, 0.005, 1e-6);
+  EXPECT_FALSE(sink.pose_log()[3].valid);
+  // A sender that goes silent for 5 s moves the arm for max_hold_s only.
+  c.time_s = 5.7;
+  sink.send(c);
+  EXPECT_NEAR(sink.tool_pose().translation().x() - x0, 0.010, 1e-6);
+  // After stop() nothing moves.
+  sink.stop();
+  sink.stop();
+  c.time_s = 5.8;
+  sink.send(c);
+  EXPECT_NEAR(sink.tool_pose().translation().x() - x0, 0.010, 1e-6);
+  EXPECT_EQ(sink.commands(), 6u);
+  EXPECT_EQ(sink.name(), "sim");
+}
+
+TEST(SimArmSink, CameraPoseIsTheFlangeTimesTheMountTransform) {
+  Eigen::Isometry3d T_flange_camera = Eigen::Isometry3d::Identity();
+  T_flange_camera.translation() = Eigen::Vector3d(0.05, 0, 0.02);
+  T_flange_camera.linear() = exp_so3(Eigen::Vector3d(0, 0, std::numbers::pi / 2));
+  SimArmSink sink(SimArm(ArmKinematics::rv6s(), SimArm::rv6s_home(), {}, T_flange_camera));
+  const SimArm arm = sink.arm();
+  EXPECT_TRUE(sink.camera_pose().isApprox(arm.kinematics().T_base_flange(arm.q()) * T_flange_camera,
+                                          1e-12));
+  EXPECT_EQ(sink.q(), SimArm::rv6s_home());
+}
+
+TEST(SimArm, RejectsPosesOutsideTheLimitsAndBadSteps) {
+  Vector6d q = SimArm::rv6s_home();
+  q[4] = 130 * kDeg;
+  try {
+    SimArm arm(ArmKinematics::rv6s(), q);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(),
+                 "q = [0, 0, 45, 0, 130, 0] deg: must be finite and within the joint limits");
+  }
+  SimArm arm = home_arm();
+  EXPECT_THROW(arm.step(Vector6d::Zero(), -1), Error);
+  EXPECT_THROW(arm.step(Vector6d::Constant(std::numeric_limits<double>::infinity()), 0.01), Error);
+}
+
+}  // namespace
+}  // namespace markerservo
