@@ -29,6 +29,7 @@ add_library(markerservo
   synth/truth.cpp
   source/frame_source.cpp
   safety/safety_filter.cpp
+  safety/control_loop.cpp
   robot/arm_kinematics.cpp
   robot/sim_arm.cpp
   robot/sim_arm_sink.cpp

@@ -33,5 +33,5 @@ add_test(NAME package.install_and_consume
 set_tests_properties(package.install_and_consume PROPERTIES LABELS package TIMEOUT 300)
 markerservo_test(test_detect detect/test_detector.cpp)
 markerservo_test(test_classify classify/test_hsv.cpp)
-markerservo_test(test_safety safety/test_safety_filter.cpp)
+markerservo_test(test_safety safety/test_safety_filter.cpp safety/test_control_loop.cpp)
 markerservo_test(test_robot robot/test_arm_kinematics.cpp robot/test_sim_arm.cpp)

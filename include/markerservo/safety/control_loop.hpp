@@ -1,0 +1,95 @@
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "markerservo/config/config.hpp"
+#include "markerservo/core/pose.hpp"
+#include "markerservo/safety/safety_filter.hpp"
+#include "markerservo/sinks/sink.hpp"
+
+namespace markerservo {
+
+/// The control loop: its own thread ticks at a fixed rate, runs the SafetyFilter on the
+/// latest submitted twist and sends the result to every sink, one command per period, also
+/// when halted. Because the ticking does not depend on the producer (the camera and the
+/// pipeline), a producer that hangs completely still gets the robot halted by the watchdog
+/// within limits.watchdog_ms plus one period (plus the scheduler's latency).
+///
+/// The thread starts in the constructor and ends in stop() or the destructor. submit(),
+/// set_enabled() and the accessors may be called from any thread. The sinks must outlive
+/// the loop; their send() runs on the loop's thread.
+class ControlLoop {
+ public:
+  using Clock = std::chrono::steady_clock;
+
+  /// Starts ticking at `rate_hz` [Hz] (in (0, 1000]) with `limits`; throws Error for a bad
+  /// rate ("rate_hz = 0: must be a number in (0, 1000]") or bad limits (see SafetyFilter).
+  ControlLoop(const LimitsConfig& limits, std::vector<std::reference_wrapper<Sink>> sinks,
+              double rate_hz = 100.0);
+
+  /// Stops the loop as stop() does.
+  ~ControlLoop();
+
+  ControlLoop(const ControlLoop&) = delete;
+  ControlLoop& operator=(const ControlLoop&) = delete;
+
+  /// The latest control-law output (robot base frame, m/s and rad/s; nullopt = controller not
+  /// seen) and the capture time of its frame on this loop's clock [s] (see now_s()).
+  void submit(const std::optional<Vector6d>& twist, double frame_time_s);
+
+  /// The dead-man input: motion only while enabled. Starts disabled.
+  void set_enabled(bool enabled);
+
+  /// Seconds since the loop was constructed, on the steady clock: the clock of frame times
+  /// and of TwistCommand::time_s [s].
+  [[nodiscard]] double now_s() const;
+
+  /// The same clock for a time point taken elsewhere, e.g. a frame's capture time [s].
+  [[nodiscard]] double to_loop_time(Clock::time_point t) const;
+
+  /// The last command sent to the sinks (sequence 0, invalid, before the first tick).
+  [[nodiscard]] TwistCommand last_command() const;
+
+  /// Why the last command halted, HaltReason::none when it moved.
+  [[nodiscard]] HaltReason halt_reason() const;
+
+  /// The control period [s].
+  [[nodiscard]] double period_s() const { return period_s_; }
+
+  /// Messages of exceptions thrown by sinks' send() or stop() (which must not throw), the
+  /// first 100; the loop caught them and went on serving the other sinks.
+  [[nodiscard]] std::vector<std::string> sink_errors() const;
+
+  /// Ends the thread, sends a last zero command (valid false) to every sink and calls their
+  /// stop(). Idempotent; submit() afterwards has no effect.
+  void stop();
+
+ private:
+  void run();
+  void send_to_all(const TwistCommand& command);
+
+  std::vector<std::reference_wrapper<Sink>> sinks_;
+  double period_s_;
+  Clock::time_point epoch_;
+
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  SafetyFilter filter_;
+  TwistCommand last_;
+  std::vector<std::string> sink_errors_;
+  bool stopping_ = false;
+
+  std::mutex stop_mutex_;
+  bool stopped_ = false;
+  std::thread thread_;
+};
+
+}  // namespace markerservo

@@ -1,0 +1,129 @@
+#include "markerservo/safety/control_loop.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <exception>
+
+#include "markerservo/core/error.hpp"
+
+namespace markerservo {
+namespace {
+
+double checked_period(double rate_hz) {
+  if (!std::isfinite(rate_hz) || rate_hz <= 0 || rate_hz > 1000) {
+    throw Error(fmt::format("rate_hz = {}: must be a number in (0, 1000]", rate_hz));
+  }
+  return 1.0 / rate_hz;
+}
+
+constexpr std::size_t kMaxSinkErrors = 100;
+
+}  // namespace
+
+ControlLoop::ControlLoop(const LimitsConfig& limits,
+                         std::vector<std::reference_wrapper<Sink>> sinks, double rate_hz)
+    : sinks_(std::move(sinks)),
+      period_s_(checked_period(rate_hz)),
+      epoch_(Clock::now()),
+      filter_(limits, period_s_) {
+  thread_ = std::thread([this] { run(); });
+}
+
+ControlLoop::~ControlLoop() { stop(); }
+
+double ControlLoop::to_loop_time(Clock::time_point t) const {
+  return std::chrono::duration<double>(t - epoch_).count();
+}
+
+double ControlLoop::now_s() const { return to_loop_time(Clock::now()); }
+
+void ControlLoop::submit(const std::optional<Vector6d>& twist, double frame_time_s) {
+  const std::lock_guard lock(mutex_);
+  if (stopping_) return;
+  // The time is read under the lock, so a tick never sees a submission from its future.
+  filter_.submit(twist, frame_time_s, now_s());
+}
+
+void ControlLoop::set_enabled(bool enabled) {
+  const std::lock_guard lock(mutex_);
+  filter_.set_enabled(enabled);
+}
+
+TwistCommand ControlLoop::last_command() const {
+  const std::lock_guard lock(mutex_);
+  return last_;
+}
+
+HaltReason ControlLoop::halt_reason() const {
+  const std::lock_guard lock(mutex_);
+  return filter_.halt_reason();
+}
+
+std::vector<std::string> ControlLoop::sink_errors() const {
+  const std::lock_guard lock(mutex_);
+  return sink_errors_;
+}
+
+void ControlLoop::send_to_all(const TwistCommand& command) {
+  for (Sink& sink : sinks_) {
+    try {
+      sink.send(command);
+    } catch (const std::exception& e) {
+      const std::lock_guard lock(mutex_);
+      // A sink that fails every period must not fill the memory.
+      if (sink_errors_.size() < kMaxSinkErrors) {
+        sink_errors_.push_back(fmt::format("{}: {}", sink.name(), e.what()));
+      }
+    }
+  }
+}
+
+void ControlLoop::run() {
+  const auto period =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period_s_));
+  auto next = Clock::now();
+  std::unique_lock lock(mutex_);
+  while (!stopping_) {
+    if (wake_.wait_until(lock, next, [this] { return stopping_; })) break;
+    const TwistCommand command = filter_.step(now_s());
+    last_ = command;
+    lock.unlock();
+    send_to_all(command);
+    lock.lock();
+    next += period;
+    // Behind schedule (a busy machine): tick now, but do not burst to catch up.
+    const auto now = Clock::now();
+    if (next < now) next = now;
+  }
+}
+
+void ControlLoop::stop() {
+  const std::lock_guard stop_lock(stop_mutex_);
+  if (stopped_) return;
+  stopped_ = true;
+  {
+    const std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  wake_.notify_all();
+  if (thread_.joinable()) thread_.join();
+  TwistCommand last;
+  {
+    const std::lock_guard lock(mutex_);
+    filter_.set_enabled(false);
+    last = filter_.step(now_s());
+    last_ = last;
+  }
+  send_to_all(last);
+  for (Sink& sink : sinks_) {
+    try {
+      sink.stop();
+    } catch (const std::exception& e) {
+      const std::lock_guard lock(mutex_);
+      sink_errors_.push_back(fmt::format("{}: {}", sink.name(), e.what()));
+    }
+  }
+}
+
+}  // namespace markerservo
