@@ -54,3 +54,9 @@ limits:
 axes:
   # robot axis x, y, z, rx, ry, rz <- signed camera axis
   map: [x, y, z, rx, ry, rz]
+
+robot:
+  rate_hz: 100            # [Hz]: control loop rate, one command per period to every sink
+  # simulated RV-6S home, J1..J6 [deg]: tool pointing down in front of the base, away from
+  # the wrist (J5 = 0) and elbow singularities
+  home_deg: [0, 0, 45, 0, 45, 0]

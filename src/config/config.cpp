@@ -6,11 +6,13 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <fstream>
+#include <numbers>
 #include <set>
 #include <sstream>
 
 #include "default_config_text.hpp"
 #include "markerservo/core/error.hpp"
+#include "markerservo/robot/arm_kinematics.hpp"
 
 namespace markerservo {
 namespace {
@@ -322,6 +324,27 @@ AxesConfig read_axes(const Section& s) {
   return c;
 }
 
+RobotConfig read_robot(const Section& s) {
+  RobotConfig c;
+  c.rate_hz = s.number("rate_hz", c.rate_hz, 1.0, 1000.0);
+  if (s.has("home_deg")) {
+    const YAML::Node n = s.raw("home_deg");
+    if (!n.IsSequence() || n.size() != 6) {
+      fail(s.key("home_deg"), n, "must be a list of 6 joint angles J1..J6 [deg]");
+    }
+    // The simulated arm's joint limits (README.md, "Simulated arm").
+    const ArmKinematics arm = ArmKinematics::rv6s();
+    for (std::size_t i = 0; i < 6; ++i) {
+      const DhJoint& j = arm.joints()[i];
+      const double to_deg = 180.0 / std::numbers::pi;
+      c.home_deg[i] =
+          Section::to_number(n[i], fmt::format("{}[{}]", s.key("home_deg"), i),
+                             std::round(j.q_min * to_deg), std::round(j.q_max * to_deg), false);
+    }
+  }
+  return c;
+}
+
 }  // namespace
 
 Config parse_config(const std::string& yaml_text, const std::string& origin) {
@@ -333,7 +356,7 @@ Config parse_config(const std::string& yaml_text, const std::string& origin) {
                             e.mark.line + 1, e.mark.column + 1, e.msg));
   }
   if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
-  const Section top(root, "", {"camera", "colours", "board", "servo", "limits", "axes"});
+  const Section top(root, "", {"camera", "colours", "board", "servo", "limits", "axes", "robot"});
   auto sub = [&](const char* key, std::vector<std::string> allowed) {
     return Section(top.has(key) ? top.raw(key) : YAML::Node(YAML::NodeType::Map), key,
                    std::move(allowed));
@@ -359,6 +382,7 @@ Config parse_config(const std::string& yaml_text, const std::string& origin) {
       sub("limits", {"linear_speed", "angular_speed", "linear_accel", "angular_accel",
                      "watchdog_ms"}));
   c.axes = read_axes(sub("axes", {"map"}));
+  c.robot = read_robot(sub("robot", {"rate_hz", "home_deg"}));
   return c;
 }
 
@@ -446,6 +470,12 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "axes" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "map" << YAML::Value << YAML::Flow << YAML::BeginSeq;
   for (const std::string& a : c.axes.map) e << a;
+  e << YAML::EndSeq << YAML::EndMap;
+
+  e << YAML::Key << "robot" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "rate_hz" << YAML::Value << c.robot.rate_hz;
+  e << YAML::Key << "home_deg" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+  for (double a : c.robot.home_deg) e << a;
   e << YAML::EndSeq << YAML::EndMap;
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";

@@ -55,6 +55,8 @@ TEST(Config, RoundTripsThroughYaml) {
   c.servo.law = "triangles";
   c.limits.linear_speed = 0.1;
   c.axes.map = {"-x", "z", "y", "-rx", "rz", "ry"};
+  c.robot.rate_hz = 250;
+  c.robot.home_deg = {10, -20.5, 60, 5, -30, 90};
   EXPECT_EQ(parse_config(to_yaml(c)), c);
 }
 
@@ -123,6 +125,27 @@ TEST(Config, UnreadableFileNamesThePath) {
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(), "--config = /nonexistent/markerservo.yaml: cannot read this file");
   }
+}
+
+TEST(Config, RobotSection) {
+  const Config d = default_config();
+  EXPECT_DOUBLE_EQ(d.robot.rate_hz, 100.0);
+  EXPECT_EQ(d.robot.home_deg, (std::array<double, 6>{0, 0, 45, 0, 45, 0}));
+  EXPECT_EQ(d.robot, RobotConfig{});
+  const Config c = parse_config("robot: {rate_hz: 50, home_deg: [0, 10, 80, 0, -60, 180]}");
+  EXPECT_DOUBLE_EQ(c.robot.rate_hz, 50.0);
+  EXPECT_DOUBLE_EQ(c.robot.home_deg[5], 180.0);
+  EXPECT_EQ(error_of("robot: {rate_hz: 0}"), "robot.rate_hz = 0: must be a number in [1, 1000]");
+  EXPECT_EQ(error_of("robot: {rate_hz: fast}"),
+            "robot.rate_hz = \"fast\": must be a number in [1, 1000]");
+  EXPECT_EQ(error_of("robot: {home_deg: [0, 0, 45]}"),
+            "robot.home_deg = [0, 0, 45]: must be a list of 6 joint angles J1..J6 [deg]");
+  EXPECT_EQ(error_of("robot: {home_deg: [0, 0, 45, 0, 130, 0]}"),
+            "robot.home_deg[4] = 130: must be a number in [-120, 120]");
+  EXPECT_EQ(error_of("robot: {home_deg: [0, -95, 45, 0, 45, 0]}"),
+            "robot.home_deg[1] = -95: must be a number in [-92, 135]");
+  EXPECT_EQ(error_of("robot: {rate: 100}"),
+            "robot.rate: unknown key; allowed keys are rate_hz, home_deg");
 }
 
 }  // namespace

@@ -40,6 +40,14 @@ struct AxesConfig {
   bool operator==(const AxesConfig&) const = default;
 };
 
+/// The robot side: the control loop's rate (for every sink) and the simulated arm.
+struct RobotConfig {
+  double rate_hz = 100.0;  ///< control loop rate, commands per second to every sink [Hz]
+  /// Home joint angles of the simulated RV-6S, J1..J6 [deg], within its joint limits.
+  std::array<double, 6> home_deg{0, 0, 45, 0, 45, 0};
+  bool operator==(const RobotConfig&) const = default;
+};
+
 /// The whole configuration file. See README.md, section "Configuration", for every key.
 struct Config {
   CameraModel camera;
@@ -47,6 +55,7 @@ struct Config {
   ServoConfig servo;
   LimitsConfig limits;
   AxesConfig axes;
+  RobotConfig robot;
   bool operator==(const Config&) const = default;
 };
 
