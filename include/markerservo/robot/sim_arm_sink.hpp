@@ -51,7 +51,8 @@ class SimArmSink : public Sink {
   /// A copy of the arm's state.
   [[nodiscard]] SimArm arm() const;
 
-  /// The TCP pose after each command, in order (one entry per send()).
+  /// The TCP pose after each command, in order: one entry per send(), about 0.4 MB per
+  /// minute at 100 Hz (kept whole, for plots of a run).
   [[nodiscard]] std::vector<ToolPoseSample> pose_log() const;
 
   /// What the last integration did (limits, damping).
