@@ -33,6 +33,11 @@ add_library(markerservo
   synth/scenario.cpp
   synth/truth.cpp
   source/frame_source.cpp
+  safety/safety_filter.cpp
+  safety/control_loop.cpp
+  robot/arm_kinematics.cpp
+  robot/sim_arm.cpp
+  robot/sim_arm_sink.cpp
   eval/detection_csv.cpp
   eval/detection_eval.cpp
   eval/detection_run.cpp

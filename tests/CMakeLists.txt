@@ -37,3 +37,5 @@ markerservo_test(test_classify classify/test_hsv.cpp)
 markerservo_test(test_servo servo/test_interaction.cpp servo/test_control_law.cpp
                             servo/test_twist_shaping.cpp servo/test_servo_controller.cpp
                             servo/test_closed_loop.cpp)
+markerservo_test(test_safety safety/test_safety_filter.cpp safety/test_control_loop.cpp)
+markerservo_test(test_robot robot/test_arm_kinematics.cpp robot/test_sim_arm.cpp)
