@@ -24,6 +24,7 @@ add_library(markerservo
   shaping/twist_shaping.cpp
   detector.cpp
   servo_controller.cpp
+  sinks/sink_factory.cpp
   board_print/board_print.cpp
   synth/background.cpp
   synth/footage.cpp
@@ -43,6 +44,7 @@ add_library(markerservo
   eval/detection_run.cpp
   eval/overlay.cpp
   eval/plot.cpp
+  eval/tool_path.cpp
   eval/twist_csv.cpp
   eval/twist_eval.cpp
   eval/closed_loop.cpp

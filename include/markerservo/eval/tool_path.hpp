@@ -1,0 +1,20 @@
+#pragma once
+
+#include <filesystem>
+#include <vector>
+
+#include "markerservo/robot/sim_arm_sink.hpp"
+
+namespace markerservo {
+
+/// Writes the simulated arm's tool path: time_s,valid,x,y,z [m],qw,qx,qy,qz (base frame).
+/// Throws Error when the file cannot be written.
+void write_tool_path_csv(const std::vector<ToolPoseSample>& path, const std::filesystem::path& csv);
+
+/// Plots the tool centre's x, y, z relative to its start [mm] over time, with the periods
+/// without motion (invalid commands) marked. Throws Error for an empty path or a file that
+/// cannot be written.
+void write_tool_path_plot(const std::vector<ToolPoseSample>& path, const std::filesystem::path& png,
+                          const std::string& title);
+
+}  // namespace markerservo

@@ -1,0 +1,19 @@
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "markerservo/config/config.hpp"
+#include "markerservo/sinks/sink.hpp"
+
+namespace markerservo {
+
+/// Makes the sink a `--sink` specification names, configured from `config`:
+///   sim            the built-in simulated RV-6S arm (robot.home_deg)
+/// Throws Error naming the specification and the accepted forms for anything else.
+[[nodiscard]] std::unique_ptr<Sink> make_sink(const std::string& spec, const Config& config);
+
+/// The accepted forms of a sink specification, for help texts.
+[[nodiscard]] std::string sink_forms();
+
+}  // namespace markerservo

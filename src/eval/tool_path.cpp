@@ -1,0 +1,61 @@
+#include "markerservo/eval/tool_path.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <fstream>
+
+#include "markerservo/core/error.hpp"
+#include "markerservo/eval/plot.hpp"
+
+namespace markerservo {
+
+void write_tool_path_csv(const std::vector<ToolPoseSample>& path,
+                         const std::filesystem::path& csv) {
+  std::ofstream out(csv);
+  if (!out) throw Error(fmt::format("{}: cannot write this file", csv.string()));
+  out << "time_s,valid,x,y,z,qw,qx,qy,qz\n";
+  for (const ToolPoseSample& s : path) {
+    out << fmt::format("{:.4f},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f}\n", s.time_s,
+                       s.valid ? 1 : 0, s.p_base_tool.x(), s.p_base_tool.y(), s.p_base_tool.z(),
+                       s.q_base_tool.w(), s.q_base_tool.x(), s.q_base_tool.y(), s.q_base_tool.z());
+  }
+  if (!out) throw Error(fmt::format("{}: writing failed", csv.string()));
+}
+
+void write_tool_path_plot(const std::vector<ToolPoseSample>& path, const std::filesystem::path& png,
+                          const std::string& title) {
+  if (path.empty()) throw Error("tool path plot: the arm took no commands");
+  LinePlot plot;
+  plot.title = title;
+  plot.x_label = "time [s]";
+  plot.y_label = "tool centre from its start, base frame [mm]";
+  plot.x_min = path.front().time_s;
+  plot.x_max = std::max(path.back().time_s, plot.x_min + 1e-3);
+  const PlotColour colours[3] = {{0.85, 0.2, 0.2}, {0.2, 0.6, 0.2}, {0.2, 0.3, 0.85}};
+  const char* names[3] = {"x", "y", "z"};
+  double lo = -1, hi = 1;
+  EventRow halted{"no motion", {0.5, 0.5, 0.5}, {}};
+  for (int axis = 0; axis < 3; ++axis) {
+    LineSeries s{names[axis], colours[axis], {}, {}, 1.4};
+    for (const ToolPoseSample& p : path) {
+      const double mm = 1000.0 * (p.p_base_tool[axis] - path.front().p_base_tool[axis]);
+      s.x.push_back(p.time_s);
+      s.y.push_back(mm);
+      lo = std::min(lo, mm);
+      hi = std::max(hi, mm);
+    }
+    plot.series.push_back(std::move(s));
+  }
+  for (std::size_t k = 0; k < path.size(); k += 10) {
+    if (!path[k].valid) halted.x.push_back(path[k].time_s);
+  }
+  plot.events.push_back(std::move(halted));
+  const double margin = 0.05 * (hi - lo);
+  plot.y_min = lo - margin;
+  plot.y_max = hi + margin;
+  plot.y_reference = {0.0};
+  write_line_plot(plot, png);
+}
+
+}  // namespace markerservo
