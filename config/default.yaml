@@ -54,3 +54,13 @@ limits:
 axes:
   # robot axis x, y, z, rx, ry, rz <- signed camera axis
   map: [x, y, z, rx, ry, rz]
+
+sinks:
+  # Settings of the robot-side sinks; `markerservo run --sink ...` chooses which run.
+  spnav:                  # space-mouse drop-in: libspnav programs with SPNAV_SOCKET=PATH
+    socket: auto          # auto: $XDG_RUNTIME_DIR/markerservo-spnav.sock (else /tmp/markerservo-spnav-UID.sock)
+    full_scale: 350       # counts at limits.linear_speed / limits.angular_speed
+  udp:                    # UDP twist stream
+    host: 127.0.0.1
+    port: 47800
+    format: json          # json | binary

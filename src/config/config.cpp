@@ -322,6 +322,37 @@ AxesConfig read_axes(const Section& s) {
   return c;
 }
 
+SpnavSinkConfig read_spnav_sink(const Section& s) {
+  SpnavSinkConfig c;
+  if (s.has("socket")) {
+    const YAML::Node n = s.raw("socket");
+    const std::string rule = "must be auto or an absolute path of at most 107 bytes";
+    // 107: sockaddr_un's sun_path holds 108 bytes with the terminating zero.
+    if (!n.IsScalar() || (n.Scalar() != "auto" && (n.Scalar().empty() || n.Scalar()[0] != '/' ||
+                                                   n.Scalar().size() > 107))) {
+      fail(s.key("socket"), n, rule);
+    }
+    c.socket = n.Scalar();
+  }
+  c.full_scale = s.integer("full_scale", c.full_scale, 1, 32767);
+  return c;
+}
+
+UdpSinkConfig read_udp_sink(const Section& s) {
+  UdpSinkConfig c;
+  c.host = s.text("host", c.host);
+  c.port = s.integer("port", c.port, 1, 65535);
+  c.format = s.choice("format", c.format, {"json", "binary"});
+  return c;
+}
+
+SinksConfig read_sinks(const Section& s) {
+  SinksConfig c;
+  if (s.has("spnav")) c.spnav = read_spnav_sink(s.section("spnav", {"socket", "full_scale"}));
+  if (s.has("udp")) c.udp = read_udp_sink(s.section("udp", {"host", "port", "format"}));
+  return c;
+}
+
 }  // namespace
 
 Config parse_config(const std::string& yaml_text, const std::string& origin) {
@@ -333,7 +364,7 @@ Config parse_config(const std::string& yaml_text, const std::string& origin) {
                             e.mark.line + 1, e.mark.column + 1, e.msg));
   }
   if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
-  const Section top(root, "", {"camera", "colours", "board", "servo", "limits", "axes"});
+  const Section top(root, "", {"camera", "colours", "board", "servo", "limits", "axes", "sinks"});
   auto sub = [&](const char* key, std::vector<std::string> allowed) {
     return Section(top.has(key) ? top.raw(key) : YAML::Node(YAML::NodeType::Map), key,
                    std::move(allowed));
@@ -359,6 +390,7 @@ Config parse_config(const std::string& yaml_text, const std::string& origin) {
       sub("limits", {"linear_speed", "angular_speed", "linear_accel", "angular_accel",
                      "watchdog_ms"}));
   c.axes = read_axes(sub("axes", {"map"}));
+  c.sinks = read_sinks(sub("sinks", {"spnav", "udp"}));
   return c;
 }
 
@@ -447,6 +479,17 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "map" << YAML::Value << YAML::Flow << YAML::BeginSeq;
   for (const std::string& a : c.axes.map) e << a;
   e << YAML::EndSeq << YAML::EndMap;
+
+  e << YAML::Key << "sinks" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "spnav" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "socket" << YAML::Value << c.sinks.spnav.socket;
+  e << YAML::Key << "full_scale" << YAML::Value << c.sinks.spnav.full_scale;
+  e << YAML::EndMap;
+  e << YAML::Key << "udp" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "host" << YAML::Value << c.sinks.udp.host;
+  e << YAML::Key << "port" << YAML::Value << c.sinks.udp.port;
+  e << YAML::Key << "format" << YAML::Value << c.sinks.udp.format;
+  e << YAML::EndMap << YAML::EndMap;
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";
 }

@@ -111,6 +111,47 @@ TEST(Config, BoardAndColourErrors) {
             "board.markers.D: missing; this key is required");
 }
 
+TEST(Config, SinksDefaultsAndRoundTrip) {
+  const Config d = default_config();
+  EXPECT_EQ(d.sinks.spnav.socket, "auto");
+  EXPECT_EQ(d.sinks.spnav.full_scale, 350);
+  EXPECT_EQ(d.sinks.udp.host, "127.0.0.1");
+  EXPECT_EQ(d.sinks.udp.port, 47800);
+  EXPECT_EQ(d.sinks.udp.format, "json");
+  Config c = d;
+  c.sinks.spnav.socket = "/run/user/1000/spnav.sock";
+  c.sinks.spnav.full_scale = 512;
+  c.sinks.udp = {"robot.local", 9000, "binary"};
+  EXPECT_EQ(parse_config(to_yaml(c)), c);
+  const Config partial = parse_config("sinks: {udp: {port: 5000}}");
+  EXPECT_EQ(partial.sinks.udp.port, 5000);
+  EXPECT_EQ(partial.sinks.udp.host, "127.0.0.1");
+  EXPECT_EQ(partial.sinks.spnav, d.sinks.spnav);
+}
+
+TEST(Config, SinksErrors) {
+  EXPECT_EQ(error_of("sinks: {udp: {port: 70000}}"),
+            "sinks.udp.port = 70000: must be an integer in [1, 65535]");
+  EXPECT_EQ(error_of("sinks: {udp: {port: http}}"),
+            "sinks.udp.port = \"http\": must be an integer in [1, 65535]");
+  EXPECT_EQ(error_of("sinks: {udp: {format: xml}}"),
+            "sinks.udp.format = \"xml\": must be one of json, binary");
+  EXPECT_EQ(error_of("sinks: {udp: {host: \"\"}}"),
+            "sinks.udp.host = \"\": must be a non-empty text");
+  EXPECT_EQ(error_of("sinks: {udp: {hots: x}}"),
+            "sinks.udp.hots: unknown key; allowed keys are host, port, format");
+  EXPECT_EQ(error_of("sinks: {spnav: {socket: relative.sock}}"),
+            "sinks.spnav.socket = \"relative.sock\": must be auto or an absolute path of at most "
+            "107 bytes");
+  EXPECT_EQ(error_of("sinks: {spnav: {socket: /" + std::string(107, 'a') + "}}")
+                .rfind("sinks.spnav.socket = \"/aaa", 0),
+            0u);
+  EXPECT_EQ(error_of("sinks: {spnav: {full_scale: 0}}"),
+            "sinks.spnav.full_scale = 0: must be an integer in [1, 32767]");
+  EXPECT_EQ(error_of("sinks: {dds: {}}"), "sinks.dds: unknown key; allowed keys are spnav, udp");
+  EXPECT_EQ(error_of("sinks: [spnav]"), "sinks = [spnav]: must be a map with keys spnav, udp");
+}
+
 TEST(Config, SyntaxErrorsNameTheLine) {
   const std::string e = error_of("camera:\n  width: [640\n");
   EXPECT_EQ(e.rfind("test.yaml: YAML syntax error at line ", 0), 0u) << e;

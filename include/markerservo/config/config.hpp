@@ -40,6 +40,30 @@ struct AxesConfig {
   bool operator==(const AxesConfig&) const = default;
 };
 
+/// The space-mouse drop-in (SpnavServer): where its socket is and what full deflection reads.
+struct SpnavSinkConfig {
+  /// Socket path; `auto` is $XDG_RUNTIME_DIR/markerservo-spnav.sock, or
+  /// /tmp/markerservo-spnav-UID.sock without XDG_RUNTIME_DIR (see resolve_spnav_socket).
+  std::string socket = "auto";
+  int full_scale = 350;  ///< counts sent at limits.linear_speed / limits.angular_speed [counts]
+  bool operator==(const SpnavSinkConfig&) const = default;
+};
+
+/// The UDP twist stream (UdpSink).
+struct UdpSinkConfig {
+  std::string host = "127.0.0.1";  ///< receiver: a host name or a numeric IPv4 / IPv6 address
+  int port = 47800;                ///< receiver's UDP port
+  std::string format = "json";     ///< json | binary (README.md, "UDP twist stream")
+  bool operator==(const UdpSinkConfig&) const = default;
+};
+
+/// Settings of the robot-side sinks; which ones run is chosen on the command line.
+struct SinksConfig {
+  SpnavSinkConfig spnav;
+  UdpSinkConfig udp;
+  bool operator==(const SinksConfig&) const = default;
+};
+
 /// The whole configuration file. See README.md, section "Configuration", for every key.
 struct Config {
   CameraModel camera;
@@ -47,6 +71,7 @@ struct Config {
   ServoConfig servo;
   LimitsConfig limits;
   AxesConfig axes;
+  SinksConfig sinks;
   bool operator==(const Config&) const = default;
 };
 
