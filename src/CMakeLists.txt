@@ -33,6 +33,8 @@ add_library(markerservo
   eval/detection_run.cpp
   eval/overlay.cpp
   eval/plot.cpp
+  sinks/spnav_protocol.cpp
+  sinks/spnav_server.cpp
 )
 add_library(markerservo::markerservo ALIAS markerservo)
 target_compile_features(markerservo PUBLIC cxx_std_20)
