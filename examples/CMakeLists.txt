@@ -1,4 +1,6 @@
 # Numbered examples, one per README section.
+add_executable(01_udp_receiver 01_udp_receiver.cpp)
+target_link_libraries(01_udp_receiver PRIVATE markerservo::markerservo markerservo_warnings)
 if(SPNAV_FOUND)
   # An ordinary libspnav program, without markerservo: what the space-mouse server serves.
   add_executable(02_spnav_print 02_spnav_print.cpp)

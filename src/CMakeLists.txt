@@ -35,6 +35,7 @@ add_library(markerservo
   eval/plot.cpp
   sinks/spnav_protocol.cpp
   sinks/spnav_server.cpp
+  sinks/udp_sink.cpp
 )
 add_library(markerservo::markerservo ALIAS markerservo)
 target_compile_features(markerservo PUBLIC cxx_std_20)

@@ -34,7 +34,8 @@ set_tests_properties(package.install_and_consume PROPERTIES LABELS package TIMEO
 markerservo_test(test_detect detect/test_detector.cpp)
 markerservo_test(test_classify classify/test_hsv.cpp)
 # The robot-side sinks, the space-mouse server against the real libspnav.
-markerservo_test(test_sinks sinks/test_spnav_protocol.cpp sinks/test_spnav_server.cpp)
-target_link_libraries(test_sinks PRIVATE markerservo_libspnav)
+markerservo_test(test_sinks sinks/test_spnav_protocol.cpp sinks/test_spnav_server.cpp
+                            sinks/test_udp_sink.cpp)
+target_link_libraries(test_sinks PRIVATE markerservo_libspnav nlohmann_json::nlohmann_json)
 target_compile_definitions(test_sinks PRIVATE MARKERSERVO_SPNAV_PRINT="$<TARGET_FILE:02_spnav_print>")
 add_dependencies(test_sinks 02_spnav_print)
