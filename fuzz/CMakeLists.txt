@@ -1,5 +1,7 @@
 # libFuzzer targets: only with clang and -DMARKERSERVO_FUZZ=ON (scripts/fuzz.sh).
-add_executable(fuzz_detector fuzz_detector.cpp)
-target_compile_options(fuzz_detector PRIVATE -fsanitize=fuzzer)
-target_link_options(fuzz_detector PRIVATE -fsanitize=fuzzer)
-target_link_libraries(fuzz_detector PRIVATE markerservo::markerservo)
+foreach(target fuzz_detector fuzz_spnav_protocol fuzz_twist_datagram)
+  add_executable(${target} ${target}.cpp)
+  target_compile_options(${target} PRIVATE -fsanitize=fuzzer)
+  target_link_options(${target} PRIVATE -fsanitize=fuzzer)
+  target_link_libraries(${target} PRIVATE markerservo::markerservo)
+endforeach()
