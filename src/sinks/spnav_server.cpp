@@ -109,6 +109,7 @@ struct SpnavServer::Impl {
 
   void enqueue(Client& c, std::vector<std::uint8_t> message) {
     if (c.dead) return;
+    if (c.queue.size() >= kMaxQueued) flush(c);  // the client may have read meanwhile
     if (c.queue.size() >= kMaxQueued) {
       c.dead = true;
       ++dropped;
@@ -276,7 +277,8 @@ void SpnavServer::send(const TwistCommand& command) {
   const bool zero =
       std::all_of(counts.begin(), counts.end(), [](std::int32_t v) { return v == 0; });
   if (!(zero && s.at_rest)) {
-    const double dt_ms = s.have_last_time ? (command.time_s - s.last_motion_time) * 1000.0 : 0.0;
+    double dt_ms = s.have_last_time ? (command.time_s - s.last_motion_time) * 1000.0 : 0.0;
+    if (!std::isfinite(dt_ms)) dt_ms = 0;
     const auto period = static_cast<std::int32_t>(std::lround(std::clamp(dt_ms, 0.0, 1e6)));
     s.motion_to_all(zero ? Vector6d::Zero() : twist, period);
     s.last_motion_time = command.time_s;

@@ -37,7 +37,8 @@ inline constexpr std::size_t kTwistBinarySize = 80;
 /// counted; no receiver (ICMP port unreachable, ECONNREFUSED) is not an error.
 class UdpSink final : public Sink {
  public:
-  /// Resolves `config.host` (a name or a numeric IPv4 or IPv6 address) and opens the socket.
+  /// Resolves `config.host` (a name or a numeric IPv4 or IPv6 address; a name may wait for
+  /// DNS here, never in send()) and opens the socket.
   /// Throws Error naming sinks.udp.host when the host cannot be resolved or the socket not
   /// opened, and sinks.udp.format for a format other than json or binary.
   explicit UdpSink(const UdpSinkConfig& config);
