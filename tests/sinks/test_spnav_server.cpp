@@ -5,8 +5,10 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <random>
 #include <thread>
 
@@ -196,6 +198,43 @@ TEST_F(SpnavServerTest, SensitivityScalesTheMotionOfThatClient) {
   ASSERT_EQ(::read(fd, ev.data(), 32), 32);
   EXPECT_EQ(ev, (std::array<std::int32_t, 8>{0, 0, 0, 175, 0, 0, 0, 10}));
   ::close(fd);
+}
+
+/// The next 32-byte event on a raw socket, waiting at most `timeout`.
+std::optional<std::array<std::int32_t, 8>> raw_event(int fd, std::chrono::milliseconds timeout) {
+  pollfd p{fd, POLLIN, 0};
+  if (::poll(&p, 1, static_cast<int>(timeout.count())) <= 0) return std::nullopt;
+  std::array<std::int32_t, 8> e{};
+  if (::recv(fd, e.data(), 32, MSG_WAITALL) != 32) return std::nullopt;
+  return e;
+}
+
+TEST_F(SpnavServerTest, Protocol0ClientsGetEventsAfterASensitivityOrWithoutAHandshake) {
+  SpnavServer server = make_server(path);
+  // An old client that starts with a float sensitivity is protocol 0 at once.
+  const int old_client = connect_raw(path);
+  ASSERT_GE(old_client, 0);
+  ASSERT_TRUE(write_word(old_client, std::bit_cast<std::int32_t>(2.0f)));
+  // One that sends nothing is taken for protocol 0 after a second.
+  const int silent = connect_raw(path);
+  ASSERT_GE(silent, 0);
+  ASSERT_TRUE(eventually([&] { return server.clients() == 2; }));
+  const auto t0 = Clock::now();
+  std::optional<std::array<std::int32_t, 8>> got_old, got_silent;
+  for (int i = 0; (!got_old || !got_silent) && Clock::now() - t0 < 10s; ++i) {
+    server.send(command(static_cast<std::uint64_t>(i), 0.02 * i, twist_of(0, 0, 0.025, 0, 0, 0)));
+    if (!got_old) got_old = raw_event(old_client, 20ms);
+    if (!got_silent) got_silent = raw_event(silent, 20ms);
+  }
+  ASSERT_TRUE(got_old.has_value());
+  ASSERT_TRUE(got_silent.has_value());
+  EXPECT_GE(Clock::now() - t0, 500ms);  // the silent one had to wait for its deadline
+  EXPECT_EQ((*got_old)[0], 0);
+  EXPECT_EQ((*got_old)[2], 70);  // y, doubled by the sensitivity
+  EXPECT_EQ((*got_silent)[0], 0);
+  EXPECT_EQ((*got_silent)[2], 35);
+  ::close(old_client);
+  ::close(silent);
 }
 
 TEST_F(SpnavServerTest, SeveralLibspnavProgramsAtOnce) {
