@@ -62,3 +62,13 @@ robot:
   # simulated RV-6S home, J1..J6 [deg]: tool pointing down in front of the base, away from
   # the wrist (J5 = 0) and elbow singularities
   home_deg: [0, 0, 45, 0, 45, 0]
+
+sinks:
+  # Settings of the robot-side sinks; `markerservo run --sink ...` chooses which run.
+  spnav:                  # space-mouse drop-in: libspnav programs with SPNAV_SOCKET=PATH
+    socket: auto          # auto: $XDG_RUNTIME_DIR/markerservo-spnav.sock (else /tmp/markerservo-spnav-UID.sock)
+    full_scale: 350       # counts at limits.linear_speed / limits.angular_speed
+  udp:                    # UDP twist stream
+    host: 127.0.0.1
+    port: 47800
+    format: json          # json | binary

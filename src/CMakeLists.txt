@@ -48,6 +48,9 @@ add_library(markerservo
   eval/twist_csv.cpp
   eval/twist_eval.cpp
   eval/closed_loop.cpp
+  sinks/spnav_protocol.cpp
+  sinks/spnav_server.cpp
+  sinks/udp_sink.cpp
 )
 add_library(markerservo::markerservo ALIAS markerservo)
 target_compile_features(markerservo PUBLIC cxx_std_20)

@@ -39,3 +39,9 @@ markerservo_test(test_servo servo/test_interaction.cpp servo/test_control_law.cp
                             servo/test_closed_loop.cpp)
 markerservo_test(test_safety safety/test_safety_filter.cpp safety/test_control_loop.cpp)
 markerservo_test(test_robot robot/test_arm_kinematics.cpp robot/test_sim_arm.cpp)
+# The robot-side sinks, the space-mouse server against the real libspnav.
+markerservo_test(test_sinks sinks/test_spnav_protocol.cpp sinks/test_spnav_server.cpp
+                            sinks/test_udp_sink.cpp)
+target_link_libraries(test_sinks PRIVATE markerservo_libspnav nlohmann_json::nlohmann_json)
+target_compile_definitions(test_sinks PRIVATE MARKERSERVO_SPNAV_PRINT="$<TARGET_FILE:02_spnav_print>")
+add_dependencies(test_sinks 02_spnav_print)
