@@ -35,7 +35,7 @@ board:
     D: {position: [-0.075, 0.044],  inner: blue,   outer: black}
 
 servo:
-  law: least_squares      # triangles | least_squares | pose | geometric
+  law: pose               # pose | least_squares | triangles (the thesis's) | geometric
   interaction: mean       # current | desired | mean
   depth: measured         # measured (from the marker sizes) | per_marker | constant
   constant_depth: 0.8     # [m], used when depth = constant

@@ -4,6 +4,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <vector>
@@ -201,8 +202,9 @@ class LeastSquaresLaw final : public FeatureLaw {
 /// between the armed and the current pose (board_displacement).
 class PoseLaw final : public ControlLaw {
  public:
-  /// A mirror solution this much closer to the last pose than the best one wins [rad].
-  static constexpr double kFlipAngle = 0.2;
+  /// Solutions fitting the centres within this of the best fit are taken as equally good:
+  /// about twice the centres' RMS error in the evening footage [px].
+  static constexpr double kAmbiguityPx = 0.3;
 
   PoseLaw(const CameraModel& camera, const BoardModel& board)
       : K_(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1),
@@ -248,31 +250,46 @@ class PoseLaw final : public ControlLaw {
     }
     cv::Mat rvec, tvec;
     if (object.size() == 4) {
-      // A planar target: IPPE gives both mirror solutions, best first. Near fronto-parallel
-      // they differ little and noise decides; further out a noisy frame can prefer the
-      // mirror, which is then far from the last pose: take the continuous one.
+      // A planar target: IPPE gives both mirror solutions. Near fronto-parallel they fit the
+      // centres almost equally well (within the noise), and taking the best fit lets noise
+      // flip the tilt by several degrees from one frame to the next. Among the solutions
+      // that fit within kAmbiguityPx of the best (and a refinement from the last pose), take
+      // the one nearest the last pose; with no last pose (arming), the one facing the camera
+      // most, as an operator arming holds the board.
       std::vector<cv::Mat> rvecs, tvecs;
-      std::vector<double> errors;
       cv::Mat reprojection;
       const int found =
           cv::solvePnPGeneric(object, image, K_, distortion_, rvecs, tvecs, false,
                               cv::SOLVEPNP_IPPE, cv::noArray(), cv::noArray(), reprojection);
       if (found < 1) return false;
-      int best = 0;
-      if (found > 1 && guess != nullptr &&
-          reprojection.at<double>(1) < 2.0 * reprojection.at<double>(0) + 0.5) {
-        if (angle_to(rvecs[0], *guess) > angle_to(rvecs[1], *guess) + kFlipAngle) best = 1;
+      std::vector<double> errors;
+      for (int k = 0; k < found; ++k) errors.push_back(reprojection.at<double>(k));
+      if (guess != nullptr) {
+        cv::Mat r = to_rvec(*guess), t = to_tvec(*guess);
+        if (cv::solvePnP(object, image, K_, distortion_, r, t, true, cv::SOLVEPNP_ITERATIVE)) {
+          rvecs.push_back(r);
+          tvecs.push_back(t);
+          errors.push_back(rms_error(object, image, r, t));
+        }
+      }
+      const double best_error = *std::min_element(errors.begin(), errors.end());
+      std::size_t best = 0;
+      double best_score = std::numeric_limits<double>::infinity();
+      for (std::size_t k = 0; k < rvecs.size(); ++k) {
+        if (!(errors[k] <= best_error + kAmbiguityPx)) continue;
+        const double score = guess != nullptr ? angle_to(rvecs[k], *guess) : tilt(rvecs[k]);
+        if (score < best_score) {
+          best_score = score;
+          best = k;
+        }
       }
       rvec = rvecs[best];
       tvec = tvecs[best];
     } else {
       if (guess == nullptr) return false;
       // Three points: P3P is ambiguous; refine from the last pose instead.
-      Eigen::AngleAxisd aa(guess->linear());
-      const Eigen::Vector3d r0 = aa.angle() * aa.axis();
-      rvec = (cv::Mat_<double>(3, 1) << r0.x(), r0.y(), r0.z());
-      tvec = (cv::Mat_<double>(3, 1) << guess->translation().x(), guess->translation().y(),
-              guess->translation().z());
+      rvec = to_rvec(*guess);
+      tvec = to_tvec(*guess);
       if (!cv::solvePnP(object, image, K_, distortion_, rvec, tvec, true, cv::SOLVEPNP_ITERATIVE)) {
         return false;
       }
@@ -285,6 +302,35 @@ class PoseLaw final : public ControlLaw {
     T.linear() = exp_so3(r);
     T.translation() = t;
     return true;
+  }
+
+  static cv::Mat to_rvec(const Eigen::Isometry3d& T) {
+    const Eigen::Vector3d r = log_so3(T.linear());
+    return (cv::Mat_<double>(3, 1) << r.x(), r.y(), r.z());
+  }
+
+  static cv::Mat to_tvec(const Eigen::Isometry3d& T) {
+    return (cv::Mat_<double>(3, 1) << T.translation().x(), T.translation().y(),
+            T.translation().z());
+  }
+
+  double rms_error(const std::vector<cv::Point3d>& object, const std::vector<cv::Point2d>& image,
+                   const cv::Mat& rvec, const cv::Mat& tvec) const {
+    std::vector<cv::Point2d> projected;
+    cv::projectPoints(object, rvec, tvec, K_, distortion_, projected);
+    double sum = 0;
+    for (std::size_t k = 0; k < image.size(); ++k) {
+      const cv::Point2d d = projected[k] - image[k];
+      sum += d.dot(d);
+    }
+    return std::sqrt(sum / static_cast<double>(image.size()));
+  }
+
+  /// Angle between the board's normal and the optical axis [rad].
+  static double tilt(const cv::Mat& rvec) {
+    Eigen::Vector3d r;
+    cv::cv2eigen(cv::Mat(rvec.reshape(1, 3)), r);
+    return std::acos(std::clamp(exp_so3(r)(2, 2), -1.0, 1.0));
   }
 
   static double angle_to(const cv::Mat& rvec, const Eigen::Isometry3d& guess) {

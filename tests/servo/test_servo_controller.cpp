@@ -55,8 +55,10 @@ TEST(ServoController, NonFiniteDetectionsNeverGiveACommand) {
   ASSERT_TRUE(controller.arm(perfect_detection(quiet_config(), home_pose())));
   Detection bad = perfect_detection(quiet_config(), home_pose());
   bad.markers[0].uv.x() = std::numeric_limits<double>::quiet_NaN();
-  bad.markers[1].size_px = std::numeric_limits<double>::infinity();
+  bad.markers[1].uv.y() = std::numeric_limits<double>::infinity();
+  bad.markers[2].size_px = std::numeric_limits<double>::infinity();  // pose ignores sizes
   const ServoOutput out = controller.update(bad);
+  EXPECT_EQ(out.status, LawStatus::too_few_markers);  // a non-finite marker is not measured
   EXPECT_FALSE(out.valid());
   EXPECT_TRUE(out.twist.allFinite());
   EXPECT_EQ(out.twist, Vector6d::Zero());

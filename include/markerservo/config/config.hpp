@@ -12,7 +12,7 @@ namespace markerservo {
 
 /// How the control law turns feature errors into a twist (read by `run`).
 struct ServoConfig {
-  std::string law = "least_squares";  ///< triangles | least_squares | pose | geometric
+  std::string law = "pose";           ///< triangles | least_squares | pose | geometric
   std::string interaction = "mean";   ///< where L_s is evaluated: current | desired | mean
   std::string depth = "measured";     ///< measured (board depth from the marker sizes) | per_marker | constant
   double constant_depth = 0.8;        ///< depth used when depth = constant [m]

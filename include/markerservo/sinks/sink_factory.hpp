@@ -10,6 +10,8 @@ namespace markerservo {
 
 /// Makes the sink a `--sink` specification names, configured from `config`:
 ///   sim            the built-in simulated RV-6S arm (robot.home_deg)
+///   spnav[:PATH]   the space-mouse server at PATH (default sinks.spnav.socket)
+///   udp[:HOST:PORT] the UDP twist stream (default sinks.udp.host and port)
 /// Throws Error naming the specification and the accepted forms for anything else.
 [[nodiscard]] std::unique_ptr<Sink> make_sink(const std::string& spec, const Config& config);
 
