@@ -212,7 +212,7 @@ class PoseLaw final : public ControlLaw {
         points_(board.marker_points()) {}
 
   bool arm(const Detection& detection) override {
-    if (detection.found() < 4) return false;
+    if (measured(detection) < 4) return false;
     Eigen::Isometry3d T;
     if (!solve(detection, nullptr, T)) return false;
     T_armed_ = T;
@@ -223,7 +223,7 @@ class PoseLaw final : public ControlLaw {
 
   LawResult displacement(const Detection& detection) override {
     if (!armed_) return fail(LawStatus::not_armed);
-    const int n = detection.found();
+    const int n = measured(detection);
     if (n < 3) return fail(LawStatus::too_few_markers, n);
     Eigen::Isometry3d T;
     if (!solve(detection, &T_last_, T)) return fail(LawStatus::singular, n);
@@ -239,7 +239,25 @@ class PoseLaw final : public ControlLaw {
   [[nodiscard]] bool armed() const override { return armed_; }
 
  private:
+  /// Found markers with finite centres.
+  static int measured(const Detection& d) {
+    int n = 0;
+    for (const MarkerObservation& m : d.markers) {
+      n += m.status == MarkerStatus::found && m.uv.allFinite() ? 1 : 0;
+    }
+    return n;
+  }
+
+  /// OpenCV reports degenerate input by exception; here it is a frame without a pose.
   bool solve(const Detection& d, const Eigen::Isometry3d* guess, Eigen::Isometry3d& T) const {
+    try {
+      return solve_pnp(d, guess, T);
+    } catch (const cv::Exception&) {
+      return false;
+    }
+  }
+
+  bool solve_pnp(const Detection& d, const Eigen::Isometry3d* guess, Eigen::Isometry3d& T) const {
     std::vector<cv::Point3d> object;
     std::vector<cv::Point2d> image;
     for (int i = 0; i < 4; ++i) {
@@ -248,6 +266,7 @@ class PoseLaw final : public ControlLaw {
       object.emplace_back(points_[i].x(), points_[i].y(), points_[i].z());
       image.emplace_back(m.uv.x(), m.uv.y());
     }
+    if (object.size() < 3) return false;
     cv::Mat rvec, tvec;
     if (object.size() == 4) {
       // A planar target: IPPE gives both mirror solutions. Near fronto-parallel they fit the
