@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <limits>
+#include <random>
 #include <string>
 
 #include "board_view.hpp"
@@ -167,6 +169,53 @@ TEST(LawNames, ParseAndReject) {
   } catch (const std::exception& e) {
     EXPECT_STREQ(e.what(),
                  "servo.law = ibvs: must be one of triangles, least_squares, pose, geometric");
+  }
+}
+
+}  // namespace
+}  // namespace markerservo
+
+namespace markerservo {
+namespace {
+
+// Hostile detections (NaN, infinity, huge and negative values, duplicates, random statuses)
+// through every law: never an exception, never a non-finite displacement, no command below
+// three finite measured markers.
+TEST(HostileDetections, NeverThrowNorGiveNonFiniteCommands) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  const double specials[] = {nan, inf, -inf, 1e300, -1e300, 0.0, -5.0, 1e-300};
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<double> unit(0, 1);
+  Config config = default_config();
+  for (const char* law : {"triangles", "least_squares", "pose", "geometric"}) {
+    config.servo.law = law;
+    auto l = make_control_law(config.servo, config.camera, config.board);
+    ASSERT_TRUE(l->arm(testing::perfect_detection(config, testing::home_pose())));
+    for (int trial = 0; trial < 3000; ++trial) {
+      Detection d = testing::perfect_detection(config, testing::home_pose());
+      int finite_found = 0;
+      for (MarkerObservation& m : d.markers) {
+        const double r = unit(rng);
+        if (r < 0.15) m.status = MarkerStatus::missing;
+        if (r > 0.9) m.status = MarkerStatus::predicted;
+        if (unit(rng) < 0.3) m.uv.x() = specials[rng() % 8];
+        if (unit(rng) < 0.3) m.uv.y() = specials[rng() % 8];
+        if (unit(rng) < 0.3) m.size_px = specials[rng() % 8];
+        if (unit(rng) < 0.2) m.uv += Eigen::Vector2d(unit(rng) * 40 - 20, unit(rng) * 40 - 20);
+        if (unit(rng) < 0.05) m.uv = d.markers[0].uv;  // two markers at one place
+        finite_found += m.status == MarkerStatus::found && m.uv.allFinite() ? 1 : 0;
+      }
+      LawResult r;
+      ASSERT_NO_THROW(r = l->displacement(d)) << law << " trial " << trial;
+      EXPECT_TRUE(r.displacement.allFinite()) << law << " trial " << trial;
+      if (finite_found < 3) {
+        EXPECT_NE(r.status, LawStatus::ok) << law << " trial " << trial;
+      }
+      if (r.status != LawStatus::ok) {
+        EXPECT_EQ(r.displacement, Vector6d::Zero());
+      }
+    }
   }
 }
 
