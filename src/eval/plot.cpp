@@ -196,7 +196,9 @@ void write_line_plot(const LinePlot& p, const std::filesystem::path& png) {
 
   c.text(a.left, 22, p.title, kTitleFont, 0, kInk, true);
   std::vector<std::pair<std::string, PlotColour>> legend;
-  for (const LineSeries& s : p.series) legend.emplace_back(s.label, s.colour);
+  for (const LineSeries& s : p.series) {
+    if (!s.label.empty()) legend.emplace_back(s.label, s.colour);  // unlabelled: no entry
+  }
   draw_legend(c, a.right, 22, legend);
   draw_sections(c, a, p.sections, a.top, a.bottom, a.top - 4);
 

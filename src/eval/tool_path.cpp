@@ -35,7 +35,7 @@ void write_tool_path_plot(const std::vector<ToolPoseSample>& path, const std::fi
   const PlotColour colours[3] = {{0.85, 0.2, 0.2}, {0.2, 0.6, 0.2}, {0.2, 0.3, 0.85}};
   const char* names[3] = {"x", "y", "z"};
   double lo = -1, hi = 1;
-  EventRow halted{"no motion", {0.5, 0.5, 0.5}, {}};
+  EventRow halted{"halted", {0.5, 0.5, 0.5}, {}};
   for (int axis = 0; axis < 3; ++axis) {
     LineSeries s{names[axis], colours[axis], {}, {}, 1.4};
     for (const ToolPoseSample& p : path) {

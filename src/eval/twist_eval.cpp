@@ -156,8 +156,7 @@ void write_twist_plot(const TwistEval& e, const std::filesystem::path& png) {
   // One plot of six normalised traces: each axis's command and its true displacement times
   // the gain, offset vertically so the axes do not overlap.
   LinePlot plot;
-  plot.title =
-      "Commanded twist (solid) against gain x true displacement (thin), per axis: " + e.label;
+  plot.title = "Twist (thick), gain x true displacement (thin): " + e.servo.law;
   plot.x_label = "time [s]";
   plot.y_label = "axis (each scaled to its largest true value)";
   plot.x_min = e.time.front();
@@ -180,8 +179,8 @@ void write_twist_plot(const TwistEval& e, const std::filesystem::path& png) {
                    1.4};
     LineSeries tru{"", colours[axis], e.time, {}, 0.6};
     for (std::size_t k = 0; k < e.time.size(); ++k) {
-      cmd.y.push_back(offset + std::clamp(e.twist[k][axis] / peak, -0.95, 0.95));
-      tru.y.push_back(offset + std::clamp(gain * e.truth[k][axis] / peak, -0.95, 0.95));
+      cmd.y.push_back(offset + std::clamp(0.9 * e.twist[k][axis] / peak, -0.98, 0.98));
+      tru.y.push_back(offset + std::clamp(0.9 * gain * e.truth[k][axis] / peak, -0.98, 0.98));
     }
     plot.series.push_back(std::move(tru));
     plot.series.push_back(std::move(cmd));

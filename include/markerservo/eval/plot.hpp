@@ -21,7 +21,7 @@ struct PlotSection {
   std::string label;
 };
 
-/// A polyline through (x[i], y[i]); a NaN in y breaks the line.
+/// A polyline through (x[i], y[i]); a NaN in y breaks the line. No legend entry without a label.
 struct LineSeries {
   std::string label;
   PlotColour colour;
