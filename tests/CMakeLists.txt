@@ -26,6 +26,8 @@ markerservo_test(test_cli cli/test_cli.cpp)
 add_dependencies(test_cli markerservo_cli)
 markerservo_test(test_cli_eval cli/test_cli_eval.cpp)
 add_dependencies(test_cli_eval markerservo_cli)
+markerservo_test(test_cli_run cli/test_cli_run.cpp)
+add_dependencies(test_cli_run markerservo_cli)
 
 # The installed package works for a program outside the project.
 add_test(NAME package.install_and_consume

@@ -1,0 +1,136 @@
+// `markerservo run` through the real program: the twist CSV, the sinks, the errors.
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <span>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "markerservo/sinks/udp_sink.hpp"
+#include "run_cli.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using markerservo::test::run_cli;
+
+fs::path temp_dir() {
+  const fs::path p =
+      fs::temp_directory_path() / ("markerservo_cli_run_" + std::to_string(::getpid()));
+  fs::create_directories(p);
+  return p;
+}
+
+std::vector<std::vector<std::string>> read_csv(const fs::path& path) {
+  std::ifstream in(path);
+  std::vector<std::vector<std::string>> rows;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+// The axes scenario moves the board right first (peak +12 cm at about 2.5 s): the twist is
+// +vx, and little else.
+TEST(CliRun, WritesTheTwistCsvWithTheProductsSigns) {
+  const fs::path csv = temp_dir() / "twist.csv";
+  const auto r =
+      run_cli("run --input synth:axes:clean --frames 80 --headless --csv " + csv.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("armed at frame 0"), std::string::npos) << r.output;
+  const auto rows = read_csv(csv);
+  ASSERT_EQ(rows.size(), 81u);
+  ASSERT_GE(rows[0].size(), 8u);
+  const std::vector<std::string> head(rows[0].begin(), rows[0].begin() + 8);
+  EXPECT_EQ(head, (std::vector<std::string>{"frame", "valid", "vx", "vy", "vz", "wx", "wy", "wz"}));
+  double max_vx = 0, max_other = 0;
+  for (std::size_t k = 1; k < rows.size(); ++k) {
+    EXPECT_EQ(rows[k][1], "1") << "frame " << rows[k][0];
+    max_vx = std::max(max_vx, std::stod(rows[k][2]));
+    for (int c : {3, 4}) max_other = std::max(max_other, std::abs(std::stod(rows[k][c])));
+  }
+  EXPECT_GT(max_vx, 0.06);  // 12 cm less the 1 cm dead zone, at 1/s
+  EXPECT_LT(max_other, 0.2 * max_vx);
+}
+
+// The whole chain to a UDP receiver: safety-filtered, numbered, within the limits, moving
+// along +x.
+TEST(CliRun, SendsThroughTheSafetyLayerToAUdpReceiver) {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  addr.sin_port = 0;
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  socklen_t len = sizeof addr;
+  ASSERT_EQ(::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len), 0);
+  int buffer = 1 << 22;
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &buffer, sizeof buffer);
+  const int port = ntohs(addr.sin_port);
+
+  const auto r = run_cli(
+      "run --input synth:axes:clean --frames 80 --headless --pace fast "
+      "--enable --sink udp:127.0.0.1:" +
+      std::to_string(port));
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::vector<markerservo::TwistCommand> got;
+  std::vector<std::uint8_t> bytes(2048);
+  for (;;) {
+    const ssize_t n = ::recv(fd, bytes.data(), bytes.size(), MSG_DONTWAIT);
+    if (n <= 0) break;
+    const auto c = markerservo::decode_twist(
+        std::span<const std::uint8_t>(bytes.data(), static_cast<std::size_t>(n)));
+    ASSERT_TRUE(c.has_value());
+    got.push_back(*c);
+  }
+  ::close(fd);
+  ASSERT_GT(got.size(), 20u) << r.output;
+  double max_vx = 0;
+  for (std::size_t k = 0; k < got.size(); ++k) {
+    if (k > 0) {
+      EXPECT_GT(got[k].sequence, got[k - 1].sequence);
+    }
+    EXPECT_LE(got[k].twist.head<3>().norm(), 0.25 + 1e-9);
+    EXPECT_LE(got[k].twist.tail<3>().norm(), 0.5 + 1e-9);
+    if (!got[k].valid) {
+      EXPECT_EQ(got[k].twist, markerservo::Vector6d::Zero());
+    }
+    max_vx = std::max(max_vx, got[k].twist[0]);
+  }
+  EXPECT_GT(max_vx, 0.03);
+  EXPECT_FALSE(got.back().valid);  // the last command is the stop
+}
+
+TEST(CliRun, BadSinksAndMissingHeadlessAreUsageErrors) {
+  auto r = run_cli("run --input synth:axes --headless --sink robot");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--sink = robot: unknown sink; use sim, spnav"), std::string::npos)
+      << r.output;
+  r = run_cli("run --input synth:axes --headless --sink udp:localhost:99999");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--sink = udp:localhost:99999: must be udp:HOST:PORT with a port in "
+                          "[1, 65535]"),
+            std::string::npos)
+      << r.output;
+  r = run_cli("run --input synth:axes");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--headless: required for now"), std::string::npos) << r.output;
+  r = run_cli("run --input synth:axes --headless --tool-plot x.png");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("need the simulated arm, --sink sim"), std::string::npos) << r.output;
+}
+
+}  // namespace
