@@ -45,6 +45,7 @@ add_library(markerservo
   eval/overlay.cpp
   eval/plot.cpp
   eval/tool_path.cpp
+  eval/sim_run.cpp
   eval/twist_csv.cpp
   eval/twist_eval.cpp
   eval/closed_loop.cpp

@@ -63,4 +63,41 @@ void draw_detection(cv::Mat& frame, const Detection& detection) {
               cv::LINE_AA);
 }
 
+void draw_armed(cv::Mat& frame, const Detection& armed) {
+  const cv::Scalar red(40, 40, 230);
+  for (const MarkerObservation& m : armed.markers) {
+    if (m.status != MarkerStatus::found || !(m.size_px > 0)) continue;
+    if (!(std::abs(m.uv.x()) < 1e5 && std::abs(m.uv.y()) < 1e5)) continue;
+    const double half = 0.5 * m.size_px;
+    cv::rectangle(frame, fixed(m.uv.x() - half, m.uv.y() - half),
+                  fixed(m.uv.x() + half, m.uv.y() + half), red, 1, cv::LINE_AA, kShift);
+  }
+}
+
+void draw_twist_bars(cv::Mat& frame, const Vector6d& twist, double linear_limit,
+                     double angular_limit, const std::string& status) {
+  static const char* names[6] = {"vx", "vy", "vz", "wx", "wy", "wz"};
+  const int bar_half = 60, row = 16;
+  const int left = 40, top = frame.rows - 6 * row - 10;
+  const cv::Rect panel(0, top - 22, left + 2 * bar_half + 12, 6 * row + 32);
+  cv::Mat roi = frame(panel & cv::Rect(0, 0, frame.cols, frame.rows));
+  roi *= 0.45;  // darken behind the bars so they read on any background
+  cv::putText(frame, status, {6, top - 8}, cv::FONT_HERSHEY_SIMPLEX, 0.42, {255, 255, 255}, 1,
+              cv::LINE_AA);
+  for (int k = 0; k < 6; ++k) {
+    const int y = top + k * row;
+    const double limit = k < 3 ? linear_limit : angular_limit;
+    const double f =
+        std::isfinite(twist[k]) && limit > 0 ? std::clamp(twist[k] / limit, -1.0, 1.0) : 0.0;
+    cv::putText(frame, names[k], {6, y + 11}, cv::FONT_HERSHEY_SIMPLEX, 0.4, {255, 255, 255}, 1,
+                cv::LINE_AA);
+    const int centre = left + bar_half;
+    cv::line(frame, {centre, y}, {centre, y + row - 4}, {180, 180, 180}, 1);
+    const int end = centre + static_cast<int>(std::lround(f * bar_half));
+    const cv::Scalar colour = k < 3 ? cv::Scalar(255, 200, 80) : cv::Scalar(80, 200, 255);
+    cv::rectangle(frame, cv::Point(std::min(centre, end), y + 2),
+                  cv::Point(std::max(centre, end), y + row - 6), colour, cv::FILLED);
+  }
+}
+
 }  // namespace markerservo

@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <limits>
 
 #include "markerservo/core/error.hpp"
@@ -117,6 +118,36 @@ TwistEval evaluate_twist(const std::vector<Detection>& detections,
   }
   e.regression = regress_twist(commanded, true_valid);
   return e;
+}
+
+std::vector<TwistEval> evaluate_laws(const std::vector<Detection>& detections,
+                                     const std::vector<FrameTruth>& truth, const Config& config) {
+  std::vector<TwistEval> evals;
+  evals.push_back(
+      evaluate_twist(detections, truth, config, config.servo, config.servo.law + " (configured)"));
+  for (const char* law : {"pose", "least_squares", "triangles", "geometric"}) {
+    if (config.servo.law == law) continue;
+    ServoConfig s = config.servo;
+    s.law = law;
+    evals.push_back(evaluate_twist(detections, truth, config, s, law));
+  }
+  evals.push_back(evaluate_twist(detections, truth, config, thesis_servo(config.servo),
+                                 "thesis: triangles, L at desired, constant depth"));
+  return evals;
+}
+
+void append_twist_report(const std::vector<TwistEval>& evals, const std::filesystem::path& dir) {
+  const std::filesystem::path md_path = dir / "report.md";
+  std::ofstream md(md_path, std::ios::app);
+  md << "\n## Twist check\n\nEach commanded axis of the controller twist regressed on the six "
+        "axes of the board's true displacement from the armed pose (standardised "
+        "coefficients: own axis 1, others 0 for a perfect controller).\n\n"
+     << twist_tables(evals);
+  if (!evals.empty() && !evals.front().time.empty()) {
+    write_twist_plot(evals.front(), dir / "twist_timeline.png");
+    md << "\n![commanded twist against the true displacement](twist_timeline.png)\n";
+  }
+  if (!md) throw Error(fmt::format("{}: cannot write this file", md_path.string()));
 }
 
 std::string twist_tables(const std::vector<TwistEval>& evals) {

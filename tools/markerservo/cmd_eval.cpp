@@ -28,24 +28,6 @@ struct EvalArgs {
   ClosedLoopOptions loop;
 };
 
-/// Every law on the same detections: the configured one first, then the others, then the
-/// thesis's.
-std::vector<TwistEval> evaluate_laws(const std::vector<Detection>& detections,
-                                     const std::vector<FrameTruth>& truth, const Config& config) {
-  std::vector<TwistEval> evals;
-  evals.push_back(
-      evaluate_twist(detections, truth, config, config.servo, config.servo.law + " (configured)"));
-  for (const char* law : {"least_squares", "pose", "triangles", "geometric"}) {
-    if (config.servo.law == law) continue;
-    ServoConfig s = config.servo;
-    s.law = law;
-    evals.push_back(evaluate_twist(detections, truth, config, s, law));
-  }
-  evals.push_back(evaluate_twist(detections, truth, config, thesis_servo(config.servo),
-                                 "thesis: triangles, L at desired, constant depth"));
-  return evals;
-}
-
 int run_closed_loop_eval(const EvalArgs& a) {
   const Config config = config_or_default(a.detector.config);
   fmt::print(stderr, "eval: closed loop, law {}, {} trials\n", config.servo.law, a.loop.trials);
@@ -121,18 +103,7 @@ int run_eval(const EvalArgs& a) {
   if (!a.report.empty()) {
     const std::vector<std::filesystem::path> files =
         write_detection_report(report, a.report, title);
-    // The twist check goes below the detection figures, with its plot.
-    const std::filesystem::path plot = std::filesystem::path(a.report) / "twist_timeline.png";
-    std::ofstream md(files.front(), std::ios::app);
-    md << "\n## Twist check\n\nEach commanded axis of the controller twist regressed on the "
-          "six axes of the board's true displacement from the armed pose (standardised "
-          "coefficients: own axis 1, others 0 for a perfect controller).\n\n"
-       << twist_md;
-    if (!twists.front().time.empty()) {
-      write_twist_plot(twists.front(), plot);
-      md << "\n![commanded twist against the true displacement](twist_timeline.png)\n";
-    }
-    if (!md) throw Error(fmt::format("--report = {}: cannot write report.md", a.report));
+    append_twist_report(twists, a.report);  // below the detection figures
     fmt::print("eval: report {}\n", files.front().string());
   }
   if (!a.json.empty()) {

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
     markerservo::cli::Action action = adder(app);
     actions[app.get_subcommands({}).at(before)] = std::move(action);
   };
+  add(markerservo::cli::add_demo);
   add(markerservo::cli::add_run);
   add(markerservo::cli::add_board);
   add(markerservo::cli::add_detect);

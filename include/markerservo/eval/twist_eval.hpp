@@ -57,6 +57,17 @@ struct TwistEval {
 /// (servo.constant_depth), gains and dead zones as configured.
 [[nodiscard]] ServoConfig thesis_servo(const ServoConfig& configured);
 
+/// Every law on the same detections: the configured one first (labelled "(configured)"),
+/// then the other three, then the thesis's.
+[[nodiscard]] std::vector<TwistEval> evaluate_laws(const std::vector<Detection>& detections,
+                                                   const std::vector<FrameTruth>& truth,
+                                                   const Config& config);
+
+/// Appends a "Twist check" section (twist_tables and the plot of the first evaluation,
+/// written as `dir/twist_timeline.png`) to `dir/report.md`. Throws Error when a file cannot
+/// be written.
+void append_twist_report(const std::vector<TwistEval>& evals, const std::filesystem::path& dir);
+
 /// Markdown: per law a line of own coefficients, worst cross coefficients and R-squared,
 /// then the 6x6 table of the first evaluation.
 [[nodiscard]] std::string twist_tables(const std::vector<TwistEval>& evals);
