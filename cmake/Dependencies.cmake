@@ -9,6 +9,10 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 find_package(PNG REQUIRED)
 find_package(Threads REQUIRED)
+# ROS 2 interoperability (sinks/dds_sink): Cyclone DDS and its IDL compiler idlc
+# (cyclonedds-dev, cyclonedds-tools). idlc writes C, hence the C compiler.
+enable_language(C)
+find_package(CycloneDDS 0.10 REQUIRED)
 if(MARKERSERVO_BUILD_TESTS)
   find_package(GTest REQUIRED)
 endif()

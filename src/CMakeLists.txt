@@ -38,6 +38,7 @@ add_library(markerservo
   robot/arm_kinematics.cpp
   robot/sim_arm.cpp
   robot/sim_arm_sink.cpp
+  sinks/dds_sink.cpp
   eval/detection_csv.cpp
   eval/detection_eval.cpp
   eval/detection_run.cpp
@@ -55,5 +56,28 @@ target_include_directories(markerservo
 target_link_libraries(markerservo
   PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
   PRIVATE $<BUILD_INTERFACE:markerservo_warnings> yaml-cpp fmt::fmt PkgConfig::CAIRO PNG::PNG Threads::Threads)
+
+# geometry_msgs/msg/TwistStamped for the DDS sink: idlc writes geometry_msgs/TwistStamped.{c,h}
+# here. Plain CDR only (@final), no XTypes type information (as rmw_cyclonedds). The topic
+# descriptor, the only symbol, is renamed so that a program linking markerservo can have its
+# own idlc copy of the type (the tests' subscriber does).
+idlc_generate(TARGET markerservo_ros2_idl
+  FILES ${PROJECT_SOURCE_DIR}/idl/geometry_msgs/TwistStamped.idl
+  BASE_DIR ${PROJECT_SOURCE_DIR}/idl
+  DEFAULT_EXTENSIBILITY final
+  NO_TYPE_INFO)
+set(markerservo_dds_rename
+    geometry_msgs_msg_dds__TwistStamped__desc=markerservo_ros2_TwistStamped_desc)
+add_library(markerservo_ros2_types OBJECT)
+target_link_libraries(markerservo_ros2_types PRIVATE markerservo_ros2_idl CycloneDDS::ddsc)
+target_compile_definitions(markerservo_ros2_types PRIVATE ${markerservo_dds_rename})
+set_target_properties(markerservo_ros2_types PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_sources(markerservo PRIVATE $<TARGET_OBJECTS:markerservo_ros2_types>)
+set_source_files_properties(sinks/dds_sink.cpp PROPERTIES
+  COMPILE_DEFINITIONS "${markerservo_dds_rename}"
+  INCLUDE_DIRECTORIES ${CMAKE_CURRENT_BINARY_DIR})
+add_dependencies(markerservo markerservo_ros2_idl_generate)
+target_link_libraries(markerservo PRIVATE CycloneDDS::ddsc)
+
 set_target_properties(markerservo PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0
                                              POSITION_INDEPENDENT_CODE ON)

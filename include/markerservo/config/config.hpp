@@ -50,6 +50,30 @@ struct RobotConfig {
   bool operator==(const RobotConfig&) const = default;
 };
 
+/// The largest DDS domain id (the RTPS port mapping's limit, as ROS_DOMAIN_ID's).
+inline constexpr int kMaxDdsDomainId = 232;
+
+/// The rule for DdsSinkConfig::rate_hz, worded for error messages.
+inline constexpr const char* kDdsRateRule =
+    "must be 0 (every command) or a number in [1, 1000]";
+
+/// The ROS 2 sink: geometry_msgs/msg/TwistStamped over DDS (README.md, "ROS 2 (DDS)").
+struct DdsSinkConfig {
+  /// Absolute ROS 2 topic name; the DDS topic is "rt" + topic. The default is MoveIt Servo's
+  /// twist input (its node servo_node, its topic ~/delta_twist_cmds).
+  std::string topic = "/servo_node/delta_twist_cmds";
+  std::string frame_id = "base_link";  ///< header.frame_id: the frame of the twist, the robot base
+  int domain_id = 0;                   ///< DDS domain, what ROS 2 calls ROS_DOMAIN_ID, 0..232
+  double rate_hz = 0;  ///< publications per second [Hz], 1..1000; 0: every command (robot.rate_hz)
+  bool operator==(const DdsSinkConfig&) const = default;
+};
+
+/// The sinks' own settings, one struct per sink.
+struct SinksConfig {
+  DdsSinkConfig dds;
+  bool operator==(const SinksConfig&) const = default;
+};
+
 /// The whole configuration file. See README.md, section "Configuration", for every key.
 struct Config {
   CameraModel camera;
@@ -58,6 +82,7 @@ struct Config {
   LimitsConfig limits;
   AxesConfig axes;
   RobotConfig robot;
+  SinksConfig sinks;
   bool operator==(const Config&) const = default;
 };
 
