@@ -62,3 +62,10 @@ robot:
   # simulated RV-6S home, J1..J6 [deg]: tool pointing down in front of the base, away from
   # the wrist (J5 = 0) and elbow singularities
   home_deg: [0, 0, 45, 0, 45, 0]
+
+sinks:
+  dds:                    # ROS 2: geometry_msgs/msg/TwistStamped over DDS (README "ROS 2 (DDS)")
+    topic: /servo_node/delta_twist_cmds   # ROS topic (DDS topic "rt/servo_node/..."): MoveIt Servo's input
+    frame_id: base_link   # header.frame_id: the robot's base frame
+    domain_id: 0          # ROS_DOMAIN_ID, 0..232
+    rate_hz: 0            # [Hz] publications per second, 1..1000; 0 = every command (robot.rate_hz)

@@ -13,6 +13,7 @@
 #include "default_config_text.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/robot/arm_kinematics.hpp"
+#include "markerservo/sinks/dds_sink.hpp"
 
 namespace markerservo {
 namespace {
@@ -375,6 +376,33 @@ RobotConfig read_robot(const Section& s) {
   return c;
 }
 
+DdsSinkConfig read_sinks_dds(const Section& s) {
+  DdsSinkConfig c;
+  c.topic = s.text("topic", c.topic);
+  if (!is_ros_topic_name(c.topic)) fail(s.key("topic"), s.raw("topic"), ros_topic_name_rule());
+  c.frame_id = s.text("frame_id", c.frame_id);
+  c.domain_id = s.integer("domain_id", c.domain_id, 0, kMaxDdsDomainId);
+  if (s.has("rate_hz")) {
+    const YAML::Node n = s.raw("rate_hz");
+    double v = 0;
+    if (!n.IsScalar() || !YAML::convert<double>::decode(n, v) || !std::isfinite(v) ||
+        !(v == 0 || (v >= 1 && v <= 1000))) {
+      fail(s.key("rate_hz"), n, kDdsRateRule);
+    }
+    c.rate_hz = v;
+  }
+  return c;
+}
+
+SinksConfig read_sinks(const Section& s) {
+  SinksConfig c;
+  // Each sink's entry is optional; what is left out takes the defaults.
+  if (s.has("dds")) {
+    c.dds = read_sinks_dds(s.section("dds", {"topic", "frame_id", "domain_id", "rate_hz"}));
+  }
+  return c;
+}
+
 }  // namespace
 
 Config parse_config(const std::string& yaml_text, const std::string& origin) {
@@ -386,7 +414,8 @@ Config parse_config(const std::string& yaml_text, const std::string& origin) {
                             e.mark.line + 1, e.mark.column + 1, e.msg));
   }
   if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
-  const Section top(root, "", {"camera", "colours", "board", "servo", "limits", "axes", "robot"});
+  const Section top(root, "", {"camera", "colours", "board", "servo", "limits", "axes", "robot",
+                                  "sinks"});
   auto sub = [&](const char* key, std::vector<std::string> allowed) {
     return Section(top.has(key) ? top.raw(key) : YAML::Node(YAML::NodeType::Map), key,
                    std::move(allowed));
@@ -413,6 +442,7 @@ Config parse_config(const std::string& yaml_text, const std::string& origin) {
                      "watchdog_ms"}));
   c.axes = read_axes(sub("axes", {"map"}));
   c.robot = read_robot(sub("robot", {"rate_hz", "home_deg"}));
+  c.sinks = read_sinks(sub("sinks", {"dds"}));
   return c;
 }
 
@@ -511,6 +541,14 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "home_deg" << YAML::Value << YAML::Flow << YAML::BeginSeq;
   for (double a : c.robot.home_deg) e << a;
   e << YAML::EndSeq << YAML::EndMap;
+
+  e << YAML::Key << "sinks" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "dds" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "topic" << YAML::Value << c.sinks.dds.topic;
+  e << YAML::Key << "frame_id" << YAML::Value << c.sinks.dds.frame_id;
+  e << YAML::Key << "domain_id" << YAML::Value << c.sinks.dds.domain_id;
+  e << YAML::Key << "rate_hz" << YAML::Value << c.sinks.dds.rate_hz;
+  e << YAML::EndMap << YAML::EndMap;
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";
 }

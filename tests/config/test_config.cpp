@@ -59,6 +59,7 @@ TEST(Config, RoundTripsThroughYaml) {
   c.axes.map = {"-x", "z", "y", "-rx", "rz", "ry"};
   c.robot.rate_hz = 250;
   c.robot.home_deg = {10, -20.5, 60, 5, -30, 90};
+  c.sinks.dds = {"/arm_1/servo_node/delta_twist_cmds", "world", 42, 50.0};
   EXPECT_EQ(parse_config(to_yaml(c)), c);
 }
 
@@ -154,6 +155,58 @@ TEST(Config, RobotSection) {
             "robot.home_deg[1] = -95: must be a number in [-92, 135]");
   EXPECT_EQ(error_of("robot: {rate: 100}"),
             "robot.rate: unknown key; allowed keys are rate_hz, home_deg");
+}
+
+TEST(Config, SinksDdsSection) {
+  const DdsSinkConfig d = default_config().sinks.dds;
+  EXPECT_EQ(d, DdsSinkConfig{});
+  EXPECT_EQ(d.topic, "/servo_node/delta_twist_cmds");
+  EXPECT_EQ(d.frame_id, "base_link");
+  EXPECT_EQ(d.domain_id, 0);
+  EXPECT_DOUBLE_EQ(d.rate_hz, 0.0);
+  // The section and each key are optional.
+  EXPECT_EQ(parse_config("sinks: {}").sinks.dds, DdsSinkConfig{});
+  const Config c = parse_config("sinks: {dds: {topic: /ns/twist, domain_id: 232, rate_hz: 1}}");
+  EXPECT_EQ(c.sinks.dds.topic, "/ns/twist");
+  EXPECT_EQ(c.sinks.dds.frame_id, "base_link");
+  EXPECT_EQ(c.sinks.dds.domain_id, 232);
+  EXPECT_DOUBLE_EQ(c.sinks.dds.rate_hz, 1.0);
+}
+
+TEST(Config, SinksDdsErrors) {
+  const std::string topic_rule =
+      ": must be an absolute ROS 2 topic name: \"/\" and tokens of letters, digits and _ "
+      "separated by single \"/\", no token starting with a digit, no trailing \"/\", at most "
+      "200 characters";
+  EXPECT_EQ(error_of("sinks: {dds: {topic: servo_node/delta}}"),
+            "sinks.dds.topic = \"servo_node/delta\"" + topic_rule);
+  EXPECT_EQ(error_of("sinks: {dds: {topic: /servo_node//delta}}"),
+            "sinks.dds.topic = \"/servo_node//delta\"" + topic_rule);
+  EXPECT_EQ(error_of("sinks: {dds: {topic: /servo-node/delta}}"),
+            "sinks.dds.topic = \"/servo-node/delta\"" + topic_rule);
+  EXPECT_EQ(error_of("sinks: {dds: {topic: /9lives}}"), "sinks.dds.topic = \"/9lives\"" + topic_rule);
+  EXPECT_EQ(error_of("sinks: {dds: {topic: /a/}}"), "sinks.dds.topic = \"/a/\"" + topic_rule);
+  EXPECT_EQ(error_of("sinks: {dds: {topic: \"\"}}"),
+            "sinks.dds.topic = \"\": must be a non-empty text");
+  EXPECT_EQ(error_of("sinks: {dds: {frame_id: [a]}}"),
+            "sinks.dds.frame_id = [a]: must be a non-empty text");
+  EXPECT_EQ(error_of("sinks: {dds: {domain_id: 233}}"),
+            "sinks.dds.domain_id = 233: must be an integer in [0, 232]");
+  EXPECT_EQ(error_of("sinks: {dds: {domain_id: -1}}"),
+            "sinks.dds.domain_id = -1: must be an integer in [0, 232]");
+  EXPECT_EQ(error_of("sinks: {dds: {domain_id: 1.5}}"),
+            "sinks.dds.domain_id = 1.5: must be an integer in [0, 232]");
+  EXPECT_EQ(error_of("sinks: {dds: {rate_hz: 0.5}}"),
+            "sinks.dds.rate_hz = 0.5: must be 0 (every command) or a number in [1, 1000]");
+  EXPECT_EQ(error_of("sinks: {dds: {rate_hz: 2000}}"),
+            "sinks.dds.rate_hz = 2000: must be 0 (every command) or a number in [1, 1000]");
+  EXPECT_EQ(error_of("sinks: {dds: {rate_hz: .inf}}"),
+            "sinks.dds.rate_hz = .inf: must be 0 (every command) or a number in [1, 1000]");
+  EXPECT_EQ(error_of("sinks: {dds: {domain: 1}}"),
+            "sinks.dds.domain: unknown key; allowed keys are topic, frame_id, domain_id, rate_hz");
+  EXPECT_EQ(error_of("sinks: {dds: 1}"),
+            "sinks.dds = 1: must be a map with keys topic, frame_id, domain_id, rate_hz");
+  EXPECT_EQ(error_of("sinks: {zmq: {}}"), "sinks.zmq: unknown key; allowed keys are dds");
 }
 
 }  // namespace
