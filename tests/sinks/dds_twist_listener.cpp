@@ -4,8 +4,9 @@
 //
 // Usage: dds_twist_listener DOMAIN DDS_TOPIC COUNT TIMEOUT_S MODE
 //   MODE normal: a reliable keep-all typed reader and a second reader of the raw serialised
-//                samples; prints "ready" once both matched a writer, then one line per sample
-//                and exits after COUNT typed samples or TIMEOUT_S seconds:
+//                samples; prints "ready" once both matched a writer, "synced" once both
+//                received a sample, then, from the first sample with a non-zero twist on,
+//                one line per sample, and exits after COUNT of each or TIMEOUT_S seconds:
 //                  sample SEC NANOSEC FRAME_ID VX VY VZ WX WY WZ LATENCY_NS
 //                  raw ENCAPSULATION SIZE SEC NANOSEC FRAME_ID VX VY VZ WX WY WZ
 //                (raw: the CDR bytes decoded by hand, ENCAPSULATION the first two bytes in
@@ -53,7 +54,15 @@ bool get(const std::vector<unsigned char>& bytes, std::size_t& at, T& out) {
   return true;
 }
 
-void print_raw(ddsi_serdata* sd) {
+bool all_zero(const double* v) {
+  for (int i = 0; i < 6; ++i) {
+    if (v[i] != 0) return false;
+  }
+  return true;
+}
+
+/// Prints a raw sample unless it is part of the warm-up (see main); true when printed.
+bool print_raw(ddsi_serdata* sd, bool& started) {
   std::vector<unsigned char> bytes(ddsi_serdata_size(sd));
   ddsi_serdata_to_ser(sd, 0, bytes.size(), bytes.data());
   std::size_t at = 0;
@@ -72,11 +81,14 @@ void print_raw(ddsi_serdata* sd) {
   }
   if (!ok) {
     std::printf("raw malformed %zu\n", bytes.size());
-    return;
+    return true;
   }
+  if (!started && all_zero(v)) return false;
+  started = true;
   std::printf("raw %02x%02x %zu %" PRId32 " %" PRIu32 " %s %.17g %.17g %.17g %.17g %.17g %.17g\n",
               bytes[0], bytes[1], bytes.size(), sec, nanosec, frame_id.c_str(), v[0], v[1], v[2],
               v[3], v[4], v[5]);
+  return true;
 }
 
 }  // namespace
@@ -130,14 +142,24 @@ int main(int argc, char** argv) {
   }
   std::printf("ready\n");
 
+  // A reader that has just matched a writer may miss the first samples (DDS volatile: the
+  // reader joins the writer's stream at the first heartbeat it sees). The test therefore
+  // sends zero twists until this prints "synced" (both readers received something), and
+  // leading zero twists are not printed or counted.
   long received = 0;
+  long raw_received = 0;
+  bool typed_started = false;
+  bool raw_started = false;
+  bool typed_seen = false;
+  bool raw_seen = false;
+  bool synced = false;
   if (mode == "normal") {
     const dds_entity_t waitset = dds_create_waitset(participant);
     const dds_entity_t typed_cond = dds_create_readcondition(typed, DDS_ANY_STATE);
     const dds_entity_t raw_cond = dds_create_readcondition(raw, DDS_ANY_STATE);
     dds_waitset_attach(waitset, typed_cond, 0);
     dds_waitset_attach(waitset, raw_cond, 1);
-    while (received < count && Clock::now() < deadline) {
+    while ((received < count || raw_received < count) && Clock::now() < deadline) {
       dds_waitset_wait(waitset, nullptr, 0, DDS_MSECS(50));
       // Typed first, so that the latency is not that of the raw reader's printing.
       void* samples[1] = {nullptr};
@@ -145,22 +167,34 @@ int main(int argc, char** argv) {
       while (dds_take(typed, samples, info, 1, 1) > 0) {
         const std::int64_t now = wall_ns();
         if (info[0].valid_data) {
+          typed_seen = true;
           const auto* m = static_cast<const geometry_msgs_msg_dds__TwistStamped_*>(samples[0]);
-          const std::int64_t stamp =
-              std::int64_t{m->header.stamp.sec} * 1'000'000'000 + m->header.stamp.nanosec;
-          std::printf("sample %" PRId32 " %" PRIu32
-                      " %s %.17g %.17g %.17g %.17g %.17g %.17g %" PRId64 "\n",
-                      m->header.stamp.sec, m->header.stamp.nanosec, m->header.frame_id,
-                      m->twist.linear.x, m->twist.linear.y, m->twist.linear.z, m->twist.angular.x,
-                      m->twist.angular.y, m->twist.angular.z, now - stamp);
-          ++received;
+          const double v[6] = {m->twist.linear.x,  m->twist.linear.y,  m->twist.linear.z,
+                               m->twist.angular.x, m->twist.angular.y, m->twist.angular.z};
+          if (typed_started || !all_zero(v)) {
+            typed_started = true;
+            const std::int64_t stamp =
+                std::int64_t{m->header.stamp.sec} * 1'000'000'000 + m->header.stamp.nanosec;
+            std::printf("sample %" PRId32 " %" PRIu32
+                        " %s %.17g %.17g %.17g %.17g %.17g %.17g %" PRId64 "\n",
+                        m->header.stamp.sec, m->header.stamp.nanosec, m->header.frame_id, v[0],
+                        v[1], v[2], v[3], v[4], v[5], now - stamp);
+            ++received;
+          }
         }
         dds_return_loan(typed, samples, 1);
         samples[0] = nullptr;
       }
+      if (!synced && typed_seen && raw_seen) {
+        synced = true;
+        std::printf("synced\n");
+      }
       ddsi_serdata* sd = nullptr;
       while (dds_takecdr(raw, &sd, 1, info, DDS_ANY_STATE) > 0) {
-        if (info[0].valid_data) print_raw(sd);
+        if (info[0].valid_data) {
+          raw_seen = true;
+          if (print_raw(sd, raw_started)) ++raw_received;
+        }
         ddsi_serdata_unref(sd);
         sd = nullptr;
       }

@@ -163,10 +163,21 @@ double timed_send(DdsSink& sink, const TwistCommand& c) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-/// Starts a listener for `count` samples and waits until both ends have matched.
-void connect(DdsSink& sink, Listener& listener) {
-  ASSERT_TRUE(wait_for([&] { return sink.matched_readers() >= 2 && listener.ready(); }))
+/// Waits until both ends have matched, then sends zero twists (invalid commands) until the
+/// listener's readers received one: a reader that has just matched may miss the first
+/// samples (DDS volatile), and the listener ignores leading zeros. The number of warm-up
+/// commands sent.
+std::uint64_t connect(DdsSink& sink, Listener& listener) {
+  EXPECT_TRUE(wait_for([&] { return sink.matched_readers() >= 2 && listener.ready(); }))
       << "no discovery within the deadline; listener said: " << listener.output();
+  std::uint64_t sent = 0;
+  EXPECT_TRUE(wait_for([&] {
+    sink.send(TwistCommand{});
+    ++sent;
+    std::this_thread::sleep_for(5ms);
+    return listener.output().find("synced\n") != std::string::npos;
+  })) << listener.output();
+  return sent;
 }
 
 TEST(DdsSink, TopicAndTypeNamesAreRos2s) {
@@ -307,38 +318,39 @@ TEST(DdsSink, InvalidCommandsArePublishedAsZeroTwists) {
   DdsSink sink(test_config());
   Listener listener(sink, 3, 60, "normal");
   connect(sink, listener);
-  TwistCommand c = command(0);
+  sink.send(command(0));  // a valid one first: the listener skips leading zeros
+  TwistCommand c = command(1);
   c.valid = false;  // with a non-zero twist: the sink must not trust it
   sink.send(c);
-  c = command(1);
+  c = command(2);
   c.twist[2] = std::numeric_limits<double>::quiet_NaN();  // never on the wire either
   sink.send(c);
-  sink.send(command(2));
   ASSERT_EQ(listener.wait(), 0) << listener.output();
   const auto samples = listener.lines("sample");
   ASSERT_EQ(samples.size(), 3u) << listener.output();
+  EXPECT_EQ(std::stod(samples[0][3]), command(0).twist[0]);
   for (std::size_t k = 3; k < 9; ++k) {
-    EXPECT_EQ(std::stod(samples[0][k]), 0.0);
     EXPECT_EQ(std::stod(samples[1][k]), 0.0);
+    EXPECT_EQ(std::stod(samples[2][k]), 0.0);
   }
-  EXPECT_EQ(std::stod(samples[2][3]), command(2).twist[0]);
 }
 
 TEST(DdsSink, SubscribersComingAndGoingAreNotErrors) {
   DdsSink sink(test_config());
   std::uint64_t i = 0;
+  std::uint64_t warmups = 0;
   {
     Listener first(sink, 20, 60, "normal");
-    connect(sink, first);
+    warmups += connect(sink, first);
     for (int k = 0; k < 20; ++k, ++i) sink.send(command(i));
     ASSERT_EQ(first.wait(), 0) << first.output();
-    EXPECT_EQ(first.lines("sample").size(), 20u);
+    EXPECT_EQ(first.lines("sample").size(), 20u) << first.output();
   }
   // The reader left; the sink goes on publishing to nobody.
   EXPECT_TRUE(wait_for([&] { return sink.matched_readers() == 0; }));
   for (int k = 0; k < 50; ++k, ++i) sink.send(command(i));
   Listener second(sink, 10, 60, "normal");
-  connect(sink, second);
+  warmups += connect(sink, second);
   const std::uint64_t first_of_second = i;
   for (int k = 0; k < 10; ++k, ++i) sink.send(command(i));
   ASSERT_EQ(second.wait(), 0) << second.output();
@@ -347,7 +359,7 @@ TEST(DdsSink, SubscribersComingAndGoingAreNotErrors) {
   // Volatile: the late reader gets what was sent after it joined, nothing older.
   EXPECT_EQ(std::stod(samples[0][3]), command(first_of_second).twist[0]);
   EXPECT_EQ(sink.stats().failed, 0u);
-  EXPECT_EQ(sink.stats().published, i);
+  EXPECT_EQ(sink.stats().published, i + warmups);
 }
 
 /// A reliable keep-all reader whose history is full: Cyclone would make a reliable writer
