@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "markerservo/core/error.hpp"
+#include "markerservo/safety/control_loop.hpp"
 #include "markerservo/sinks/dds_sink.hpp"
 #include "ros2_twist_stamped_copy.h"
 
@@ -455,6 +456,50 @@ TEST(DdsSink, LatencyOnLoopback) {
   RecordProperty("latency_p90_ms", std::to_string(p90));
   EXPECT_GT(percentile(latency_ms, 0.0), 0.0);  // the same clock on both ends
   EXPECT_LT(median, 100.0);
+}
+
+/// The sink as the control loop drives it: one sample per 10 ms tick from the loop's thread,
+/// the safety filter's ramp, a last zero from ControlLoop::stop().
+TEST(DdsSink, DrivenByTheControlLoop) {
+  DdsSink sink(test_config());
+  const int n = 30;
+  Listener listener(sink, n, 60, "normal");
+  connect(sink, listener);
+  const LimitsConfig limits;
+  {
+    ControlLoop loop(limits, {sink}, 100.0);
+    loop.set_enabled(true);
+    Vector6d twist = Vector6d::Zero();
+    twist[0] = 0.1;  // [m/s]
+    // Until the listener has its n samples (or the deadline), feeding fresh frames.
+    const bool got_all = wait_for([&] {
+      loop.submit(twist, loop.now_s());
+      return listener.lines("sample").size() >= static_cast<std::size_t>(n);
+    });
+    EXPECT_TRUE(got_all) << listener.output();
+    loop.stop();
+    EXPECT_TRUE(loop.sink_errors().empty());
+  }
+  ASSERT_EQ(listener.wait(), 0) << listener.output();
+  const auto samples = listener.lines("sample");
+  ASSERT_EQ(samples.size(), static_cast<std::size_t>(n));
+  std::vector<double> gaps_ms;
+  double last_vx = 0;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const double vx = std::stod(samples[i][3]);
+    EXPECT_GE(vx, last_vx);  // the acceleration ramp towards 0.1 m/s, within the limit
+    EXPECT_LE(vx, 0.1 + 1e-12);
+    last_vx = vx;
+    for (std::size_t k = 4; k < 9; ++k) EXPECT_EQ(std::stod(samples[i][k]), 0.0);
+    if (i > 0) {
+      const double t1 = std::stod(samples[i][0]) + 1e-9 * std::stod(samples[i][1]);
+      const double t0 = std::stod(samples[i - 1][0]) + 1e-9 * std::stod(samples[i - 1][1]);
+      gaps_ms.push_back((t1 - t0) * 1e3);
+    }
+  }
+  EXPECT_GT(last_vx, 0.0);
+  // One per 10 ms tick (the median, so that a descheduled tick does not fail the test).
+  EXPECT_NEAR(percentile(gaps_ms, 0.5), 10.0, 3.0);
 }
 
 }  // namespace
