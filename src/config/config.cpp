@@ -414,8 +414,8 @@ Config parse_config(const std::string& yaml_text, const std::string& origin) {
                             e.mark.line + 1, e.mark.column + 1, e.msg));
   }
   if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
-  const Section top(root, "", {"camera", "colours", "board", "servo", "limits", "axes", "robot",
-                                  "sinks"});
+  const Section top(root, "",
+                    {"camera", "colours", "board", "servo", "limits", "axes", "robot", "sinks"});
   auto sub = [&](const char* key, std::vector<std::string> allowed) {
     return Section(top.has(key) ? top.raw(key) : YAML::Node(YAML::NodeType::Map), key,
                    std::move(allowed));

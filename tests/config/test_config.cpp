@@ -184,7 +184,8 @@ TEST(Config, SinksDdsErrors) {
             "sinks.dds.topic = \"/servo_node//delta\"" + topic_rule);
   EXPECT_EQ(error_of("sinks: {dds: {topic: /servo-node/delta}}"),
             "sinks.dds.topic = \"/servo-node/delta\"" + topic_rule);
-  EXPECT_EQ(error_of("sinks: {dds: {topic: /9lives}}"), "sinks.dds.topic = \"/9lives\"" + topic_rule);
+  EXPECT_EQ(error_of("sinks: {dds: {topic: /9lives}}"),
+            "sinks.dds.topic = \"/9lives\"" + topic_rule);
   EXPECT_EQ(error_of("sinks: {dds: {topic: /a/}}"), "sinks.dds.topic = \"/a/\"" + topic_rule);
   EXPECT_EQ(error_of("sinks: {dds: {topic: \"\"}}"),
             "sinks.dds.topic = \"\": must be a non-empty text");

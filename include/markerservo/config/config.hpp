@@ -54,8 +54,7 @@ struct RobotConfig {
 inline constexpr int kMaxDdsDomainId = 232;
 
 /// The rule for DdsSinkConfig::rate_hz, worded for error messages.
-inline constexpr const char* kDdsRateRule =
-    "must be 0 (every command) or a number in [1, 1000]";
+inline constexpr const char* kDdsRateRule = "must be 0 (every command) or a number in [1, 1000]";
 
 /// The ROS 2 sink: geometry_msgs/msg/TwistStamped over DDS (README.md, "ROS 2 (DDS)").
 struct DdsSinkConfig {
