@@ -24,6 +24,10 @@ else()
     target_include_directories(markerservo_libspnav INTERFACE ${SPNAV_INCLUDE_DIR})
   endif()
 endif()
+# ROS 2 interoperability (sinks/dds_sink): Cyclone DDS and its IDL compiler idlc
+# (cyclonedds-dev, cyclonedds-tools). idlc writes C, hence the C compiler.
+enable_language(C)
+find_package(CycloneDDS 0.10 REQUIRED)
 if(MARKERSERVO_BUILD_TESTS)
   find_package(GTest REQUIRED)
   if(NOT SPNAV_FOUND)

@@ -72,3 +72,8 @@ sinks:
     host: 127.0.0.1
     port: 47800
     format: json          # json | binary
+  dds:                    # ROS 2: geometry_msgs/msg/TwistStamped over DDS (README "ROS 2 (DDS)")
+    topic: /servo_node/delta_twist_cmds   # ROS topic (DDS topic "rt/servo_node/..."): MoveIt Servo's input
+    frame_id: base_link   # header.frame_id: the robot's base frame
+    domain_id: 0          # ROS_DOMAIN_ID, 0..232
+    rate_hz: 0            # [Hz] publications per second, 1..1000; 0 = every command (robot.rate_hz)

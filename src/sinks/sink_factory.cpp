@@ -7,6 +7,7 @@
 #include "markerservo/core/error.hpp"
 #include "markerservo/robot/sim_arm.hpp"
 #include "markerservo/robot/sim_arm_sink.hpp"
+#include "markerservo/sinks/dds_sink.hpp"
 #include "markerservo/sinks/spnav_server.hpp"
 #include "markerservo/sinks/udp_sink.hpp"
 
@@ -14,7 +15,7 @@ namespace markerservo {
 
 std::string sink_forms() {
   return "sim, spnav (the socket of sinks.spnav.socket), spnav:PATH, udp (sinks.udp.host and "
-         "port), udp:HOST:PORT";
+         "port), udp:HOST:PORT, dds (sinks.dds.topic), dds:TOPIC";
 }
 
 std::unique_ptr<Sink> make_sink(const std::string& spec, const Config& config) {
@@ -60,6 +61,15 @@ std::unique_ptr<Sink> make_sink(const std::string& spec, const Config& config) {
       c.port = port;
     }
     return std::make_unique<UdpSink>(c);
+  }
+  if (spec == "dds" || spec.rfind("dds:", 0) == 0) {
+    // ROS topic names have no colon, so the topic is everything after the first one.
+    DdsSinkConfig c = config.sinks.dds;
+    if (spec.size() > 4) c.topic = spec.substr(4);
+    if (!is_ros_topic_name(c.topic)) {
+      throw Error(fmt::format("--sink = {}: the topic {}", spec, ros_topic_name_rule()));
+    }
+    return std::make_unique<DdsSink>(c);
   }
   throw Error(fmt::format("--sink = {}: unknown sink; use {}", spec, sink_forms()));
 }

@@ -12,6 +12,7 @@ namespace markerservo {
 ///   sim            the built-in simulated RV-6S arm (robot.home_deg)
 ///   spnav[:PATH]   the space-mouse server at PATH (default sinks.spnav.socket)
 ///   udp[:HOST:PORT] the UDP twist stream (default sinks.udp.host and port)
+///   dds[:TOPIC]    ROS 2 TwistStamped over DDS (default sinks.dds.topic)
 /// Throws Error naming the specification and the accepted forms for anything else.
 [[nodiscard]] std::unique_ptr<Sink> make_sink(const std::string& spec, const Config& config);
 
