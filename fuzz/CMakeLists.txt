@@ -3,3 +3,10 @@ add_executable(fuzz_detector fuzz_detector.cpp)
 target_compile_options(fuzz_detector PRIVATE -fsanitize=fuzzer)
 target_link_options(fuzz_detector PRIVATE -fsanitize=fuzzer)
 target_link_libraries(fuzz_detector PRIVATE markerservo::markerservo)
+
+# The MXT packet decoder alone: only its own source, so it builds in seconds.
+add_executable(fuzz_melfa_packet fuzz_melfa_packet.cpp ${PROJECT_SOURCE_DIR}/src/sinks/melfa_packet.cpp)
+target_compile_options(fuzz_melfa_packet PRIVATE -fsanitize=fuzzer)
+target_link_options(fuzz_melfa_packet PRIVATE -fsanitize=fuzzer)
+target_include_directories(fuzz_melfa_packet PRIVATE ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(fuzz_melfa_packet PRIVATE Eigen3::Eigen fmt::fmt)

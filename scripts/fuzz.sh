@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang (AddressSanitizer and coverage in the whole library)
-# and runs the detector's for a while. Usage: scripts/fuzz.sh [SECONDS]   (default 60)
+# and runs one for a while. Usage: scripts/fuzz.sh [SECONDS] [TARGET]   (default 60,
+# fuzz_detector; fuzz_melfa_packet fuzzes the MXT packet decoder)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-60}
+target=${2:-fuzz_detector}
 command -v clang++ >/dev/null || { echo "fuzz: needs clang++ (apt-get install clang libclang-rt-14-dev)" >&2; exit 1; }
 build="$root/build/fuzz"
 if [[ ! -f "$build/build.ninja" ]]; then
@@ -12,6 +14,8 @@ if [[ ! -f "$build/build.ninja" ]]; then
     -DMARKERSERVO_BUILD_BENCH=OFF \
     -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined,fuzzer-no-link -fno-omit-frame-pointer"
 fi
-cmake --build "$build" --target fuzz_detector -j "$(nproc)"
-mkdir -p "$build/corpus"
-"$build/fuzz/fuzz_detector" -max_total_time="$seconds" -max_len=4096 "$build/corpus"
+cmake --build "$build" --target "$target" -j "$(nproc)"
+corpus="$build/corpus"
+[[ $target == fuzz_detector ]] || corpus="$build/corpus-$target"
+mkdir -p "$corpus"
+"$build/fuzz/$target" -max_total_time="$seconds" -max_len=4096 "$corpus"

@@ -38,6 +38,7 @@ add_library(markerservo
   robot/arm_kinematics.cpp
   robot/sim_arm.cpp
   robot/sim_arm_sink.cpp
+  sinks/melfa_packet.cpp
   eval/detection_csv.cpp
   eval/detection_eval.cpp
   eval/detection_run.cpp
