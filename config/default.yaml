@@ -62,3 +62,15 @@ robot:
   # simulated RV-6S home, J1..J6 [deg]: tool pointing down in front of the base, away from
   # the wrist (J5 = 0) and elbow singularities
   home_deg: [0, 0, 45, 0, 45, 0]
+
+sinks:
+  melfa:                  # Mitsubishi MELFA by real-time external control (README "Mitsubishi MELFA (MXT)")
+    host: 127.0.0.1       # the controller's address (factory default 192.168.0.20)
+    port: 10000           # MXT's UDP port
+    cycle_ms: 7.11        # [ms]: 7.11 on CR750/CR751 and CR800-Q, 3.5 on CR800-R and CR800-D
+    reply_timeout_cycles: 2  # [cycles] a reply is waited for this long
+    max_missed: 10        # consecutive missed replies before the sink stops commanding motion
+    filter_ms: 10         # [ms] the Mxt filter of the controller program (Mxt 1,0,10)
+    command_timeout_ms: 100  # [ms] a twist older than this counts as zero
+    max_deviation_mm: 50  # [mm] the target is never stepped further than this from the feedback
+    max_deviation_deg: 10 # [deg] the same for the orientation

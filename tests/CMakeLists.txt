@@ -12,7 +12,7 @@ function(markerservo_test name)
 endfunction()
 
 markerservo_test(test_core core/test_camera.cpp core/test_pose.cpp core/test_colour.cpp)
-markerservo_test(test_config config/test_config.cpp)
+markerservo_test(test_config config/test_config.cpp config/test_config_melfa.cpp)
 markerservo_test(test_board_print board_print/test_board_print.cpp)
 target_link_libraries(test_board_print PRIVATE PNG::PNG)
 markerservo_test(test_synth synth/test_renderer.cpp synth/test_scenario.cpp synth/test_truth.cpp

@@ -375,6 +375,48 @@ RobotConfig read_robot(const Section& s) {
   return c;
 }
 
+MelfaConfig read_melfa(const Section& s) {
+  MelfaConfig c;
+  c.host = s.text("host", c.host);
+  c.port = s.integer("port", c.port, 1, 65535);
+  if (s.has("cycle_ms")) {
+    // 7.11 (CR750/CR751, CR800-Q) and 3.5 (CR800-R, CR800-D) are the known cycles; other
+    // values are allowed for controllers not in the notes.
+    c.cycle_ms = Section::to_number(s.raw("cycle_ms"), s.key("cycle_ms"), 1.0, 50.0, false);
+  }
+  c.reply_timeout_cycles = s.number("reply_timeout_cycles", c.reply_timeout_cycles, 1.0, 100.0);
+  c.max_missed = s.integer("max_missed", c.max_missed, 1, 10000);
+  c.filter_ms = s.number("filter_ms", c.filter_ms, 0.0, 1000.0);
+  c.command_timeout_ms = s.number("command_timeout_ms", c.command_timeout_ms, 1.0, 10000.0);
+  c.max_deviation_mm = s.number("max_deviation_mm", c.max_deviation_mm, 0.0, 1000.0, true);
+  c.max_deviation_deg = s.number("max_deviation_deg", c.max_deviation_deg, 0.0, 180.0, true);
+  return c;
+}
+
+SinksConfig read_sinks(const Section& s) {
+  SinksConfig c;
+  if (s.has("melfa")) {
+    c.melfa = read_melfa(s.section("melfa", {"host", "port", "cycle_ms", "reply_timeout_cycles",
+                                             "max_missed", "filter_ms", "command_timeout_ms",
+                                             "max_deviation_mm", "max_deviation_deg"}));
+  }
+  return c;
+}
+
+void emit_melfa(YAML::Emitter& e, const MelfaConfig& m) {
+  e << YAML::Key << "melfa" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "host" << YAML::Value << m.host;
+  e << YAML::Key << "port" << YAML::Value << m.port;
+  e << YAML::Key << "cycle_ms" << YAML::Value << m.cycle_ms;
+  e << YAML::Key << "reply_timeout_cycles" << YAML::Value << m.reply_timeout_cycles;
+  e << YAML::Key << "max_missed" << YAML::Value << m.max_missed;
+  e << YAML::Key << "filter_ms" << YAML::Value << m.filter_ms;
+  e << YAML::Key << "command_timeout_ms" << YAML::Value << m.command_timeout_ms;
+  e << YAML::Key << "max_deviation_mm" << YAML::Value << m.max_deviation_mm;
+  e << YAML::Key << "max_deviation_deg" << YAML::Value << m.max_deviation_deg;
+  e << YAML::EndMap;
+}
+
 }  // namespace
 
 Config parse_config(const std::string& yaml_text, const std::string& origin) {
@@ -386,7 +428,8 @@ Config parse_config(const std::string& yaml_text, const std::string& origin) {
                             e.mark.line + 1, e.mark.column + 1, e.msg));
   }
   if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
-  const Section top(root, "", {"camera", "colours", "board", "servo", "limits", "axes", "robot"});
+  const Section top(root, "", {"camera", "colours", "board", "servo", "limits", "axes", "robot",
+                             "sinks"});
   auto sub = [&](const char* key, std::vector<std::string> allowed) {
     return Section(top.has(key) ? top.raw(key) : YAML::Node(YAML::NodeType::Map), key,
                    std::move(allowed));
@@ -413,6 +456,7 @@ Config parse_config(const std::string& yaml_text, const std::string& origin) {
                      "watchdog_ms"}));
   c.axes = read_axes(sub("axes", {"map"}));
   c.robot = read_robot(sub("robot", {"rate_hz", "home_deg"}));
+  c.sinks = read_sinks(sub("sinks", {"melfa"}));
   return c;
 }
 
@@ -511,6 +555,10 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "home_deg" << YAML::Value << YAML::Flow << YAML::BeginSeq;
   for (double a : c.robot.home_deg) e << a;
   e << YAML::EndSeq << YAML::EndMap;
+
+  e << YAML::Key << "sinks" << YAML::Value << YAML::BeginMap;
+  emit_melfa(e, c.sinks.melfa);
+  e << YAML::EndMap;
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";
 }

@@ -50,6 +50,36 @@ struct RobotConfig {
   bool operator==(const RobotConfig&) const = default;
 };
 
+/// A Mitsubishi MELFA controller driven by real-time external control (MXT) over UDP
+/// (README.md, "Mitsubishi MELFA (MXT)"): the `sinks.melfa` section.
+struct MelfaConfig {
+  std::string host = "127.0.0.1";  ///< the controller's IPv4 address or host name
+  int port = 10000;                ///< the controller's UDP port (MXT listens on 10000)
+  /// The controller's MXT cycle [ms]: 7.11 on CR750/CR751 and CR800-Q, 3.5 on CR800-R/D.
+  double cycle_ms = 7.11;
+  /// A reply is waited for this many cycles before the cycle counts as missed [cycles].
+  double reply_timeout_cycles = 2.0;
+  /// Consecutive missed replies after which the sink stops commanding motion [cycles].
+  int max_missed = 10;
+  /// The Mxt filter of the controller program (`Mxt 1,0,<filter_ms>`) [ms]; the sink sends
+  /// nothing of it, the simulator applies it, the README's program must use the same.
+  double filter_ms = 10.0;
+  /// A twist older than this (no send() since) counts as zero [ms].
+  double command_timeout_ms = 100.0;
+  /// The target is never stepped further than this from the feedback (no windup when the
+  /// robot cannot follow) [mm].
+  double max_deviation_mm = 50.0;
+  /// The same for the orientation [deg].
+  double max_deviation_deg = 10.0;
+  bool operator==(const MelfaConfig&) const = default;
+};
+
+/// The robot-side outputs (`sinks` section), one struct per sink.
+struct SinksConfig {
+  MelfaConfig melfa;
+  bool operator==(const SinksConfig&) const = default;
+};
+
 /// The whole configuration file. See README.md, section "Configuration", for every key.
 struct Config {
   CameraModel camera;
@@ -58,6 +88,7 @@ struct Config {
   LimitsConfig limits;
   AxesConfig axes;
   RobotConfig robot;
+  SinksConfig sinks;
   bool operator==(const Config&) const = default;
 };
 
