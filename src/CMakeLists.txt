@@ -38,7 +38,9 @@ add_library(markerservo
   robot/arm_kinematics.cpp
   robot/sim_arm.cpp
   robot/sim_arm_sink.cpp
+  robot/melfa_sim.cpp
   sinks/melfa_packet.cpp
+  sinks/melfa_udp.cpp
   eval/detection_csv.cpp
   eval/detection_eval.cpp
   eval/detection_run.cpp

@@ -7,6 +7,7 @@ add_executable(markerservo_cli
   markerservo/cmd_detect.cpp
   markerservo/cmd_eval.cpp
   markerservo/cmd_run.cpp
+  markerservo/cmd_melfa_sim.cpp
   markerservo/detection_job.cpp
 )
 set_target_properties(markerservo_cli PROPERTIES OUTPUT_NAME markerservo)

@@ -15,6 +15,7 @@ Action add_synth(CLI::App& app);
 Action add_detect(CLI::App& app);
 Action add_eval(CLI::App& app);
 Action add_run(CLI::App& app);
+Action add_melfa_sim(CLI::App& app);
 Action add_bench(CLI::App& app);  // only with MARKERSERVO_BUILD_BENCH (bench/)
 
 }  // namespace markerservo::cli
