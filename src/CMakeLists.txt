@@ -40,6 +40,7 @@ add_library(markerservo
   robot/sim_arm_sink.cpp
   robot/melfa_sim.cpp
   sinks/melfa_packet.cpp
+  sinks/melfa_sink.cpp
   sinks/melfa_udp.cpp
   eval/detection_csv.cpp
   eval/detection_eval.cpp

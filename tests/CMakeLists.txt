@@ -39,5 +39,6 @@ markerservo_test(test_servo servo/test_interaction.cpp servo/test_control_law.cp
                             servo/test_closed_loop.cpp)
 markerservo_test(test_safety safety/test_safety_filter.cpp safety/test_control_loop.cpp)
 markerservo_test(test_robot robot/test_arm_kinematics.cpp robot/test_sim_arm.cpp)
-markerservo_test(test_melfa sinks/test_melfa_packet.cpp robot/test_melfa_sim.cpp)
+markerservo_test(test_melfa sinks/test_melfa_packet.cpp sinks/test_melfa_sink.cpp
+                            robot/test_melfa_sim.cpp)
 add_dependencies(test_melfa markerservo_cli)
