@@ -51,8 +51,8 @@ struct MelfaStatus {
   Vector6d feedback_joints = Vector6d::Zero();                 ///< last FB_JOINT J1..J6 [rad]
 };
 
-/// One line for a terminal, e.g. "melfa 127.0.0.1:10000 streaming: 812 sent, 811 replies,
-/// 1 missed, 0 late, 0 garbage, 1 seeds, 0 losses".
+/// One line for a terminal, e.g. "melfa:127.0.0.1:10000 streaming: 812 sent, 811 replies,
+/// 1 missed, 0 late, 0 garbage, 1 seeds, 0 losses, tcount 1" (name as given).
 [[nodiscard]] std::string describe(const MelfaStatus& s, std::string_view name = "melfa");
 
 /// Reads a command-line sink spec "melfa", "melfa:HOST" or "melfa:HOST:PORT" on top of
