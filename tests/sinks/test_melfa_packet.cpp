@@ -105,7 +105,7 @@ TEST(MelfaPacket, CommandDatFollowsSendTypeAndReplyDatRecvType) {
   const Decoded d = decode(b, Direction::to_controller);
   ASSERT_EQ(d.status, DecodeStatus::ok);
   EXPECT_EQ(*d.packet, cmd);
-  // The same bytes read as a reply: dat is the (empty) FB_POSE... of a pose type.
+  // The same bytes read as a reply: dat now follows RecvType (FB_POSE), a pose.
   const Decoded r = decode(b, Direction::to_pc);
   ASSERT_EQ(r.status, DecodeStatus::ok);
   EXPECT_TRUE(std::holds_alternative<Pose>(r.packet->dat));
