@@ -8,6 +8,7 @@
 #include "markerservo/robot/sim_arm.hpp"
 #include "markerservo/robot/sim_arm_sink.hpp"
 #include "markerservo/sinks/dds_sink.hpp"
+#include "markerservo/sinks/melfa_sink.hpp"
 #include "markerservo/sinks/spnav_server.hpp"
 #include "markerservo/sinks/udp_sink.hpp"
 
@@ -15,7 +16,8 @@ namespace markerservo {
 
 std::string sink_forms() {
   return "sim, spnav (the socket of sinks.spnav.socket), spnav:PATH, udp (sinks.udp.host and "
-         "port), udp:HOST:PORT, dds (sinks.dds.topic), dds:TOPIC";
+         "port), udp:HOST:PORT, dds (sinks.dds.topic), dds:TOPIC, melfa (sinks.melfa.host and port), "
+         "melfa:HOST[:PORT]";
 }
 
 std::unique_ptr<Sink> make_sink(const std::string& spec, const Config& config) {
@@ -70,6 +72,9 @@ std::unique_ptr<Sink> make_sink(const std::string& spec, const Config& config) {
       throw Error(fmt::format("--sink = {}: the topic {}", spec, ros_topic_name_rule()));
     }
     return std::make_unique<DdsSink>(c);
+  }
+  if (spec == "melfa" || spec.rfind("melfa:", 0) == 0) {
+    return std::make_unique<MelfaSink>(melfa_config_from_spec(spec, config.sinks.melfa));
   }
   throw Error(fmt::format("--sink = {}: unknown sink; use {}", spec, sink_forms()));
 }

@@ -159,7 +159,7 @@ TEST(Config, SinksErrors) {
             0u);
   EXPECT_EQ(error_of("sinks: {spnav: {full_scale: 0}}"),
             "sinks.spnav.full_scale = 0: must be an integer in [1, 32767]");
-  EXPECT_EQ(error_of("sinks: [spnav]"), "sinks = [spnav]: must be a map with keys spnav, udp, dds");
+  EXPECT_EQ(error_of("sinks: [spnav]"), "sinks = [spnav]: must be a map with keys spnav, udp, dds, melfa");
 }
 
 TEST(Config, SyntaxErrorsNameTheLine) {
@@ -247,7 +247,7 @@ TEST(Config, SinksDdsErrors) {
             "sinks.dds.domain: unknown key; allowed keys are topic, frame_id, domain_id, rate_hz");
   EXPECT_EQ(error_of("sinks: {dds: 1}"),
             "sinks.dds = 1: must be a map with keys topic, frame_id, domain_id, rate_hz");
-  EXPECT_EQ(error_of("sinks: {zmq: {}}"), "sinks.zmq: unknown key; allowed keys are spnav, udp, dds");
+  EXPECT_EQ(error_of("sinks: {zmq: {}}"), "sinks.zmq: unknown key; allowed keys are spnav, udp, dds, melfa");
 }
 
 }  // namespace

@@ -13,6 +13,7 @@ namespace markerservo {
 ///   spnav[:PATH]   the space-mouse server at PATH (default sinks.spnav.socket)
 ///   udp[:HOST:PORT] the UDP twist stream (default sinks.udp.host and port)
 ///   dds[:TOPIC]    ROS 2 TwistStamped over DDS (default sinks.dds.topic)
+///   melfa[:HOST[:PORT]] a Mitsubishi MELFA controller by MXT (default sinks.melfa)
 /// Throws Error naming the specification and the accepted forms for anything else.
 [[nodiscard]] std::unique_ptr<Sink> make_sink(const std::string& spec, const Config& config);
 
