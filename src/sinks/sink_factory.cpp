@@ -16,7 +16,8 @@ namespace markerservo {
 
 std::string sink_forms() {
   return "sim, spnav (the socket of sinks.spnav.socket), spnav:PATH, udp (sinks.udp.host and "
-         "port), udp:HOST:PORT, dds (sinks.dds.topic), dds:TOPIC, melfa (sinks.melfa.host and port), "
+         "port), udp:HOST:PORT, dds (sinks.dds.topic), dds:TOPIC, melfa (sinks.melfa.host and "
+         "port), "
          "melfa:HOST[:PORT]";
 }
 
@@ -32,9 +33,10 @@ std::unique_ptr<Sink> make_sink(const std::string& spec, const Config& config) {
     SpnavSinkConfig c = config.sinks.spnav;
     if (spec.size() > 6) c.socket = spec.substr(6);
     if (c.socket != "auto" && (c.socket.empty() || c.socket[0] != '/' || c.socket.size() > 107)) {
-      throw Error(fmt::format("--sink = {}: the socket must be an absolute path of at most 107 "
-                              "bytes",
-                              spec));
+      throw Error(
+          fmt::format("--sink = {}: the socket must be an absolute path of at most 107 "
+                      "bytes",
+                      spec));
     }
     return std::make_unique<SpnavServer>(c, config.limits);
   }
@@ -53,8 +55,8 @@ std::unique_ptr<Sink> make_sink(const std::string& spec, const Config& config) {
         port = 0;
       }
       if (colon == 0 || colon == std::string::npos || port < 1 || port > 65535) {
-        throw Error(fmt::format("--sink = {}: must be udp:HOST:PORT with a port in [1, 65535]",
-                                spec));
+        throw Error(
+            fmt::format("--sink = {}: must be udp:HOST:PORT with a port in [1, 65535]", spec));
       }
       c.host = rest.substr(0, colon);
       if (c.host.size() > 2 && c.host.front() == '[' && c.host.back() == ']') {

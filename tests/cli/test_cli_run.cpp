@@ -134,3 +134,28 @@ TEST(CliRun, BadSinksAndMissingHeadlessAreUsageErrors) {
 }
 
 }  // namespace
+
+namespace {
+
+// The README's first command on a short piece of footage: every file it promises, and the
+// summary.
+TEST(CliDemo, WritesTheVideoTheReportAndTheToolPath) {
+  const fs::path out = temp_dir() / "demo";
+  const auto r = markerservo::test::run_cli("demo --frames 60 --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* f :
+       {"footage.avi", "truth.csv", "annotated.avi", "tool_path.csv", "report/report.md",
+        "report/twist_timeline.png", "report/tool_path.png", "report/error_timeline.png"}) {
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+    EXPECT_GT(fs::file_size(out / f), 100u) << f;
+  }
+  EXPECT_NE(r.output.find("demo: 60 frames of axes under afternoon light"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("simulated arm: armed at frame 0"), std::string::npos) << r.output;
+  std::ifstream md(out / "report/report.md");
+  const std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("## Twist check"), std::string::npos);
+  EXPECT_NE(text.find("## The simulated arm"), std::string::npos);
+}
+
+}  // namespace
