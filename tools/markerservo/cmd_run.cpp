@@ -13,6 +13,7 @@
 #include "markerservo/eval/twist_csv.hpp"
 #include "markerservo/robot/sim_arm_sink.hpp"
 #include "markerservo/safety/control_loop.hpp"
+#include "markerservo/sinks/melfa_sink.hpp"
 #include "markerservo/servo_controller.hpp"
 #include "markerservo/sinks/sink_factory.hpp"
 
@@ -100,7 +101,13 @@ int run_run(const RunArgs& a) {
                statuses[static_cast<std::size_t>(LawStatus::singular)]);
   }
   if (csv) fmt::print("run: csv {}\n", a.csv);
-  for (const auto& s : sinks) fmt::print("run: sink {}\n", s->name());
+  for (const auto& s : sinks) {
+    if (const auto* melfa = dynamic_cast<const MelfaSink*>(s.get())) {
+      fmt::print("run: sink {}\n", describe(melfa->status(), s->name()));
+    } else {
+      fmt::print("run: sink {}\n", s->name());
+    }
+  }
   if (loop) {
     for (const std::string& e : loop->sink_errors()) fmt::print(stderr, "run: sink error: {}\n", e);
   }
