@@ -1,7 +1,6 @@
 #include "markerservo/eval/sim_run.hpp"
 
 #include <cmath>
-#include <numbers>
 
 #include "markerservo/core/error.hpp"
 #include "markerservo/safety/safety_filter.hpp"
@@ -17,10 +16,7 @@ SimRunResult simulate_run(const Config& config, const std::vector<Detection>& de
   const double period = 1.0 / config.robot.rate_hz;
   SafetyFilter safety(config.limits, period);
   safety.set_enabled(options.enabled);
-  Vector6d q_home;
-  for (int i = 0; i < 6; ++i) {
-    q_home[i] = config.robot.home_deg[static_cast<std::size_t>(i)] * std::numbers::pi / 180.0;
-  }
+  const Vector6d q_home = SimArm::joints_from_degrees(config.robot.home_deg);
   SimArmSink arm(SimArm(ArmKinematics::rv6s(), q_home));
 
   SimRunResult r;

@@ -10,6 +10,16 @@
 
 namespace markerservo {
 
+ToolPathSummary summarise_tool_path(const std::vector<ToolPoseSample>& path) {
+  ToolPathSummary s;
+  if (path.size() < 2) return s;
+  s.moved = path.back().p_base_tool - path.front().p_base_tool;
+  for (std::size_t k = 1; k < path.size(); ++k) {
+    s.travelled += (path[k].p_base_tool - path[k - 1].p_base_tool).norm();
+  }
+  return s;
+}
+
 void write_tool_path_csv(const std::vector<ToolPoseSample>& path,
                          const std::filesystem::path& csv) {
   std::ofstream out(csv);

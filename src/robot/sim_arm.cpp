@@ -70,6 +70,13 @@ Vector6d SimArm::rv6s_home() {
   return q;
 }
 
+Vector6d SimArm::joints_from_degrees(const std::array<double, 6>& degrees) {
+  Vector6d q;
+  for (int i = 0; i < 6; ++i)
+    q[i] = degrees[static_cast<std::size_t>(i)] * std::numbers::pi / 180.0;
+  return q;
+}
+
 void SimArm::set_q(const Vector6d& q) {
   check_q(kinematics_, q);
   q_ = q;

@@ -2,7 +2,6 @@
 
 #include <fmt/format.h>
 
-#include <numbers>
 
 #include "markerservo/core/error.hpp"
 #include "markerservo/robot/sim_arm.hpp"
@@ -23,10 +22,7 @@ std::string sink_forms() {
 
 std::unique_ptr<Sink> make_sink(const std::string& spec, const Config& config) {
   if (spec == "sim") {
-    Vector6d q_home;
-    for (int i = 0; i < 6; ++i) {
-      q_home[i] = config.robot.home_deg[static_cast<std::size_t>(i)] * std::numbers::pi / 180.0;
-    }
+    const Vector6d q_home = SimArm::joints_from_degrees(config.robot.home_deg);
     return std::make_unique<SimArmSink>(SimArm(ArmKinematics::rv6s(), q_home));
   }
   if (spec == "spnav" || spec.rfind("spnav:", 0) == 0) {

@@ -130,14 +130,7 @@ int run_demo(const DemoArgs& a) {
     cross_max = std::max(cross_max, reg.max_cross(i));
     r2_min = std::min(r2_min, reg.r_squared[i]);
   }
-  const Eigen::Vector3d moved =
-      sim.tool_path.empty()
-          ? Eigen::Vector3d::Zero()
-          : Eigen::Vector3d(sim.tool_path.back().p_base_tool - sim.tool_path.front().p_base_tool);
-  double travelled = 0;
-  for (std::size_t k = 1; k < sim.tool_path.size(); ++k) {
-    travelled += (sim.tool_path[k].p_base_tool - sim.tool_path[k - 1].p_base_tool).norm();
-  }
+  const ToolPathSummary path = summarise_tool_path(sim.tool_path);
   fmt::print("demo: {} frames of {} under {} light rendered in {:.1f} s\n", rendered.frames,
              a.scenario, a.lighting, rendered.seconds);
   fmt::print(
@@ -152,8 +145,8 @@ int run_demo(const DemoArgs& a) {
   fmt::print(
       "demo: simulated arm: armed at frame {}, {} commands ({} halted), tool travelled "
       "{:.0f} mm, ended ({:+.1f}, {:+.1f}, {:+.1f}) mm from its start\n",
-      sim.arm_frame, sim.commands.size(), sim.halted, 1000 * travelled, 1000 * moved.x(),
-      1000 * moved.y(), 1000 * moved.z());
+      sim.arm_frame, sim.commands.size(), sim.halted, 1000 * path.travelled, 1000 * path.moved.x(),
+      1000 * path.moved.y(), 1000 * path.moved.z());
   fmt::print("demo: report {}\ndemo: video  {}\n", files.front().string(),
              (out / "annotated.avi").string());
   return 0;

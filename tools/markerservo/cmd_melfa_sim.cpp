@@ -12,6 +12,7 @@
 #include "common.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/robot/melfa_sim.hpp"
+#include "markerservo/robot/sim_arm.hpp"
 
 namespace markerservo::cli {
 namespace {
@@ -42,9 +43,7 @@ int run_melfa_sim(const MelfaSimArgs& a) {
   o.port = a.port.value_or(config.sinks.melfa.port);
   o.cycle_ms = a.cycle_ms.value_or(config.sinks.melfa.cycle_ms);
   o.filter_ms = a.filter_ms.value_or(config.sinks.melfa.filter_ms);
-  for (Eigen::Index i = 0; i < 6; ++i) {
-    o.q_home[i] = config.robot.home_deg[static_cast<std::size_t>(i)] * std::numbers::pi / 180.0;
-  }
+  o.q_home = SimArm::joints_from_degrees(config.robot.home_deg);
   o.error_after_missed = a.error_after;
   o.reply_delay_ms = a.delay_ms;
   o.drop_every = a.drop_every;

@@ -13,8 +13,8 @@
 #include "markerservo/eval/twist_csv.hpp"
 #include "markerservo/robot/sim_arm_sink.hpp"
 #include "markerservo/safety/control_loop.hpp"
-#include "markerservo/sinks/melfa_sink.hpp"
 #include "markerservo/servo_controller.hpp"
+#include "markerservo/sinks/melfa_sink.hpp"
 #include "markerservo/sinks/sink_factory.hpp"
 
 namespace markerservo::cli {
@@ -114,15 +114,12 @@ int run_run(const RunArgs& a) {
   if (sim) {
     const std::vector<ToolPoseSample> path = sim->pose_log();
     if (!path.empty()) {
-      const Eigen::Vector3d moved = path.back().p_base_tool - path.front().p_base_tool;
-      double travelled = 0;
-      for (std::size_t k = 1; k < path.size(); ++k) {
-        travelled += (path[k].p_base_tool - path[k - 1].p_base_tool).norm();
-      }
+      const ToolPathSummary t = summarise_tool_path(path);
       fmt::print(
           "run: simulated arm: {} commands, tool moved ({:+.1f}, {:+.1f}, {:+.1f}) mm, "
           "{:.1f} mm travelled\n",
-          path.size(), 1000 * moved.x(), 1000 * moved.y(), 1000 * moved.z(), 1000 * travelled);
+          path.size(), 1000 * t.moved.x(), 1000 * t.moved.y(), 1000 * t.moved.z(),
+          1000 * t.travelled);
     }
     if (!a.tool_csv.empty()) {
       write_tool_path_csv(path, a.tool_csv);

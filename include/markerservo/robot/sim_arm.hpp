@@ -61,6 +61,9 @@ class SimArm {
   /// elbow bent (README.md, "Simulated arm").
   [[nodiscard]] static Vector6d rv6s_home();
 
+  /// Joint angles [rad] from degrees, J1..J6, e.g. robot.home_deg.
+  [[nodiscard]] static Vector6d joints_from_degrees(const std::array<double, 6>& degrees);
+
   /// Integrates the arm over dt [s] (in [0, 60]) following `twist_base` (vx vy vz [m/s],
   /// wx wy wz [rad/s] of the TCP in the base frame), in substeps of at most
   /// options.max_substep_s. A non-finite twist or dt is a broken contract: throws Error.
