@@ -1,5 +1,6 @@
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netdb.h>
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
@@ -125,6 +126,21 @@ TEST(UdpSink, NoReceiverIsNotAnError) {
 }
 
 TEST(UdpSink, HostNamesResolveAndFormatsAreChecked) {
+  try {
+    UdpSink bad(UdpSinkConfig{"127.0.0.1", 9, "xml"});
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "sinks.udp.format = xml: must be one of json, binary");
+  }
+  // A machine whose resolver does not know "localhost" (a bare chroot, say) cannot show
+  // name resolution; the sink's error for that case is checked below.
+  addrinfo hints{};
+  hints.ai_socktype = SOCK_DGRAM;
+  addrinfo* found = nullptr;
+  if (::getaddrinfo("localhost", "9", &hints, &found) != 0) {
+    GTEST_SKIP() << "this machine's resolver does not resolve localhost";
+  }
+  ::freeaddrinfo(found);
   Receiver receiver;
   UdpSink sink(UdpSinkConfig{"localhost", receiver.port(), "binary"});
   TwistCommand c;
@@ -133,11 +149,16 @@ TEST(UdpSink, HostNamesResolveAndFormatsAreChecked) {
   // localhost may resolve to ::1 first; then this receiver on 127.0.0.1 hears nothing, so
   // only the resolution and the send are checked here.
   EXPECT_EQ(sink.sent() + sink.dropped(), 1u);
+}
+
+TEST(UdpSink, AnUnknownHostIsAnErrorNamingIt) {
   try {
-    UdpSink bad(UdpSinkConfig{"127.0.0.1", 9, "xml"});
+    UdpSink sink(UdpSinkConfig{"no-such-host.invalid", 9, "json"});
     FAIL();
   } catch (const Error& e) {
-    EXPECT_STREQ(e.what(), "sinks.udp.format = xml: must be one of json, binary");
+    EXPECT_EQ(
+        std::string(e.what()).rfind("sinks.udp.host = no-such-host.invalid: cannot resolve", 0), 0u)
+        << e.what();
   }
 }
 
