@@ -14,6 +14,9 @@ add_library(markerservo
   classify/colour_lut.cpp
   classify/hsv.cpp
   classify/hsv_threshold.cpp
+  classify/auto_range.cpp
+  config/config_edit.cpp
+  view/live_view.cpp
   blobs/contour_blobs.cpp
   blobs/run_blobs.cpp
   markers/marker_finder.cpp

@@ -12,7 +12,8 @@ function(markerservo_test name)
 endfunction()
 
 markerservo_test(test_core core/test_camera.cpp core/test_pose.cpp core/test_colour.cpp)
-markerservo_test(test_config config/test_config.cpp config/test_config_melfa.cpp)
+markerservo_test(test_config config/test_config.cpp config/test_config_melfa.cpp
+                            config/test_config_edit.cpp)
 markerservo_test(test_board_print board_print/test_board_print.cpp)
 target_link_libraries(test_board_print PRIVATE PNG::PNG)
 markerservo_test(test_synth synth/test_renderer.cpp synth/test_scenario.cpp synth/test_truth.cpp
@@ -35,7 +36,8 @@ add_test(NAME package.install_and_consume
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(package.install_and_consume PROPERTIES LABELS package TIMEOUT 300)
 markerservo_test(test_detect detect/test_detector.cpp)
-markerservo_test(test_classify classify/test_hsv.cpp)
+markerservo_test(test_classify classify/test_hsv.cpp classify/test_auto_range.cpp)
+markerservo_test(test_view view/test_live_view.cpp)
 markerservo_test(test_servo servo/test_interaction.cpp servo/test_control_law.cpp
                             servo/test_twist_shaping.cpp servo/test_servo_controller.cpp
                             servo/test_closed_loop.cpp)

@@ -1,0 +1,30 @@
+#pragma once
+
+#include <string>
+
+#include "markerservo/config/config.hpp"
+#include "markerservo/core/colour.hpp"
+
+namespace markerservo {
+
+/// The text of the built-in default configuration, config/default.yaml with its comments.
+[[nodiscard]] const char* default_config_text();
+
+/// A configuration text after an edit.
+struct ConfigEdit {
+  std::string text;            ///< the new YAML text
+  bool comments_kept = false;  ///< true when only the colour's line changed (comments survive)
+};
+
+/// The YAML text `yaml_text` with colour `name`'s HSV range replaced by `range`, every other
+/// key unchanged. When the colour is written as a one-line flow map under `colours:` (as in
+/// config/default.yaml), only that line is rewritten and the comments survive; otherwise the
+/// text is to_yaml of the parsed configuration with the new range (comments lost). Either
+/// way the result is checked: parse_config of it equals the old configuration with only that
+/// range changed. Throws Error for a text that does not parse, or "--colour = NAME: must be
+/// one of the configured colours (red, ...)" for an unknown colour.
+[[nodiscard]] ConfigEdit set_colour_range(const std::string& yaml_text, const std::string& name,
+                                          const HsvRange& range,
+                                          const std::string& origin = "config");
+
+}  // namespace markerservo

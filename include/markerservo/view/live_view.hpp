@@ -1,0 +1,66 @@
+#pragma once
+
+#include <map>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+
+#include "markerservo/config/config.hpp"
+#include "markerservo/core/colour.hpp"
+#include "markerservo/core/pose.hpp"
+#include "markerservo/markers/detection.hpp"
+
+namespace markerservo {
+
+/// What the status line of the live view says.
+struct LiveStatus {
+  bool armed = false;      ///< the controller has an armed pose
+  bool enabled = false;    ///< the dead-man is held (space toggles it)
+  int found = 0;           ///< markers found in this frame [0..4]
+  double fps = 0;          ///< frames shown per second, measured [1/s]
+  double latency_ms = 0;   ///< detection plus control law of this frame [ms]
+  std::string law_status;  ///< the control law's outcome: "ok", "not armed", ...
+};
+
+/// The image of `markerservo run`'s window (README.md, "Live view"): a copy of `frame`
+/// (CV_8UC3) with the armed pose as red squares (draw_armed), the detection as green squares
+/// (draw_detection), the twist as bars scaled to `limits` (draw_twist_bars, robot axes [m/s,
+/// rad/s]), a status line at the top and an ENABLED (green) / disabled (grey) box in the top
+/// right corner.
+[[nodiscard]] cv::Mat compose_live_view(const cv::Mat& frame, const Detection& detection,
+                                        const std::optional<Detection>& armed,
+                                        const Vector6d& twist, const LimitsConfig& limits,
+                                        const LiveStatus& status);
+
+/// The image of `markerservo calibrate`'s window: `frame` (CV_8UC3) on the left, the binary
+/// mask (CV_8UC1, the thesis's chain) on the right, a line naming the colour and its range,
+/// and the rectangle `roi` (if not empty) drawn on the frame.
+[[nodiscard]] cv::Mat compose_calibration_view(const cv::Mat& frame, const cv::Mat& mask,
+                                               const std::string& colour, const HsvRange& range,
+                                               const cv::Rect& roi = {});
+
+/// Key presses injected at frame numbers, the test hook of the windows: frame -> key code as
+/// cv::waitKey returns it (' ' for space, 27 for Esc).
+using KeyScript = std::map<int, int>;
+
+/// Parses "a@10, space@20, q@50": comma-separated KEY@FRAME, KEY one printable character,
+/// `space` (or a blank) or `esc`, FRAME a non-negative integer. Throws Error
+/// ("--keys = TEXT: ...") on anything else or on two keys at one frame.
+[[nodiscard]] KeyScript parse_key_script(const std::string& text);
+
+/// A screenshot request "FILE@N": write the window's image at frame N.
+struct ScreenshotSpec {
+  std::string file;  ///< image file, its type from the extension (cv::imwrite)
+  int frame = 0;     ///< frame number, counting from 0
+};
+
+/// Parses "FILE@N"; throws Error ("--screenshot = TEXT: must be FILE@FRAME ...") otherwise.
+[[nodiscard]] ScreenshotSpec parse_screenshot_spec(const std::string& text);
+
+/// Parses "x,y,w,h" [px] with w, h > 0; throws Error ("--roi = TEXT: ...") otherwise.
+[[nodiscard]] cv::Rect parse_roi(const std::string& text);
+
+/// True when the process can hope to open a window: DISPLAY or WAYLAND_DISPLAY is set.
+[[nodiscard]] bool display_available();
+
+}  // namespace markerservo

@@ -1,0 +1,147 @@
+#include "markerservo/view/live_view.hpp"
+
+#include <fmt/format.h>
+
+#include <cctype>
+#include <cstdlib>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "markerservo/core/error.hpp"
+#include "markerservo/eval/overlay.hpp"
+
+namespace markerservo {
+namespace {
+
+std::string trim(const std::string& s) {
+  const std::size_t a = s.find_first_not_of(" \t");
+  if (a == std::string::npos) return {};
+  const std::size_t b = s.find_last_not_of(" \t");
+  return s.substr(a, b - a + 1);
+}
+
+bool parse_int(const std::string& text, int& out) {
+  if (text.empty() || text.size() > 9) return false;
+  for (const char c : text) {
+    if (std::isdigit(static_cast<unsigned char>(c)) == 0) return false;
+  }
+  out = std::stoi(text);
+  return true;
+}
+
+void outlined_text(cv::Mat& image, const std::string& text, cv::Point at, double scale,
+                   const cv::Scalar& colour) {
+  cv::putText(image, text, at, cv::FONT_HERSHEY_SIMPLEX, scale, {0, 0, 0}, 3, cv::LINE_AA);
+  cv::putText(image, text, at, cv::FONT_HERSHEY_SIMPLEX, scale, colour, 1, cv::LINE_AA);
+}
+
+}  // namespace
+
+cv::Mat compose_live_view(const cv::Mat& frame, const Detection& detection,
+                          const std::optional<Detection>& armed, const Vector6d& twist,
+                          const LimitsConfig& limits, const LiveStatus& status) {
+  cv::Mat image = frame.clone();
+  if (armed) draw_armed(image, *armed);
+  draw_detection(image, detection);
+  draw_twist_bars(image, twist, limits.linear_speed, limits.angular_speed,
+                  "twist: " + status.law_status);
+  const std::string line = fmt::format(
+      "{} | {} | {}/4 markers | {:.1f} fps | {:.1f} ms", status.armed ? "ARMED" : "not armed",
+      status.enabled ? "ENABLED" : "disabled", status.found, status.fps, status.latency_ms);
+  outlined_text(image, line, {8, 42}, 0.5, {255, 255, 255});
+  // The dead-man indicator: a filled box that reads at a glance.
+  const std::string label = status.enabled ? "ENABLED" : "disabled";
+  int baseline = 0;
+  const cv::Size size = cv::getTextSize(label, cv::FONT_HERSHEY_SIMPLEX, 0.7, 2, &baseline);
+  const cv::Rect box(image.cols - size.width - 22, 6, size.width + 16, size.height + 14);
+  cv::rectangle(image, box, status.enabled ? cv::Scalar(0, 170, 0) : cv::Scalar(90, 90, 90),
+                cv::FILLED);
+  cv::putText(image, label, {box.x + 8, box.y + box.height - 7}, cv::FONT_HERSHEY_SIMPLEX, 0.7,
+              {255, 255, 255}, 2, cv::LINE_AA);
+  return image;
+}
+
+cv::Mat compose_calibration_view(const cv::Mat& frame, const cv::Mat& mask,
+                                 const std::string& colour, const HsvRange& range,
+                                 const cv::Rect& roi) {
+  cv::Mat left = frame.clone();
+  if (roi.area() > 0) cv::rectangle(left, roi, {0, 255, 255}, 1);
+  cv::Mat right;
+  cv::cvtColor(mask, right, cv::COLOR_GRAY2BGR);
+  cv::Mat image;
+  cv::hconcat(left, right, image);
+  const std::string line =
+      fmt::format("{}: h [{}, {}]{} s [{}, {}] v [{}, {}]", colour, range.h_lo, range.h_hi,
+                  range.wraps() ? " (wraps)" : "", range.s_lo, range.s_hi, range.v_lo, range.v_hi);
+  outlined_text(image, line, {8, 22}, 0.6, {255, 255, 255});
+  outlined_text(image, "n/Enter: accept and next  s: skip  q/Esc: quit  drag: auto range",
+                {8, image.rows - 10}, 0.5, {255, 255, 255});
+  return image;
+}
+
+KeyScript parse_key_script(const std::string& text) {
+  KeyScript keys;
+  std::stringstream ss(text);
+  std::string item;
+  const auto bad = [&](const std::string& why) {
+    return Error(fmt::format("--keys = \"{}\": {}", text, why));
+  };
+  while (std::getline(ss, item, ',')) {
+    const std::size_t at = item.rfind('@');
+    if (at == std::string::npos) throw bad("each item must be KEY@FRAME, e.g. a@10");
+    const std::string raw_key = item.substr(0, at);
+    const std::string key = trim(raw_key);
+    int frame = 0;
+    if (!parse_int(trim(item.substr(at + 1)), frame)) {
+      throw bad(fmt::format("\"{}\": FRAME must be a non-negative integer", trim(item)));
+    }
+    int code = 0;
+    if (key == "space" || (key.empty() && !raw_key.empty())) {
+      code = ' ';
+    } else if (key == "esc") {
+      code = 27;
+    } else if (key.size() == 1 && std::isprint(static_cast<unsigned char>(key[0])) != 0) {
+      code = static_cast<unsigned char>(key[0]);
+    } else {
+      throw bad(fmt::format("\"{}\": KEY must be one character, space or esc", trim(item)));
+    }
+    if (!keys.emplace(frame, code).second) throw bad(fmt::format("two keys at frame {}", frame));
+  }
+  return keys;
+}
+
+ScreenshotSpec parse_screenshot_spec(const std::string& text) {
+  const std::size_t at = text.rfind('@');
+  ScreenshotSpec spec;
+  if (at == std::string::npos || at == 0 || !parse_int(text.substr(at + 1), spec.frame)) {
+    throw Error(fmt::format("--screenshot = {}: must be FILE@FRAME, e.g. view.png@30", text));
+  }
+  spec.file = text.substr(0, at);
+  return spec;
+}
+
+cv::Rect parse_roi(const std::string& text) {
+  std::stringstream ss(text);
+  std::string item;
+  std::vector<int> v;
+  while (std::getline(ss, item, ',')) {
+    int n = 0;
+    if (!parse_int(trim(item), n)) {
+      v.clear();
+      break;
+    }
+    v.push_back(n);
+  }
+  if (v.size() != 4 || v[2] <= 0 || v[3] <= 0) {
+    throw Error(fmt::format("--roi = {}: must be x,y,w,h in pixels with w, h > 0", text));
+  }
+  return {v[0], v[1], v[2], v[3]};
+}
+
+bool display_available() {
+  const char* x = std::getenv("DISPLAY");
+  const char* w = std::getenv("WAYLAND_DISPLAY");
+  return (x != nullptr && *x != '\0') || (w != nullptr && *w != '\0');
+}
+
+}  // namespace markerservo

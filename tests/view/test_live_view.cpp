@@ -1,0 +1,108 @@
+// The live view's image and its test hooks (view/live_view.hpp).
+#include <gtest/gtest.h>
+
+#include "markerservo/core/error.hpp"
+#include "markerservo/view/live_view.hpp"
+
+namespace {
+
+using namespace markerservo;
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(KeyScript, ParsesKeysAtFrames) {
+  const KeyScript keys = parse_key_script("a@10, @20,space@21, q@50,esc@60");
+  EXPECT_EQ(keys, (KeyScript{{10, 'a'}, {20, ' '}, {21, ' '}, {50, 'q'}, {60, 27}}));
+}
+
+TEST(KeyScript, RejectsWhatItCannotRead) {
+  EXPECT_EQ(error_of([] { (void)parse_key_script("a10"); }),
+            "--keys = \"a10\": each item must be KEY@FRAME, e.g. a@10");
+  EXPECT_EQ(error_of([] { (void)parse_key_script("a@x"); }),
+            "--keys = \"a@x\": \"a@x\": FRAME must be a non-negative integer");
+  EXPECT_EQ(error_of([] { (void)parse_key_script("ab@1"); }),
+            "--keys = \"ab@1\": \"ab@1\": KEY must be one character, space or esc");
+  EXPECT_EQ(error_of([] { (void)parse_key_script("a@1,q@1"); }),
+            "--keys = \"a@1,q@1\": two keys at frame 1");
+}
+
+TEST(Screenshot, ParsesFileAtFrame) {
+  const ScreenshotSpec s = parse_screenshot_spec("out/view@1.png@30");
+  EXPECT_EQ(s.file, "out/view@1.png");
+  EXPECT_EQ(s.frame, 30);
+  EXPECT_EQ(error_of([] { (void)parse_screenshot_spec("view.png"); }),
+            "--screenshot = view.png: must be FILE@FRAME, e.g. view.png@30");
+}
+
+TEST(Roi, ParsesAndRejects) {
+  EXPECT_EQ(parse_roi("10, 20,30,40"), cv::Rect(10, 20, 30, 40));
+  EXPECT_EQ(error_of([] { (void)parse_roi("1,2,0,4"); }),
+            "--roi = 1,2,0,4: must be x,y,w,h in pixels with w, h > 0");
+  EXPECT_EQ(error_of([] { (void)parse_roi("1,2,3"); }),
+            "--roi = 1,2,3: must be x,y,w,h in pixels with w, h > 0");
+}
+
+Detection one_marker(double u, double v, double size) {
+  Detection d;
+  d.markers[0].status = MarkerStatus::found;
+  d.markers[0].uv = {u, v};
+  d.markers[0].size_px = size;
+  return d;
+}
+
+/// True when a pixel within 1 px of (u, v) has a channel c above 180 and the others below 100.
+bool near_colour(const cv::Mat& image, int u, int v, int c) {
+  for (int dv = -1; dv <= 1; ++dv) {
+    for (int du = -1; du <= 1; ++du) {
+      const cv::Vec3b p = image.at<cv::Vec3b>(v + dv, u + du);
+      bool ok = p[c] > 180;
+      for (int k = 0; k < 3; ++k) ok = ok && (k == c || p[k] < 100);
+      if (ok) return true;
+    }
+  }
+  return false;
+}
+
+TEST(LiveView, DrawsArmedRedCurrentGreenAndTheDeadManBox) {
+  const cv::Mat frame(480, 640, CV_8UC3, cv::Scalar(128, 128, 128));
+  LiveStatus status;
+  status.armed = true;
+  status.found = 1;
+  const cv::Mat off = compose_live_view(frame, one_marker(200, 100, 20), one_marker(150, 120, 20),
+                                        Vector6d::Zero(), LimitsConfig{}, status);
+  status.enabled = true;
+  const cv::Mat on = compose_live_view(frame, one_marker(200, 100, 20), one_marker(150, 120, 20),
+                                       Vector6d::Zero(), LimitsConfig{}, status);
+  ASSERT_EQ(on.size(), frame.size());
+  // The armed square's left edge at u = 140 is red, the current one's at u = 190 green; the
+  // middle of the edges between them is neither.
+  EXPECT_TRUE(near_colour(off, 140, 120, 2));
+  EXPECT_TRUE(near_colour(off, 190, 100, 1));
+  EXPECT_FALSE(near_colour(off, 140, 120, 1));
+  EXPECT_FALSE(near_colour(off, 170, 110, 2));
+  // The dead-man box in the top-right corner: grey when disabled, green when enabled.
+  const cv::Vec3b box_off = off.at<cv::Vec3b>(10, 632), box_on = on.at<cv::Vec3b>(10, 632);
+  EXPECT_EQ(box_off, cv::Vec3b(90, 90, 90));
+  EXPECT_EQ(box_on, cv::Vec3b(0, 170, 0));
+  EXPECT_EQ(frame.at<cv::Vec3b>(10, 632), cv::Vec3b(128, 128, 128)) << "the frame is not drawn on";
+}
+
+TEST(CalibrationView, PutsTheMaskBesideTheFrame) {
+  const cv::Mat frame(100, 120, CV_8UC3, cv::Scalar(0, 0, 200));
+  cv::Mat mask(100, 120, CV_8UC1, cv::Scalar(0));
+  mask(cv::Rect(60, 50, 10, 10)) = 255;
+  const cv::Mat image = compose_calibration_view(frame, mask, "red", {170, 10, 100, 255, 50, 255});
+  ASSERT_EQ(image.size(), cv::Size(240, 100));
+  EXPECT_EQ(image.at<cv::Vec3b>(55, 120 + 65), cv::Vec3b(255, 255, 255));
+  EXPECT_EQ(image.at<cv::Vec3b>(55, 120 + 30), cv::Vec3b(0, 0, 0));
+  EXPECT_EQ(image.at<cv::Vec3b>(55, 30), cv::Vec3b(0, 0, 200));
+}
+
+}  // namespace
