@@ -111,6 +111,56 @@ class VideoSource final : public PrimedSource {
   cv::Size size_;
 };
 
+/// A V4L2 camera: a device index ("0") or a device node ("/dev/video0").
+class CameraSource final : public PrimedSource {
+ public:
+  CameraSource(const std::string& spec, const CaptureOptions& options) : spec_(spec) {
+    const bool index =
+        std::all_of(spec.begin(), spec.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
+    const bool opened =
+        index ? capture_.open(std::stoi(spec), cv::CAP_V4L2) : capture_.open(spec, cv::CAP_V4L2);
+    if (!opened || !capture_.isOpened()) {
+      throw Error(
+          fmt::format("--input = {}: cannot open this camera through V4L2 (is it plugged in, is {} "
+                      "readable, is another program using it?)",
+                      spec, index ? "/dev/video" + spec : spec));
+    }
+    if (options.width > 0) capture_.set(cv::CAP_PROP_FRAME_WIDTH, options.width);
+    if (options.height > 0) capture_.set(cv::CAP_PROP_FRAME_HEIGHT, options.height);
+    if (options.fps > 0) capture_.set(cv::CAP_PROP_FPS, options.fps);
+    if (!prime()) {
+      throw Error(fmt::format("--input = {}: the camera opened but delivers no frame", spec));
+    }
+    const double fps = capture_.get(cv::CAP_PROP_FPS);
+    fps_ = fps > 0 && fps <= 1000 ? fps : kDefaultFps;
+    size_ = first_size();
+  }
+
+  double fps() const override { return fps_; }
+  cv::Size size() const override { return size_; }
+  std::string description() const override {
+    return fmt::format("camera {} ({}x{}, {:g} fps)", spec_, size_.width, size_.height, fps_);
+  }
+  std::optional<int> frame_count() const override { return std::nullopt; }
+  bool live() const override { return true; }
+
+ private:
+  std::optional<cv::Mat> read_frame() override {
+    cv::Mat raw;
+    // A failed read is an unplugged or stalled camera: the sequence ends, never a retry loop.
+    while (capture_.read(raw)) {
+      if (std::optional<cv::Mat> frame = to_bgr8(raw)) return frame;
+      count_skipped();
+    }
+    return std::nullopt;
+  }
+
+  std::string spec_;
+  cv::VideoCapture capture_;
+  double fps_ = kDefaultFps;
+  cv::Size size_;
+};
+
 class ImageSequence final : public PrimedSource {
  public:
   ImageSequence(const std::string& spec, std::vector<fs::path> files)
@@ -338,8 +388,17 @@ std::optional<cv::Mat> to_bgr8(const cv::Mat& image) {
   return bgr;
 }
 
-std::unique_ptr<FrameSource> open_source(const std::string& spec, const Config& config) {
+bool is_camera_spec(const std::string& spec) {
+  const bool index =
+      !spec.empty() && spec.size() <= 3 &&
+      std::all_of(spec.begin(), spec.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
+  return index || spec.rfind("/dev/video", 0) == 0;
+}
+
+std::unique_ptr<FrameSource> open_source(const std::string& spec, const Config& config,
+                                         const CaptureOptions& capture) {
   if (spec.rfind("synth:", 0) == 0) return open_synth(spec, config);
+  if (is_camera_spec(spec)) return std::make_unique<CameraSource>(spec, capture);
   if (spec.empty()) throw Error("--input = \"\": names no video, folder, image pattern or synth:");
   if (spec.find('%') != std::string::npos && !fs::exists(spec)) {
     return std::make_unique<ImageSequence>(spec, pattern_files(spec));

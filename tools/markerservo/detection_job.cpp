@@ -1,12 +1,11 @@
 #include "detection_job.hpp"
 
-#include "progress.hpp"
-
 #include <fmt/format.h>
 
 #include <cstdio>
 
 #include "common.hpp"
+#include "progress.hpp"
 
 namespace markerservo::cli {
 
@@ -15,7 +14,8 @@ CLI::Option* add_detector_options(CLI::App* sub, DetectorArgs& args, bool input_
   CLI::Option* input = sub->add_option(
       "--input", args.input,
       "frames: a video file, a folder of images, a pattern like frames/frame_%06d.png, or "
-      "synth:SCENARIO[:LIGHTING[:SEED]] rendered on the fly");
+      "synth:SCENARIO[:LIGHTING[:SEED]] rendered on the fly, or a camera: 0 or /dev/video0 "
+      "(V4L2)");
   if (input_required) input->required();
   sub->add_option("--detector", args.detector, "fast | reference (the thesis's chain)")
       ->capture_default_str()
@@ -24,13 +24,19 @@ CLI::Option* add_detector_options(CLI::App* sub, DetectorArgs& args, bool input_
                 "search every frame whole, no search windows around the last positions");
   sub->add_option("--frames", args.frames, "stop after N frames (default: all)")
       ->check(CLI::NonNegativeNumber);
+  sub->add_option("--width", args.capture.width, "camera input: frame width to ask for [px]")
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--height", args.capture.height, "camera input: frame height to ask for [px]")
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--fps", args.capture.fps, "camera input: frame rate to ask for [1/s]")
+      ->check(CLI::PositiveNumber);
   return input;
 }
 
 DetectionSetup open_detection(const DetectorArgs& args, const std::string& name) {
   DetectionSetup setup;
   setup.config = config_or_default(args.config);
-  setup.source = open_source(args.input, setup.config);
+  setup.source = open_source(args.input, setup.config, args.capture);
   const cv::Size size = setup.source->size();
   CameraModel& camera = setup.config.camera;
   if (size != cv::Size(camera.width, camera.height)) {

@@ -20,6 +20,7 @@ struct DetectorArgs {
   std::string detector = "fast";  ///< --detector: fast | reference
   bool no_tracking = false;       ///< --no-tracking: search every frame whole
   int frames = 0;                 ///< --frames: stop after this many; 0 for all
+  CaptureOptions capture;         ///< --width, --height, --fps: asked of a camera
 };
 
 /// Registers --config, --input (required when `input_required`), --detector, --no-tracking

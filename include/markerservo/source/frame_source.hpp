@@ -36,6 +36,10 @@ class FrameSource {
   /// Ground truth of the frame last returned by next(), for synthetic sources; else nullopt.
   [[nodiscard]] virtual std::optional<FrameTruth> truth() const { return std::nullopt; }
 
+  /// True for a camera: frames come as they are captured, the sequence ends only when the
+  /// camera stops delivering them (unplugged).
+  [[nodiscard]] virtual bool live() const { return false; }
+
   /// Frames that decoded to an image that could not be converted to BGR 8-bit, or not at all.
   [[nodiscard]] int skipped() const { return skipped_; }
 
@@ -46,7 +50,20 @@ class FrameSource {
   int skipped_ = 0;
 };
 
+/// What a camera is asked for; 0 leaves the driver's default.
+struct CaptureOptions {
+  int width = 0;   ///< frame width [px]
+  int height = 0;  ///< frame height [px]
+  double fps = 0;  ///< frame rate [1/s]
+};
+
+/// True when `spec` names a camera: a device index of up to three digits ("0") or a device
+/// node ("/dev/video0").
+[[nodiscard]] bool is_camera_spec(const std::string& spec);
+
 /// Opens the frames named by `spec`:
+///  - a camera, "0" or "/dev/video0", through OpenCV's V4L2 backend with `capture`'s size and
+///    rate; a read that fails (the camera unplugged) ends the sequence;
 ///  - a video file (anything OpenCV's VideoCapture reads: .avi, .mkv, .mp4 ...);
 ///  - a folder of images (.png, .jpg, .jpeg, .bmp, .tif, .tiff, .ppm, .pgm, .webp), read in
 ///    the order of their names;
@@ -57,7 +74,8 @@ class FrameSource {
 /// Throws Error naming the spec when it cannot be opened: a missing file, a file that is not
 /// a video, an empty folder, an unknown scenario.
 [[nodiscard]] std::unique_ptr<FrameSource> open_source(const std::string& spec,
-                                                       const Config& config = default_config());
+                                                       const Config& config = default_config(),
+                                                       const CaptureOptions& capture = {});
 
 /// `image` as BGR 8-bit: grey and BGRA are converted, 16-bit unsigned scaled by 1/257,
 /// float scaled from [0, 1]. Nullopt for an empty image, for 2 or more than 4 channels and
