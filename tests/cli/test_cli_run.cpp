@@ -125,9 +125,11 @@ TEST(CliRun, BadSinksAndMissingHeadlessAreUsageErrors) {
                           "[1, 65535]"),
             std::string::npos)
       << r.output;
-  r = run_cli("run --input synth:axes");
+  r = run_cli("run --input synth:axes --headless --keys q@1");
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.output.find("--headless: required for now"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--keys/--screenshot: act on the live window; drop --headless"),
+            std::string::npos)
+      << r.output;
   r = run_cli("run --input synth:axes --headless --tool-plot x.png");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find("need the simulated arm, --sink sim"), std::string::npos) << r.output;

@@ -2,7 +2,10 @@
 // sinks.
 #include <fmt/format.h>
 
+#include <atomic>
 #include <chrono>
+#include <opencv2/highgui.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <optional>
 #include <thread>
 
@@ -13,9 +16,10 @@
 #include "markerservo/eval/twist_csv.hpp"
 #include "markerservo/robot/sim_arm_sink.hpp"
 #include "markerservo/safety/control_loop.hpp"
-#include "markerservo/sinks/melfa_sink.hpp"
 #include "markerservo/servo_controller.hpp"
+#include "markerservo/sinks/melfa_sink.hpp"
 #include "markerservo/sinks/sink_factory.hpp"
+#include "markerservo/view/live_view.hpp"
 
 namespace markerservo::cli {
 namespace {
@@ -30,17 +34,79 @@ struct RunArgs {
   std::string pace = "auto";
   std::string tool_csv;
   std::string tool_plot;
+  bool no_auto_arm = false;
+  std::string keys;
+  std::string screenshot;
 };
 
+constexpr const char* kWindow = "markerservo run";
+
+/// Hands out the frames of another source until stop() and notes when each was read, for
+/// the live view's quit key and its latency figure.
+class StoppableSource final : public FrameSource {
+ public:
+  explicit StoppableSource(std::unique_ptr<FrameSource> inner) : inner_(std::move(inner)) {}
+  std::optional<cv::Mat> next() override {
+    if (stopped_) return std::nullopt;
+    std::optional<cv::Mat> frame = inner_->next();
+    read_at_ = std::chrono::steady_clock::now();
+    return frame;
+  }
+  double fps() const override { return inner_->fps(); }
+  cv::Size size() const override { return inner_->size(); }
+  std::string description() const override { return inner_->description(); }
+  std::optional<int> frame_count() const override { return inner_->frame_count(); }
+  std::optional<FrameTruth> truth() const override { return inner_->truth(); }
+  bool live() const override { return inner_->live(); }
+  void stop() { stopped_ = true; }
+  [[nodiscard]] bool stopped() const { return stopped_; }
+  [[nodiscard]] std::chrono::steady_clock::time_point read_at() const { return read_at_; }
+
+ private:
+  std::unique_ptr<FrameSource> inner_;
+  bool stopped_ = false;
+  std::chrono::steady_clock::time_point read_at_;
+};
+
+/// True when the user closed the window (a backend that cannot tell answers -1: not closed).
+bool window_closed(const char* name) {
+  const double visible = cv::getWindowProperty(name, cv::WND_PROP_VISIBLE);
+  return visible >= 0 && visible < 0.5;
+}
+
+/// Opens the live window or says why not: exit 2, never a hang on a missing display.
+void open_window() {
+  if (!display_available()) {
+    throw Error("no display: use --headless (neither DISPLAY nor WAYLAND_DISPLAY is set)");
+  }
+  try {
+    cv::namedWindow(kWindow, cv::WINDOW_AUTOSIZE);
+  } catch (const cv::Exception& e) {
+    throw Error(fmt::format("no display: use --headless ({})", e.err));
+  }
+}
+
 int run_run(const RunArgs& a) {
-  if (!a.headless) {
-    throw Error("--headless: required for now; the live window is not part of this build yet");
+  const bool window = !a.headless;
+  KeyScript keys;
+  std::optional<ScreenshotSpec> screenshot;
+  if (!a.keys.empty()) keys = parse_key_script(a.keys);
+  if (!a.screenshot.empty()) screenshot = parse_screenshot_spec(a.screenshot);
+  if (!window && (!a.keys.empty() || screenshot)) {
+    throw Error("--keys/--screenshot: act on the live window; drop --headless");
+  }
+  if (window && !display_available()) {
+    throw Error("no display: use --headless (neither DISPLAY nor WAYLAND_DISPLAY is set)");
   }
   if ((!a.tool_csv.empty() || !a.tool_plot.empty()) &&
       std::find(a.sinks.begin(), a.sinks.end(), "sim") == a.sinks.end()) {
     throw Error("--tool-path/--tool-plot: need the simulated arm, --sink sim");
   }
   DetectionSetup setup = open_detection(a.detector, "run");
+  auto stoppable = std::make_unique<StoppableSource>(std::move(setup.source));
+  StoppableSource* source = stoppable.get();
+  setup.source = std::move(stoppable);
+  if (window) open_window();
   const Config& config = setup.config;
   ServoController controller(config, nullptr);
   std::optional<TwistCsvWriter> csv;
@@ -59,19 +125,44 @@ int run_run(const RunArgs& a) {
     loop.emplace(config.limits, refs, config.robot.rate_hz);
     loop->set_enabled(a.enable);
     if (!a.enable) {
-      fmt::print(stderr,
-                 "run: the dead-man is released (no --enable): the sinks get zero commands\n");
+      fmt::print(stderr, "run: the dead-man is released ({}): the sinks get zero commands\n",
+                 window ? "space in the window holds it" : "no --enable");
     }
   }
-  const bool realtime = a.pace == "realtime" || (a.pace == "auto" && loop.has_value());
+  bool enabled = a.enable;
+  const bool realtime = a.pace == "realtime" || (a.pace == "auto" && (loop.has_value() || window));
   const double fps = setup.source->fps() > 0 ? setup.source->fps() : 30.0;
   const auto start = std::chrono::steady_clock::now();
 
   int armed_at = -1, valid = 0, frames = 0;
   std::array<int, 4> statuses{};
-  const auto on_frame = [&](int i, const cv::Mat&, const Detection& d) {
+  double shown_fps = 0;
+  auto last_shown = std::chrono::steady_clock::now();
+  // The live view's keys: a arms on this frame's detection, space toggles the dead-man, q or
+  // Esc (or closing the window) quits.
+  const auto handle_key = [&](int i, int key, const Detection& d) {
+    if (key == 'a') {
+      if (controller.arm(d)) {
+        if (armed_at < 0) armed_at = i;
+        fmt::print("run: frame {}: armed (key a)\n", i);
+      } else {
+        fmt::print("run: frame {}: key a: not armed, {}/4 markers found (all four needed)\n", i,
+                   d.found());
+      }
+    } else if (key == ' ') {
+      enabled = !enabled;
+      if (loop) loop->set_enabled(enabled);
+      fmt::print("run: frame {}: {} (space)\n", i, enabled ? "ENABLED" : "disabled");
+    } else if (key == 'q' || key == 27) {
+      fmt::print("run: frame {}: quit (key {})\n", i, key == 27 ? "Esc" : "q");
+      source->stop();
+    }
+  };
+  const auto on_frame = [&](int i, const cv::Mat& frame, const Detection& d) {
     // Arm at the first frame (from --arm-frame on) that shows the whole board.
-    if (armed_at < 0 && i >= std::max(0, a.arm_frame) && controller.arm(d)) armed_at = i;
+    if (!a.no_auto_arm && armed_at < 0 && i >= std::max(0, a.arm_frame) && controller.arm(d)) {
+      armed_at = i;
+    }
     const ServoOutput out = controller.update(d);
     ++frames;
     valid += out.valid() ? 1 : 0;
@@ -81,12 +172,53 @@ int run_run(const RunArgs& a) {
     if (loop) {
       loop->submit(out.valid() ? std::optional<Vector6d>(robot) : std::nullopt, loop->now_s());
     }
+    if (window) {
+      const auto now = std::chrono::steady_clock::now();
+      const double dt = std::chrono::duration<double>(now - last_shown).count();
+      last_shown = now;
+      if (dt > 0) shown_fps = shown_fps > 0 ? 0.9 * shown_fps + 0.1 / dt : 1 / dt;
+      LiveStatus status;
+      status.armed = controller.armed();
+      status.enabled = enabled;
+      status.found = d.found();
+      status.fps = shown_fps;
+      status.latency_ms =
+          std::chrono::duration<double, std::milli>(now - source->read_at()).count();
+      status.law_status = status_name(out.status);
+      // What the robot is sent: the safety layer's output with a sink, else the law's twist.
+      const Vector6d shown =
+          loop ? loop->last_command().twist : (out.valid() ? robot : Vector6d::Zero().eval());
+      const cv::Mat image =
+          compose_live_view(frame, d, controller.armed_detection(), shown, config.limits, status);
+      cv::imshow(kWindow, image);
+      if (screenshot && screenshot->frame == i) {
+        if (!cv::imwrite(screenshot->file, image)) {
+          throw Error(fmt::format("--screenshot = {}: cannot write this image", a.screenshot));
+        }
+        fmt::print("run: screenshot of frame {}: {}\n", i, screenshot->file);
+      }
+      int key = cv::waitKey(1);
+      if (const auto it = keys.find(i); it != keys.end()) key = it->second;
+      if (key >= 0) handle_key(i, key & 0xff, d);
+      if (!source->stopped() && window_closed(kWindow)) {
+        fmt::print("run: frame {}: quit (window closed)\n", i);
+        source->stop();
+      }
+    }
     if (realtime) {
       std::this_thread::sleep_until(start + std::chrono::duration<double>((i + 1) / fps));
     }
   };
   (void)run_with_progress(setup, a.detector, "run", on_frame);
   if (loop) loop->stop();
+  if (window) cv::destroyAllWindows();
+  if (source->live() && !source->stopped() &&
+      (a.detector.frames == 0 || frames < a.detector.frames)) {
+    fmt::print(stderr,
+               "run: the camera delivered no frame after {} (unplugged?): the sinks were "
+               "halted\n",
+               frames);
+  }
 
   fmt::print("run: {} frames, law {} (L at {}, {} depth), ", frames, config.servo.law,
              config.servo.interaction, config.servo.depth);
@@ -143,11 +275,19 @@ Action add_run(CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
       "run",
       "Run the controller: detect the board in every frame, arm on the first frame that shows "
-      "all four markers (or from --arm-frame on), compute the twist of the board's "
+      "all four markers (or from --arm-frame on, or with the window's key a), compute the twist of "
+      "the board's "
       "displacement with the configured control law, and send it through the safety layer "
       "to the sinks.");
   add_detector_options(sub, args->detector, true);
-  sub->add_flag("--headless", args->headless, "no window (required in this build)");
+  sub->add_flag("--headless", args->headless,
+                "no window; without it the live view opens (README.md, \"Live view\")");
+  sub->add_flag("--no-auto-arm", args->no_auto_arm,
+                "do not arm by itself at the first full frame; arm with the window's key a");
+  sub->add_option("--keys", args->keys,
+                  "test hook: key presses injected at frame numbers, \"a@10,space@20,q@50\"");
+  sub->add_option("--screenshot", args->screenshot,
+                  "write the window's image at a frame, FILE@N (e.g. view.png@30)");
   sub->add_option("--csv", args->csv,
                   "write frame,valid,vx,vy,vz,wx,wy,wz (the controller twist, camera axes, "
                   "before the axis map), status, markers, the displacement and the robot-axis "
@@ -159,8 +299,8 @@ Action add_run(CLI::App& app) {
   sub->add_option("--sink", args->sinks,
                   "send the safety-filtered twist here; repeat for several: " + sink_forms());
   sub->add_flag("--enable", args->enable,
-                "hold the dead-man for the whole run (headless); without it the sinks get "
-                "zero commands");
+                "start with the dead-man held (headless: for the whole run; in the window "
+                "space toggles it); without it the sinks get zero commands");
   sub->add_option("--pace", args->pace,
                   "realtime: frames at the source's rate; fast: as fast as possible; auto: "
                   "realtime with a sink, else fast")
