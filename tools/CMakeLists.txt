@@ -9,6 +9,7 @@ add_executable(markerservo_cli
   markerservo/cmd_run.cpp
   markerservo/cmd_demo.cpp
   markerservo/cmd_melfa_sim.cpp
+  markerservo/cmd_calibrate.cpp
   markerservo/detection_job.cpp
 )
 set_target_properties(markerservo_cli PROPERTIES OUTPUT_NAME markerservo)
