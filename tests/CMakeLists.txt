@@ -29,6 +29,8 @@ markerservo_test(test_cli_eval cli/test_cli_eval.cpp)
 add_dependencies(test_cli_eval markerservo_cli)
 markerservo_test(test_cli_run cli/test_cli_run.cpp)
 add_dependencies(test_cli_run markerservo_cli)
+markerservo_test(test_cli_view cli/test_cli_view.cpp)
+add_dependencies(test_cli_view markerservo_cli)
 
 # The installed package works for a program outside the project.
 add_test(NAME package.install_and_consume

@@ -1,0 +1,227 @@
+// The windows of `markerservo run` and `markerservo calibrate` (under Xvfb) and the headless
+// calibration, through the real program.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "markerservo/config/config.hpp"
+#include "markerservo/config/config_edit.hpp"
+#include "run_cli.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using markerservo::test::run_cli;
+
+fs::path temp_dir() {
+  const fs::path p =
+      fs::temp_directory_path() / ("markerservo_cli_view_" + std::to_string(::getpid()));
+  fs::create_directories(p);
+  return p;
+}
+
+bool have_xvfb() { return std::system("command -v xvfb-run >/dev/null 2>&1") == 0; }
+
+/// Runs the program under a fresh virtual X server; -a picks a free display number.
+markerservo::test::CliResult run_in_xvfb(const std::string& args) {
+  // run_cli prefixes the program; xvfb-run must come first, so build the line by hand.
+  const std::string command = "xvfb-run -a -s '-screen 0 1600x900x24' " +
+                              std::string(MARKERSERVO_CLI) + " " + args + " 2>&1";
+  markerservo::test::CliResult r;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return r;
+  std::array<char, 4096> buffer{};
+  std::size_t n = 0;
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.output.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+/// One rendered frame of the default board (synth axes, clean light) and its truth: the
+/// red marker A's centre [px].
+struct RenderedFrame {
+  fs::path folder;
+  double a_u = 0, a_v = 0;
+};
+
+const RenderedFrame& rendered_frame() {
+  static const RenderedFrame frame = [] {
+    RenderedFrame f;
+    f.folder = temp_dir() / "frame";
+    fs::create_directories(f.folder);
+    const fs::path truth = f.folder.parent_path() / "truth.csv";
+    const auto r = run_cli("synth --scenario axes --lighting clean --frames 1 -o '' --images " +
+                           f.folder.string() + " --truth " + truth.string());
+    EXPECT_EQ(r.code, 0) << r.output;
+    std::ifstream in(truth);
+    std::string head, row;
+    std::getline(in, head);
+    std::getline(in, row);
+    const auto cells = [](const std::string& line) {
+      std::vector<std::string> out;
+      std::stringstream ss(line);
+      for (std::string c; std::getline(ss, c, ',');) out.push_back(c);
+      return out;
+    };
+    const auto names = cells(head), values = cells(row);
+    for (std::size_t k = 0; k < names.size() && k < values.size(); ++k) {
+      if (names[k] == "A_u") f.a_u = std::stod(values[k]);
+      if (names[k] == "A_v") f.a_v = std::stod(values[k]);
+    }
+    EXPECT_GT(f.a_u, 0) << head;
+    return f;
+  }();
+  return frame;
+}
+
+/// A 9x9 px rectangle on the red marker's inner square (about 14 px wide at the start).
+std::string red_roi() {
+  const RenderedFrame& f = rendered_frame();
+  return std::to_string(static_cast<int>(f.a_u) - 4) + "," +
+         std::to_string(static_cast<int>(f.a_v) - 4) + ",9,9";
+}
+
+/// The config file the tests calibrate: the default, with its comments.
+fs::path default_config_file() {
+  const fs::path p = temp_dir() / "config.yaml";
+  std::ofstream(p) << markerservo::default_config_text();
+  return p;
+}
+
+/// The rest of the config (all but red's range) equals the default's.
+void expect_only_red_changed(const markerservo::Config& c) {
+  markerservo::Config expected = markerservo::default_config();
+  ASSERT_EQ(c.board.colours.size(), expected.board.colours.size());
+  expected.board.colours[0].hsv = c.board.colours[0].hsv;
+  EXPECT_EQ(c, expected);
+}
+
+TEST(CalibrateHeadless, TheRedMarkersRectangleGivesARangeHoldingItsColour) {
+  const fs::path config = default_config_file(), out = temp_dir() / "calibrated.yaml";
+  const auto r = run_cli("calibrate --headless --config " + config.string() + " --input " +
+                         rendered_frame().folder.string() + " --colour red --roi " + red_roi() +
+                         " --output " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("only their lines changed, comments kept"), std::string::npos)
+      << r.output;
+  std::ifstream in(out);
+  std::stringstream text;
+  text << in.rdbuf();
+  const markerservo::Config c = markerservo::parse_config(text.str(), out.string());
+  const markerservo::HsvRange& red = c.board.colours[0].hsv;
+  // The printed red #d42a2a is hue 0, saturation 204, value 212 in OpenCV's HSV.
+  EXPECT_TRUE(red.contains(0, 204, 212)) << r.output;
+  EXPECT_TRUE(red.wraps() || red.h_lo == 0) << r.output;
+  EXPECT_FALSE(red.contains(30, 204, 212)) << "yellow must stay out: " << r.output;
+  expect_only_red_changed(c);
+  EXPECT_NE(text.str().find("# A hue range with h[0] > h[1] wraps through 0"), std::string::npos);
+}
+
+TEST(CalibrateHeadless, WrongRectanglesAndColoursAreErrors) {
+  const std::string input = " --input " + rendered_frame().folder.string();
+  const auto outside = run_cli("calibrate --headless --colour red --roi 630,10,20,20" + input);
+  EXPECT_EQ(outside.code, 2);
+  EXPECT_NE(outside.output.find("--roi = 630,10,20,20: must lie inside the 640x480 frame"),
+            std::string::npos)
+      << outside.output;
+  const auto colour = run_cli("calibrate --headless --colour pink --roi 1,1,5,5" + input);
+  EXPECT_EQ(colour.code, 2);
+  EXPECT_NE(colour.output.find("--colour = pink: must be one of the configured colours"),
+            std::string::npos)
+      << colour.output;
+  const auto write = run_cli("calibrate --headless --write --colour red --roi 1,1,5,5" + input);
+  EXPECT_EQ(write.code, 2);
+  EXPECT_NE(write.output.find("--write: needs --config"), std::string::npos) << write.output;
+}
+
+TEST(RunWindow, WithoutADisplayItSaysSoAndExits2) {
+  // env -u clears the display for the program only.
+  const std::string command = "env -u DISPLAY -u WAYLAND_DISPLAY " + std::string(MARKERSERVO_CLI) +
+                              " run --input synth:axes:clean --frames 5 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string output;
+  std::array<char, 4096> buffer{};
+  for (std::size_t n; (n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0;) {
+    output.append(buffer.data(), n);
+  }
+  const int status = pclose(pipe);
+  EXPECT_EQ(WEXITSTATUS(status), 2) << output;
+  EXPECT_NE(output.find("no display: use --headless"), std::string::npos) << output;
+}
+
+TEST(RunCamera, ACameraThatCannotBeOpenedIsAClearError) {
+  const auto r = run_cli("run --headless --input /dev/video97");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--input = /dev/video97: cannot open this camera through V4L2"),
+            std::string::npos)
+      << r.output;
+}
+
+TEST(RunWindow, KeysArmEnableAndQuitAndTheScreenshotShowsIt) {
+  if (!have_xvfb()) GTEST_SKIP() << "xvfb-run is not installed (Debian packages xvfb, xauth)";
+  const fs::path shot = temp_dir() / "run.png";
+  const auto r = run_in_xvfb(
+      "run --input synth:axes:clean --frames 60 --sink sim --no-auto-arm "
+      "--keys 'a@10, @20,q@50' --screenshot " +
+      shot.string() + "@40");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("run: frame 10: armed (key a)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("run: frame 20: ENABLED (space)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("run: frame 50: quit (key q)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("run: 51 frames"), std::string::npos) << "q ends the run: " << r.output;
+  EXPECT_NE(r.output.find("armed at frame 10"), std::string::npos) << r.output;
+  // Enabled from frame 20 while the board moves right: the simulated tool moved.
+  EXPECT_EQ(r.output.find("0.0 mm travelled"), std::string::npos) << r.output;
+  const cv::Mat image = cv::imread(shot.string());
+  ASSERT_FALSE(image.empty()) << r.output;
+  EXPECT_EQ(image.size(), cv::Size(640, 480));
+  // The ENABLED box in the top-right corner is green.
+  const cv::Vec3b box = image.at<cv::Vec3b>(10, 632);
+  EXPECT_LT(std::abs(box[1] - 170), 12) << box;
+  EXPECT_LT(box[2], 30) << box;
+  // Green (current) and red (armed) squares are drawn: both colours are present.
+  cv::Mat green, red;
+  cv::inRange(image, cv::Scalar(0, 200, 0), cv::Scalar(60, 255, 60), green);
+  cv::inRange(image, cv::Scalar(20, 20, 200), cv::Scalar(70, 70, 255), red);
+  EXPECT_GT(cv::countNonZero(green), 100);
+  EXPECT_GT(cv::countNonZero(red), 40);
+}
+
+TEST(CalibrateWindow, AcceptsTheDraggedRangeAndWritesIt) {
+  if (!have_xvfb()) GTEST_SKIP() << "xvfb-run is not installed (Debian packages xvfb, xauth)";
+  const fs::path config = default_config_file(), out = temp_dir() / "window.yaml";
+  const fs::path shot = temp_dir() / "calibrate.png";
+  const auto r = run_in_xvfb("calibrate --config " + config.string() + " --input " +
+                             rendered_frame().folder.string() + " --colour red --roi " + red_roi() +
+                             " --keys 'n@6' --screenshot " + shot.string() + "@3" + " --output " +
+                             out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("calibrate: frame 6: red accepted"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("calibrate: wrote"), std::string::npos) << r.output;
+  std::ifstream in(out);
+  std::stringstream text;
+  text << in.rdbuf();
+  const markerservo::Config c = markerservo::parse_config(text.str(), out.string());
+  EXPECT_TRUE(c.board.colours[0].hsv.contains(0, 204, 212)) << r.output;
+  expect_only_red_changed(c);
+  const cv::Mat image = cv::imread(shot.string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(image.empty()) << r.output;
+  ASSERT_EQ(image.size(), cv::Size(1280, 480));
+  // The mask half: the red marker is white, and little else is (below the text lines).
+  const cv::Mat mask = image(cv::Rect(640, 40, 640, 400)) > 128;
+  const int white = cv::countNonZero(mask);
+  EXPECT_GT(white, 60);
+  EXPECT_LT(white, 640 * 400 / 50);
+}
+
+}  // namespace
