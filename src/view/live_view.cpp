@@ -1,9 +1,16 @@
 #include "markerservo/view/live_view.hpp"
 
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <poll.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <cctype>
+#include <chrono>
+#include <csignal>
 #include <cstdlib>
+#include <opencv2/highgui.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
@@ -142,6 +149,77 @@ bool display_available() {
   const char* x = std::getenv("DISPLAY");
   const char* w = std::getenv("WAYLAND_DISPLAY");
   return (x != nullptr && *x != '\0') || (w != nullptr && *w != '\0');
+}
+
+namespace {
+
+/// Runs a window in a child process; empty when it worked, else why not.
+std::string probe_window(const std::string& name, double timeout_s) {
+  int err[2];
+  if (::pipe(err) != 0) return "cannot make a pipe to test the display";
+  const pid_t child = ::fork();
+  if (child < 0) {
+    ::close(err[0]);
+    ::close(err[1]);
+    return "cannot fork to test the display";
+  }
+  if (child == 0) {
+    ::dup2(err[1], STDERR_FILENO);
+    ::dup2(err[1], STDOUT_FILENO);
+    ::close(err[0]);
+    int code = 0;
+    try {
+      cv::namedWindow(name + " (display test)", cv::WINDOW_AUTOSIZE);
+      cv::waitKey(1);
+      cv::destroyAllWindows();
+    } catch (const cv::Exception& e) {
+      const std::string text = e.err + "\n";
+      (void)!::write(STDERR_FILENO, text.data(), text.size());
+      code = 1;
+    }
+    ::_exit(code);
+  }
+  ::close(err[1]);
+  std::string output;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  int status = 0;
+  bool done = false;
+  while (!done) {
+    pollfd p{err[0], POLLIN, 0};
+    if (::poll(&p, 1, 50) > 0) {
+      char buffer[512];
+      const ssize_t n = ::read(err[0], buffer, sizeof buffer);
+      if (n > 0 && output.size() < 4096) output.append(buffer, static_cast<std::size_t>(n));
+    }
+    done = ::waitpid(child, &status, WNOHANG) == child;
+    if (!done && std::chrono::steady_clock::now() > deadline) {
+      ::kill(child, SIGKILL);
+      ::waitpid(child, &status, 0);
+      ::close(err[0]);
+      return fmt::format("opening a test window took more than {:g} s", timeout_s);
+    }
+  }
+  ::close(err[0]);
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return {};
+  std::string first = output.substr(0, output.find('\n'));
+  if (first.empty()) first = "a test window failed";
+  return first;
+}
+
+}  // namespace
+
+void open_window_or_throw(const std::string& name, double timeout_s) {
+  if (!display_available()) {
+    throw Error("no display: use --headless (neither DISPLAY nor WAYLAND_DISPLAY is set)");
+  }
+  if (const std::string why = probe_window(name, timeout_s); !why.empty()) {
+    throw Error(fmt::format("no display: use --headless ({})", why));
+  }
+  try {
+    cv::namedWindow(name, cv::WINDOW_AUTOSIZE);
+  } catch (const cv::Exception& e) {
+    throw Error(fmt::format("no display: use --headless ({})", e.err));
+  }
 }
 
 }  // namespace markerservo

@@ -114,7 +114,7 @@ TEST(CliRun, SendsThroughTheSafetyLayerToAUdpReceiver) {
   EXPECT_FALSE(got.back().valid);  // the last command is the stop
 }
 
-TEST(CliRun, BadSinksAndMissingHeadlessAreUsageErrors) {
+TEST(CliRun, BadSinksAndWindowOptionsWithHeadlessAreUsageErrors) {
   auto r = run_cli("run --input synth:axes --headless --sink robot");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find("--sink = robot: unknown sink; use sim, spnav"), std::string::npos)

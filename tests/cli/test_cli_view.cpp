@@ -30,11 +30,8 @@ fs::path temp_dir() {
 
 bool have_xvfb() { return std::system("command -v xvfb-run >/dev/null 2>&1") == 0; }
 
-/// Runs the program under a fresh virtual X server; -a picks a free display number.
-markerservo::test::CliResult run_in_xvfb(const std::string& args) {
-  // run_cli prefixes the program; xvfb-run must come first, so build the line by hand.
-  const std::string command = "xvfb-run -a -s '-screen 0 1600x900x24' " +
-                              std::string(MARKERSERVO_CLI) + " " + args + " 2>&1";
+/// Runs a shell command line; exit code and everything it printed.
+markerservo::test::CliResult run_cli_line(const std::string& command) {
   markerservo::test::CliResult r;
   FILE* pipe = popen(command.c_str(), "r");
   if (pipe == nullptr) return r;
@@ -44,6 +41,18 @@ markerservo::test::CliResult run_in_xvfb(const std::string& args) {
   const int status = pclose(pipe);
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
+}
+
+/// Runs the program under a fresh virtual X server; -a picks a free display number.
+markerservo::test::CliResult run_in_xvfb(const std::string& args) {
+  // run_cli prefixes the program; xvfb-run must come first, so build the line by hand. -a
+  // searches a free display from -n on; starting at a number of this process's own keeps two
+  // tests that start at the same moment (ctest -j) off each other's display.
+  const int first_display = 100 + static_cast<int>(::getpid() % 5000);
+  const std::string command = "xvfb-run -a -n " + std::to_string(first_display) +
+                              " -s '-screen 0 1600x900x24' " + std::string(MARKERSERVO_CLI) + " " +
+                              args + " 2>&1";
+  return run_cli_line(command);
 }
 
 /// One rendered frame of the default board (synth axes, clean light) and its truth: the
@@ -143,20 +152,33 @@ TEST(CalibrateHeadless, WrongRectanglesAndColoursAreErrors) {
   EXPECT_NE(write.output.find("--write: needs --config"), std::string::npos) << write.output;
 }
 
+/// Runs the program with `env` (arguments of env(1)) before it.
+markerservo::test::CliResult run_with_env(const std::string& env, const std::string& args) {
+  return run_cli_line("env " + env + " " + std::string(MARKERSERVO_CLI) + " " + args + " 2>&1");
+}
+
 TEST(RunWindow, WithoutADisplayItSaysSoAndExits2) {
-  // env -u clears the display for the program only.
-  const std::string command = "env -u DISPLAY -u WAYLAND_DISPLAY " + std::string(MARKERSERVO_CLI) +
-                              " run --input synth:axes:clean --frames 5 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string output;
-  std::array<char, 4096> buffer{};
-  for (std::size_t n; (n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0;) {
-    output.append(buffer.data(), n);
+  for (const std::string args :
+       {"run --input synth:axes:clean --frames 5", "calibrate --input synth:axes"}) {
+    const auto r = run_with_env("-u DISPLAY -u WAYLAND_DISPLAY", args);
+    EXPECT_EQ(r.code, 2) << args << ": " << r.output;
+    EXPECT_NE(
+        r.output.find("no display: use --headless (neither DISPLAY nor WAYLAND_DISPLAY is set)"),
+        std::string::npos)
+        << args << ": " << r.output;
   }
-  const int status = pclose(pipe);
-  EXPECT_EQ(WEXITSTATUS(status), 2) << output;
-  EXPECT_NE(output.find("no display: use --headless"), std::string::npos) << output;
+}
+
+// A display that is named but not there: Qt's highgui would abort the process (exit 134);
+// the test window in a child process turns that into the same error.
+TEST(RunWindow, AnUnreachableDisplayIsTheSameErrorNotACrash) {
+  for (const std::string args :
+       {"run --input synth:axes:clean --frames 5", "calibrate --input synth:axes"}) {
+    const auto r = run_with_env("-u WAYLAND_DISPLAY DISPLAY=:5999", args);
+    EXPECT_EQ(r.code, 2) << args << ": " << r.output;
+    EXPECT_NE(r.output.find("markerservo: error: no display: use --headless ("), std::string::npos)
+        << args << ": " << r.output;
+  }
 }
 
 TEST(RunCamera, ACameraThatCannotBeOpenedIsAClearError) {

@@ -190,11 +190,7 @@ int run_window(const CalibrateArgs& a, const Config& config, const std::string& 
   }
   std::unique_ptr<FrameSource> source = open_source(a.input, config, a.capture);
   cv::Mat frame = frame_at(*source, a.frame, a.input);
-  try {
-    cv::namedWindow(kWindow, cv::WINDOW_AUTOSIZE);
-  } catch (const cv::Exception& e) {
-    throw Error(fmt::format("no display: use --headless ({})", e.err));
-  }
+  open_window_or_throw(kWindow);
   // Six trackbars: the thesis's two for the hue (first above second: the wrap for red) and
   // the bounds of saturation and value.
   for (const char* name : {"h lo", "h hi"}) cv::createTrackbar(name, kWindow, nullptr, 180);

@@ -74,18 +74,6 @@ bool window_closed(const char* name) {
   return visible >= 0 && visible < 0.5;
 }
 
-/// Opens the live window or says why not: exit 2, never a hang on a missing display.
-void open_window() {
-  if (!display_available()) {
-    throw Error("no display: use --headless (neither DISPLAY nor WAYLAND_DISPLAY is set)");
-  }
-  try {
-    cv::namedWindow(kWindow, cv::WINDOW_AUTOSIZE);
-  } catch (const cv::Exception& e) {
-    throw Error(fmt::format("no display: use --headless ({})", e.err));
-  }
-}
-
 int run_run(const RunArgs& a) {
   const bool window = !a.headless;
   KeyScript keys;
@@ -106,7 +94,7 @@ int run_run(const RunArgs& a) {
   auto stoppable = std::make_unique<StoppableSource>(std::move(setup.source));
   StoppableSource* source = stoppable.get();
   setup.source = std::move(stoppable);
-  if (window) open_window();
+  if (window) open_window_or_throw(kWindow);
   const Config& config = setup.config;
   ServoController controller(config, nullptr);
   std::optional<TwistCsvWriter> csv;
