@@ -219,7 +219,7 @@ TEST(RunWindow, KeysArmEnableAndQuitAndTheScreenshotShowsIt) {
   EXPECT_GT(cv::countNonZero(red), 40);
 }
 
-TEST(CalibrateWindow, AcceptsTheDraggedRangeAndWritesIt) {
+TEST(CalibrateWindow, TheRectanglesRangeIsAcceptedWithNAndWritten) {
   if (!have_xvfb()) GTEST_SKIP() << "xvfb-run is not installed (Debian packages xvfb, xauth)";
   const fs::path config = default_config_file(), out = temp_dir() / "window.yaml";
   const fs::path shot = temp_dir() / "calibrate.png";
