@@ -208,6 +208,11 @@ std::string probe_window(const std::string& name, double timeout_s) {
 
 }  // namespace
 
+bool window_closed(const std::string& name) {
+  const double visible = cv::getWindowProperty(name, cv::WND_PROP_VISIBLE);
+  return visible >= 0 && visible < 0.5;
+}
+
 void open_window_or_throw(const std::string& name, double timeout_s) {
   if (!display_available()) {
     throw Error("no display: use --headless (neither DISPLAY nor WAYLAND_DISPLAY is set)");

@@ -154,12 +154,6 @@ void on_mouse(int event, int x, int y, int, void* user) {
   }
 }
 
-/// True when the user closed the window (a backend that cannot tell answers -1: not closed).
-bool window_closed() {
-  const double visible = cv::getWindowProperty(kWindow, cv::WND_PROP_VISIBLE);
-  return visible >= 0 && visible < 0.5;
-}
-
 void set_trackbars(const HsvRange& r) {
   cv::setTrackbarPos("h lo", kWindow, r.h_lo);
   cv::setTrackbarPos("h hi", kWindow, r.h_hi);
@@ -243,7 +237,7 @@ int run_window(const CalibrateArgs& a, const Config& config, const std::string& 
       } else if (key == 's') {
         fmt::print("calibrate: frame {}: {} skipped\n", i, colour.name);
         next = true;
-      } else if (key == 'q' || key == 27 || window_closed()) {
+      } else if (key == 'q' || key == 27 || window_closed(kWindow)) {
         abandon = key == 27;
         fmt::print("calibrate: frame {}: {}\n", i,
                    abandon ? "abandoned (Esc), nothing written" : "finished (q)");

@@ -69,11 +69,6 @@ class StoppableSource final : public FrameSource {
 };
 
 /// True when the user closed the window (a backend that cannot tell answers -1: not closed).
-bool window_closed(const char* name) {
-  const double visible = cv::getWindowProperty(name, cv::WND_PROP_VISIBLE);
-  return visible >= 0 && visible < 0.5;
-}
-
 int run_run(const RunArgs& a) {
   const bool window = !a.headless;
   KeyScript keys;

@@ -70,4 +70,7 @@ struct ScreenshotSpec {
 /// before starting threads (it forks).
 void open_window_or_throw(const std::string& name, double timeout_s = 10.0);
 
+/// True when the user closed the window `name` (a backend that cannot tell: not closed).
+[[nodiscard]] bool window_closed(const std::string& name);
+
 }  // namespace markerservo
