@@ -59,7 +59,25 @@ class PrimedSource : public FrameSource {
   std::optional<cv::Mat> pending_;
 };
 
-class VideoSource final : public PrimedSource {
+/// A source read through cv::VideoCapture: frames not convertible to BGR 8-bit are skipped
+/// and counted; a failed read (end of file, an unplugged or stalled camera) ends the
+/// sequence, never a retry loop.
+class CaptureSource : public PrimedSource {
+ protected:
+  cv::VideoCapture capture_;
+
+ private:
+  std::optional<cv::Mat> read_frame() final {
+    cv::Mat raw;
+    while (capture_.read(raw)) {
+      if (std::optional<cv::Mat> frame = to_bgr8(raw)) return frame;
+      count_skipped();
+    }
+    return std::nullopt;
+  }
+};
+
+class VideoSource final : public CaptureSource {
  public:
   explicit VideoSource(const std::string& spec) : spec_(spec) {
     // FFmpeg reads every common container; OpenCV's own reader covers Motion JPEG .avi
@@ -95,24 +113,14 @@ class VideoSource final : public PrimedSource {
   std::optional<int> frame_count() const override { return count_; }
 
  private:
-  std::optional<cv::Mat> read_frame() override {
-    cv::Mat raw;
-    while (capture_.read(raw)) {
-      if (std::optional<cv::Mat> frame = to_bgr8(raw)) return frame;
-      count_skipped();
-    }
-    return std::nullopt;
-  }
-
   std::string spec_;
-  cv::VideoCapture capture_;
   double fps_ = kDefaultFps;
   std::optional<int> count_;
   cv::Size size_;
 };
 
 /// A V4L2 camera: a device index ("0") or a device node ("/dev/video0").
-class CameraSource final : public PrimedSource {
+class CameraSource final : public CaptureSource {
  public:
   CameraSource(const std::string& spec, const CaptureOptions& options) : spec_(spec) {
     const bool index =
@@ -145,18 +153,7 @@ class CameraSource final : public PrimedSource {
   bool live() const override { return true; }
 
  private:
-  std::optional<cv::Mat> read_frame() override {
-    cv::Mat raw;
-    // A failed read is an unplugged or stalled camera: the sequence ends, never a retry loop.
-    while (capture_.read(raw)) {
-      if (std::optional<cv::Mat> frame = to_bgr8(raw)) return frame;
-      count_skipped();
-    }
-    return std::nullopt;
-  }
-
   std::string spec_;
-  cv::VideoCapture capture_;
   double fps_ = kDefaultFps;
   cv::Size size_;
 };

@@ -14,9 +14,8 @@ struct CliResult {
   std::string output;  // stdout and stderr
 };
 
-/// Runs `markerservo ARGS` through the shell; exit code and everything it printed.
-inline CliResult run_cli(const std::string& args) {
-  const std::string command = std::string(MARKERSERVO_CLI) + " " + args + " 2>&1";
+/// Runs a shell command line; exit code and everything it printed to stdout.
+inline CliResult run_shell(const std::string& command) {
   CliResult r;
   FILE* pipe = popen(command.c_str(), "r");
   if (pipe == nullptr) return r;
@@ -26,6 +25,11 @@ inline CliResult run_cli(const std::string& args) {
   const int status = pclose(pipe);
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
+}
+
+/// Runs `markerservo ARGS` through the shell; exit code and everything it printed.
+inline CliResult run_cli(const std::string& args) {
+  return run_shell(std::string(MARKERSERVO_CLI) + " " + args + " 2>&1");
 }
 
 }  // namespace markerservo::test

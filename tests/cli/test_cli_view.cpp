@@ -30,19 +30,6 @@ fs::path temp_dir() {
 
 bool have_xvfb() { return std::system("command -v xvfb-run >/dev/null 2>&1") == 0; }
 
-/// Runs a shell command line; exit code and everything it printed.
-markerservo::test::CliResult run_cli_line(const std::string& command) {
-  markerservo::test::CliResult r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return r;
-  std::array<char, 4096> buffer{};
-  std::size_t n = 0;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
 /// Runs the program under a fresh virtual X server; -a picks a free display number.
 markerservo::test::CliResult run_in_xvfb(const std::string& args) {
   // run_cli prefixes the program; xvfb-run must come first, so build the line by hand. -a
@@ -52,7 +39,7 @@ markerservo::test::CliResult run_in_xvfb(const std::string& args) {
   const std::string command = "xvfb-run -a -n " + std::to_string(first_display) +
                               " -s '-screen 0 1600x900x24' " + std::string(MARKERSERVO_CLI) + " " +
                               args + " 2>&1";
-  return run_cli_line(command);
+  return markerservo::test::run_shell(command);
 }
 
 /// One rendered frame of the default board (synth axes, clean light) and its truth: the
@@ -154,7 +141,8 @@ TEST(CalibrateHeadless, WrongRectanglesAndColoursAreErrors) {
 
 /// Runs the program with `env` (arguments of env(1)) before it.
 markerservo::test::CliResult run_with_env(const std::string& env, const std::string& args) {
-  return run_cli_line("env " + env + " " + std::string(MARKERSERVO_CLI) + " " + args + " 2>&1");
+  return markerservo::test::run_shell("env " + env + " " + std::string(MARKERSERVO_CLI) + " " +
+                                      args + " 2>&1");
 }
 
 TEST(RunWindow, WithoutADisplayItSaysSoAndExits2) {
