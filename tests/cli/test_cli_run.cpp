@@ -81,8 +81,11 @@ TEST(CliRun, SendsThroughTheSafetyLayerToAUdpReceiver) {
   ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &buffer, sizeof buffer);
   const int port = ntohs(addr.sin_port);
 
+  // Paced at the footage's 30 fps, so the 100 Hz loop sends a known number of commands
+  // (about 270) however fast the machine renders; unpaced, an idle machine finished in
+  // 0.2 s and sent fewer than 20.
   const auto r = run_cli(
-      "run --input synth:axes:clean --frames 80 --headless --pace fast "
+      "run --input synth:axes:clean --frames 80 --headless --pace realtime "
       "--enable --sink udp:127.0.0.1:" +
       std::to_string(port));
   ASSERT_EQ(r.code, 0) << r.output;
