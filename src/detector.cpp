@@ -100,7 +100,7 @@ class FastDetector final : public Detector {
     }
     if (!tracked) {
       candidates = full_search(frame);
-      match = matcher_.match(candidates, prior());
+      match = matcher_.match(candidates, prior(MarkerStatus::found));
     }
     det.tracked = tracked;
     for (std::size_t k = 0; k < 4; ++k) {
@@ -158,19 +158,25 @@ class FastDetector final : public Detector {
       if (candidates.size() == before && last_.markers[k].status == MarkerStatus::found) ++lost;
     }
     if (lost > 0) return false;
-    match = matcher_.match(candidates, expected);
+    match = matcher_.match(candidates, prior(MarkerStatus::found));
     if (match.count < last_.found()) return false;
     // While markers are missing, look at the whole frame now and then for their return.
     return match.count == 4 || frame_count_ % 15 != 0;
   }
 
-  /// Where each marker should be in this frame: last position plus last motion. Without
-  /// tracking every frame stands alone.
-  MarkerPrior prior() const {
+  /// Where each marker should be in this frame: last position plus last motion, for the
+  /// markers found (or, with `MarkerStatus::predicted`, found or predicted) in the last frame.
+  /// The matcher gets found ones only: it keeps a pair of markers where the prior expects
+  /// both, and a predicted position is the board model's guess, with a finger beside it as
+  /// likely as the marker. Without tracking every frame stands alone.
+  MarkerPrior prior(MarkerStatus at_least = MarkerStatus::predicted) const {
     MarkerPrior p;
     if (!has_state_ || !options_.tracking) return p;
     for (std::size_t k = 0; k < 4; ++k) {
-      if (last_.markers[k].status != MarkerStatus::missing) p[k] = last_.markers[k].uv + velocity_[k];
+      const MarkerStatus s = last_.markers[k].status;
+      if (s == MarkerStatus::found || (s == MarkerStatus::predicted && at_least == MarkerStatus::predicted)) {
+        p[k] = last_.markers[k].uv + velocity_[k];
+      }
     }
     return p;
   }

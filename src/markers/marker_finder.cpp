@@ -4,6 +4,7 @@
 #include <Eigen/LU>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace markerservo {
@@ -15,7 +16,15 @@ constexpr int kRingSamples = 16;
 // fraction of that line's squared length, and still be a mix of the two.
 constexpr float kOffLine = 0.35f * 0.35f;
 
+// Least fraction of the circle just outside the outer square that must look like the plate.
+constexpr double kMinPlate = 0.35;
 
+// Least contrast between the seen inner and outer colours, as a fraction of their prints'.
+constexpr float kMinContrast = 0.3f;
+
+// Least blob area [px^2] whose ring is scanned across its width: a marker at 2.5 m from
+// the default camera covers 28 px^2 or more; below, noise makes most of the blobs.
+constexpr double kMinScannedArea = 20.0;
 
 const std::array<Eigen::Vector2d, kRingSamples>& ring_directions() {
   static const std::array<Eigen::Vector2d, kRingSamples> dirs = [] {
@@ -36,6 +45,119 @@ double band_radius(double a, double b) {
   return corner < 0.5 * b ? 0.5 * (corner + 0.5 * b) : 0.25 * (a + b);
 }
 
+/// The linear-light colour of an sRGB pixel.
+Eigen::Vector3f linear_colour(const cv::Vec3b& px) {
+  const std::array<float, 256>& table = srgb_to_linear_table();
+  return {table[px[0]], table[px[1]], table[px[2]]};
+}
+
+/// Relative luminance of a linear-light BGR colour (Rec. 709 weights).
+float luminance(const Eigen::Vector3f& bgr) { return 0.0722f * bgr[0] + 0.7152f * bgr[1] + 0.2126f * bgr[2]; }
+
+/// How different two linear-light colours are, from 0 (the same) to 1 (one of them black).
+float colour_contrast(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
+  const float sum = a.norm() + b.norm();
+  return sum > 1e-6f ? (a - b).norm() / sum : 0.0f;
+}
+
+/// The linear-light colour of a printed colour, in the pixels' BGR order.
+Eigen::Vector3f linear_colour(const Rgb& c) { return linear_colour(cv::Vec3b(c.b, c.g, c.r)); }
+
+/// Samples of an image around a square's image, in the square's own frame: `L` maps the
+/// unit square centred on the origin to pixels around `centre`. Motion blur stretches the
+/// square along the motion and smears its inner colour over the ring at both ends: a
+/// stretched shape is judged by the directions across the motion only.
+class SquareProbe {
+ public:
+  SquareProbe(const cv::Mat& bgr, const ColourLut& lut, const Eigen::Vector2d& centre,
+              const Eigen::Matrix2d& L)
+      : bgr_(bgr), lut_(lut), centre_(centre), L_(L) {
+    // The shape's axes, in closed form for a symmetric 2 x 2 matrix.
+    const Eigen::Matrix2d S = L * L.transpose();
+    const double half_gap = std::sqrt(0.25 * (S(0, 0) - S(1, 1)) * (S(0, 0) - S(1, 1)) + S(0, 1) * S(0, 1));
+    const double mean_var = 0.5 * (S(0, 0) + S(1, 1));
+    const double l_major = mean_var + half_gap;
+    stretched_ = l_major > 2.0 * (mean_var - half_gap);
+    major_ = std::abs(S(0, 1)) > 1e-12 ? Eigen::Vector2d(S(0, 1), l_major - S(0, 0)).normalized()
+             : (S(0, 0) >= S(1, 1) ? Eigen::Vector2d(1, 0) : Eigen::Vector2d(0, 1));
+  }
+
+  /// The pixel at unit-square coordinates `q`, or nullptr outside the image.
+  [[nodiscard]] const cv::Vec3b* at(const Eigen::Vector2d& q) const {
+    const Eigen::Vector2d p = centre_ + L_ * q;
+    const int u = static_cast<int>(std::lround(p.x()));
+    const int v = static_cast<int>(std::lround(p.y()));
+    if (u < 0 || v < 0 || u >= bgr_.cols || v >= bgr_.rows) return nullptr;
+    return &bgr_.at<cv::Vec3b>(v, u);
+  }
+
+  /// Fraction of the ring's directions whose sample at `radius` (unit-square units) is of
+  /// class `cls`; the mean linear colour of those samples into `colour` when given.
+  [[nodiscard]] double ring(double radius, std::uint8_t cls, Eigen::Vector3f* colour) const {
+    return scan(radius, radius, [&](const cv::Vec3b& px) {
+      return lut_.classify(px[0], px[1], px[2]) == cls;
+    }, colour);
+  }
+
+  /// Calls `visit` with every sample between radii `r_lo` and `r_hi` (unit-square units,
+  /// half a pixel apart) in every direction of the ring.
+  template <class Visit>
+  void visit(double r_lo, double r_hi, Visit visit) const {
+    const int n = samples_between(r_lo, r_hi);
+    for (const Eigen::Vector2d& dir : ring_directions()) {
+      for (int i = 0; i < n; ++i) {
+        const cv::Vec3b* px = at(radius(r_lo, r_hi, i, n) * dir);
+        if (px != nullptr) visit(*px);
+      }
+    }
+  }
+
+  /// Fraction of the ring's directions with a sample between radii `r_lo` and `r_hi`
+  /// (unit-square units, half a pixel apart) that `accept` takes, among the directions
+  /// whose samples are not all outside the image; the mean linear colour of
+  /// the first accepted sample per direction into `colour` when given.
+  template <class Accept>
+  [[nodiscard]] double scan(double r_lo, double r_hi, Accept accept,
+                            Eigen::Vector3f* colour = nullptr) const {
+    const int n = samples_between(r_lo, r_hi);
+    int hits = 0;
+    int used = 0;
+    Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+    for (const Eigen::Vector2d& dir : ring_directions()) {
+      if (stretched_ && std::abs((L_ * dir).normalized().dot(major_)) > 0.7) continue;
+      bool seen = false;
+      for (int i = 0; i < n; ++i) {
+        const cv::Vec3b* px = at(radius(r_lo, r_hi, i, n) * dir);
+        if (px == nullptr) continue;
+        seen = true;
+        if (!accept(*px)) continue;
+        ++hits;
+        if (colour != nullptr) sum += linear_colour(*px);
+        break;
+      }
+      if (seen) ++used;
+    }
+    if (colour != nullptr && hits > 0) *colour = sum / static_cast<float>(hits);
+    return used > 0 ? static_cast<double>(hits) / used : 0.0;
+  }
+
+ private:
+  [[nodiscard]] int samples_between(double r_lo, double r_hi) const {
+    const double reach = std::sqrt(std::abs(L_.determinant())) * (r_hi - r_lo);
+    return std::clamp(static_cast<int>(std::ceil(reach / 0.5)) + 1, 1, 16);
+  }
+  static double radius(double r_lo, double r_hi, int i, int n) {
+    return n == 1 ? r_lo : r_lo + (r_hi - r_lo) * i / (n - 1);
+  }
+
+  const cv::Mat& bgr_;
+  const ColourLut& lut_;
+  Eigen::Vector2d centre_;
+  Eigen::Matrix2d L_;
+  bool stretched_ = false;
+  Eigen::Vector2d major_{1, 0};
+};
+
 }  // namespace
 
 MarkerFinder::MarkerFinder(const BoardModel& board, const ColourLut& lut)
@@ -46,7 +168,10 @@ MarkerFinder::MarkerFinder(const BoardModel& board, const ColourLut& lut)
     const MarkerSpec& m = board.markers[k];
     Kind kind{lut.class_of(m.inner), lut.class_of(m.outer),
               m.filter ? lut.class_of(*m.filter) : std::uint8_t{0},
-              static_cast<std::uint8_t>(1u << k)};
+              static_cast<std::uint8_t>(1u << k), linear_colour(board.colour(m.outer).print),
+              linear_colour(board.plate), luminance(linear_colour(board.colour(m.inner).print)),
+              colour_contrast(linear_colour(board.colour(m.inner).print),
+                              linear_colour(board.colour(m.outer).print))};
     bool merged = false;
     for (Kind& existing : kinds_) {
       if (existing.inner == kind.inner && existing.outer == kind.outer &&
@@ -88,80 +213,64 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   // Colours are mixed in linear light, the way the optics mix them.
   const std::array<float, 256>& table = srgb_to_linear_table();
   const auto lin = [&table](std::uint8_t v) { return table[v]; };
-  const auto colour_at = [&](int u, int v) {
-    const cv::Vec3b px = bgr.at<cv::Vec3b>(v, u);
-    return Eigen::Vector3f(lin(px[0]), lin(px[1]), lin(px[2]));
-  };
 
   // The ring: most of a circle between the inner square and the outer one (in the square's
   // own affine frame, whatever its rotation) must be of the outer colour, and so for the
   // filter ring. A blob of the inner colour elsewhere has no such ring.
-  // Motion blur stretches the square along the motion and smears its inner colour over
-  // the ring at both ends: a stretched shape is judged by the samples on its sides. The
-  // shape's axes, in closed form for a symmetric 2 x 2 matrix; rescaling L keeps them.
-  const Eigen::Matrix2d S = L * L.transpose();
-  const double half_gap = std::sqrt(0.25 * (S(0, 0) - S(1, 1)) * (S(0, 0) - S(1, 1)) + S(0, 1) * S(0, 1));
-  const double mean_var = 0.5 * (S(0, 0) + S(1, 1));
-  const double l_major = mean_var + half_gap;
-  const double l_minor = mean_var - half_gap;
-  const bool stretched = l_major > 2.0 * l_minor;
-  const Eigen::Vector2d major =
-      std::abs(S(0, 1)) > 1e-12 ? Eigen::Vector2d(S(0, 1), l_major - S(0, 0)).normalized()
-      : (S(0, 0) >= S(1, 1) ? Eigen::Vector2d(1, 0) : Eigen::Vector2d(0, 1));
-  const auto ring_fraction = [&](double radius, std::uint8_t cls, Eigen::Vector3f* colour) {
-    int hits = 0;
-    int used = 0;
-    Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-    for (const Eigen::Vector2d& dir : ring_directions()) {
-      const Eigen::Vector2d offset = L * (radius * dir);
-      if (stretched && std::abs(offset.normalized().dot(major)) > 0.7) continue;
-      ++used;
-      const Eigen::Vector2d p = centre + offset;
-      const int u = static_cast<int>(std::lround(p.x()));
-      const int v = static_cast<int>(std::lround(p.y()));
-      if (u < 0 || v < 0 || u >= bgr.cols || v >= bgr.rows) continue;
-      const cv::Vec3b px = bgr.at<cv::Vec3b>(v, u);
-      if (lut_.classify(px[0], px[1], px[2]) != cls) continue;
-      ++hits;
-      if (colour != nullptr) sum += colour_at(u, v);
-    }
-    if (colour != nullptr && hits > 0) *colour = sum / static_cast<float>(hits);
-    return used > 0 ? static_cast<double>(hits) / used : 0.0;
-  };
+  const SquareProbe first(bgr, lut_, centre, L);
   // A few cells misplace a small blob's moments by a pixel or two, and JPEG's halved
   // chroma bleeds its colour a pixel outwards: the first look tries a few radii for it;
   // the test at the measured size below decides.
   const bool small = blob.area < 100.0;
+  const bool relaxed = small && blob.area >= kMinScannedArea;
   Eigen::Vector3f outer_colour = Eigen::Vector3f::Zero();
-  double first_look = ring_fraction(ring_r * 0.9, kind.outer, &outer_colour);
+  double first_look = first.ring(ring_r * 0.9, kind.outer, &outer_colour);
   if (small && first_look < 0.5) {
     for (double f : {0.75, 0.6}) {
       Eigen::Vector3f colour = Eigen::Vector3f::Zero();
-      const double hits = ring_fraction(ring_r * f, kind.outer, &colour);
+      const double hits = first.ring(ring_r * f, kind.outer, &colour);
       if (hits > first_look) {
         first_look = hits;
         outer_colour = colour;
       }
     }
   }
-  if (first_look < 0.5) return false;
-  // And the outer square ends: beyond its corners lies the plate (or, for a marker at the
-  // plate's edge, partly the room). A blob on a wall of the outer colour fails here.
-  const double beyond = 0.5 * std::numbers::sqrt2 * (filter_ratio_ > 0 ? filter_ratio_ : outer_ratio_) + 0.3;
-  if (ring_fraction(beyond, filter_ratio_ > 0 ? kind.filter : kind.outer, nullptr) > 0.75) return false;
+  // A far marker's ring is a pixel or two wide, where no circle stays inside it: any sample
+  // of the outer colour on the way out counts for its direction.
+  if (relaxed && first_look < 0.5) {
+    Eigen::Vector3f colour = Eigen::Vector3f::Zero();
+    const double hits = first.scan(0.3, 1.0, [&](const cv::Vec3b& px) {
+      return lut_.classify(px[0], px[1], px[2]) == kind.outer;
+    }, &colour);
+    if (hits > first_look) {
+      first_look = hits;
+      outer_colour = colour;
+    }
+  }
+  if (!(first_look > 0)) return false;
+  // A thin ring's mean colour is mostly its mixes with the plate and the inner square;
+  // for the mixing line below, its sample nearest the printed colour is the better guess.
+  if (relaxed) {
+    float nearest = std::numeric_limits<float>::max();
+    first.visit(0.3, 1.0, [&](const cv::Vec3b& px) {
+      if (lut_.classify(px[0], px[1], px[2]) != kind.outer) return;
+      const Eigen::Vector3f p = linear_colour(px);
+      const float d2 = (p - kind.outer_print).squaredNorm();
+      if (d2 < nearest) {
+        nearest = d2;
+        outer_colour = p;
+      }
+    });
+  }
 
   // The inner colour, from a few samples in the middle of the square.
   Eigen::Vector3f inner_colour = Eigen::Vector3f::Zero();
   int inner_n = 0;
   for (double a : {-0.2, 0.0, 0.2}) {
     for (double b : {-0.2, 0.0, 0.2}) {
-      const Eigen::Vector2d p = centre + L * Eigen::Vector2d(a, b);
-      const int u = static_cast<int>(std::lround(p.x()));
-      const int v = static_cast<int>(std::lround(p.y()));
-      if (u < 0 || v < 0 || u >= bgr.cols || v >= bgr.rows) continue;
-      const cv::Vec3b px = bgr.at<cv::Vec3b>(v, u);
-      if (lut_.classify(px[0], px[1], px[2]) != kind.inner) continue;
-      inner_colour += colour_at(u, v);
+      const cv::Vec3b* px = first.at(Eigen::Vector2d(a, b));
+      if (px == nullptr || lut_.classify((*px)[0], (*px)[1], (*px)[2]) != kind.inner) continue;
+      inner_colour += linear_colour(*px);
       ++inner_n;
     }
   }
@@ -170,8 +279,44 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   const Eigen::Vector3f d = inner_colour - outer_colour;
   const float d2 = d.squaredNorm();
   if (!(d2 > 1e-6f)) return false;
+  // The inner square and the ring differ as their prints do, if by less: noise on a grey
+  // wall makes blobs of colour in rings of grey that are nearly the same colour.
+  if (colour_contrast(inner_colour, outer_colour) < kMinContrast * kind.print_contrast) return false;
   const Eigen::Vector3f w = d / d2;
   const float w0 = -outer_colour.dot(w);
+  // Where the ring is thinner than the blur, and JPEG lends it the inner colour's chroma,
+  // its pixels are mixes classified as neither: a pixel on the line between the two
+  // colours, nearer the outer one, is outer for the ring test of a small marker.
+  const auto outer_like = [&](const cv::Vec3b& px) {
+    if (lut_.classify(px[0], px[1], px[2]) == kind.outer) return true;
+    const Eigen::Vector3f p = linear_colour(px);
+    const float mix = p.dot(w) + w0;
+    return mix < 0.5f && (p - outer_colour - mix * d).squaredNorm() <= kOffLine * d2;
+  };
+  if (relaxed && first_look < 0.5) first_look = std::max(first_look, first.scan(0.3, 1.0, outer_like));
+  if (first_look < 0.5) return false;
+  // And the outer square ends in the plate. A blob on a wall of the outer colour, or in a
+  // dark room where every dark pixel passes for black, has no plate around it. A plate in
+  // the shade may be dark enough for the outer colour's range: what counts is that it is
+  // nearer the plate's printed colour than the outer's, both under the light the inner
+  // square shows. A circle just outside the outer square's sides stays on the plate
+  // (markers sit a few millimetres from its edge) and crosses the square's corners on about
+  // an eighth of its length, whatever the rotation.
+  if (filter_ratio_ > 0) {
+    const double beyond = 0.5 * std::numbers::sqrt2 * filter_ratio_ + 0.3;
+    if (first.ring(beyond, kind.filter, nullptr) > 0.75) return false;
+  } else if (kind.inner_print_luma > 0.05f) {
+    // Glare on the inner square can make it brighter than its print under the plate's
+    // light; the plate is never seen brighter than white.
+    const float gain = std::min(luminance(inner_colour) / kind.inner_print_luma,
+                                1.0f / std::max(kind.plate_print.maxCoeff(), 1e-3f));
+    const Eigen::Vector3f outer_seen = gain * kind.outer_print;
+    const float half = 0.25f * (gain * kind.plate_print - outer_seen).squaredNorm();
+    const double plate = first.scan(0.65 * outer_ratio_, 0.65 * outer_ratio_, [&](const cv::Vec3b& px) {
+      return (linear_colour(px) - outer_seen).squaredNorm() > half;
+    });
+    if (plate < kMinPlate) return false;
+  }
 
   // Sub-pixel centre: each pixel of an ellipse around the square (inside the ring) weighs
   // by how much of the inner colour it holds, its linear colour placed between the outer
@@ -225,14 +370,17 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
 
   // The same ring test at the measured size and place.
   // A small marker's ring is only a few pixels wide and its samples lie within a pixel of
-  // an edge, where blur mixes the colours: it needs fewer of them in the outer colour.
-  c.ring = ring_fraction(ring_r, kind.outer, nullptr);
+  // an edge, where blur mixes the colours: it needs fewer of them in the outer colour, and
+  // below 8 px the ring is scanned across its width, mixes included.
+  const SquareProbe measured(bgr, lut_, centre, L);
+  c.ring = measured.ring(ring_r, kind.outer, nullptr);
   const double inner_side = std::sqrt(std::abs(L.determinant()));
+  if (inner_side < 8.0 && c.ring < 0.5) c.ring = std::max(c.ring, measured.scan(0.55, 1.05, outer_like));
   // Motion blur smears the inner colour over the ring along the motion: the ring then
   // holds on the sides only. The board model, not the ring, rejects what gets through.
   if (c.ring < (inner_side >= 10.0 ? 0.6 : 0.5)) return false;
   if (kind.filter != 0 &&
-      ring_fraction(band_radius(outer_ratio_, filter_ratio_), kind.filter, nullptr) < 0.6) {
+      measured.ring(band_radius(outer_ratio_, filter_ratio_), kind.filter, nullptr) < 0.6) {
     return false;
   }
   c.uv = centre;

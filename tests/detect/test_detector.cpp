@@ -54,9 +54,6 @@ Score run_scenario(const std::string& kind, bool tracking, const std::string& sc
         s.max_error = std::max(s.max_error, e);
       }
       if (visible && (!found || e > 1.5)) ok = false;
-      if (std::getenv("DIAG") && ((visible && (!found || e > 1.5)) || (found && e > 10))) {
-        std::printf("  frame %d %s marker %c status %d err %.2f vis %.2f tracked %d phase %s blur %.1f\n", i, lighting_name.c_str(), kMarkerNames[k], int(d.markers[k].status), e, truth.markers[k].visibility, int(d.tracked), truth.phase.c_str(), blur);
-      }
     }
     s.all_found += ok ? 1 : 0;
     ++s.frames;
@@ -99,6 +96,23 @@ TEST(FastDetector, AxesUnderEachPresetWithLookAlikes) {
     std::printf("fast axes %s: rate %.4f rms %.3f max %.2f wrong %d\n", preset, s.rate(), s.rms(), s.max_error, s.wrong);
     EXPECT_EQ(s.wrong, 0) << preset;
     EXPECT_GE(s.rate(), 0.95) << preset;
+    EXPECT_LT(s.rms(), 0.25) << preset;
+  }
+}
+
+// The far end of `far`: the board at 2.5 m, its inner squares 4.4 px across, their black
+// rings a blur of two pixels, in the cluttered room (whose noise makes blobs of every
+// colour in rings of dark grey). The evening's noise still defeats it at this distance.
+TEST(FastDetector, FindsTheBoardAt2p5mInAClutteredRoom) {
+#ifdef MARKERSERVO_SANITIZED
+  constexpr int kFrames = 6;
+#else
+  constexpr int kFrames = 30;
+#endif
+  for (const char* preset : {"morning", "afternoon"}) {
+    const Score s = run_scenario("fast", true, "far", preset, kFrames, 1, 195);
+    EXPECT_EQ(s.wrong, 0) << preset;
+    EXPECT_GE(s.rate(), 0.8) << preset;
     EXPECT_LT(s.rms(), 0.25) << preset;
   }
 }

@@ -44,6 +44,10 @@ class MarkerFinder {
   struct Kind {
     std::uint8_t inner = 0, outer = 0, filter = 0;
     std::uint8_t markers = 0;  // which markers have these colours
+    Eigen::Vector3f outer_print = Eigen::Vector3f::Zero();  // printed outer colour, linear BGR
+    Eigen::Vector3f plate_print = Eigen::Vector3f::Zero();  // printed plate colour, linear BGR
+    float inner_print_luma = 0;                             // printed inner colour's luminance
+    float print_contrast = 0;       // colour_contrast of the inner and outer prints
   };
   [[nodiscard]] bool refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind,
                             MarkerCandidate& c) const;
