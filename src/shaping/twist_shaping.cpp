@@ -1,6 +1,9 @@
 #include "markerservo/shaping/twist_shaping.hpp"
 
+#include <fmt/format.h>
+
 #include <cmath>
+#include <sstream>
 #include <string>
 
 #include "markerservo/core/error.hpp"
@@ -53,6 +56,30 @@ Vector6d map_axes(const AxesConfig& axes, const Vector6d& twist_camera) {
     out[i] = negative ? -twist_camera[k] : twist_camera[k];
   }
   return out;
+}
+
+AxesConfig axes_from_rotation(const Eigen::Matrix3d& R, double tolerance) {
+  static const char* names[] = {"x", "y", "z"};
+  AxesConfig axes;
+  bool ok = std::abs(R.determinant() - 1) < 3 * tolerance;
+  for (int i = 0; i < 3 && ok; ++i) {
+    // Base axis i takes the one camera axis k with R(i, k) = +-1.
+    Eigen::Index k = 0;
+    const double a = R.row(i).cwiseAbs().maxCoeff(&k);
+    ok = std::abs(a - 1) < tolerance && R.row(i).cwiseAbs().sum() - a < tolerance;
+    const std::string sign = R(i, k) < 0 ? "-" : "";
+    axes.map[static_cast<std::size_t>(i)] = sign + names[k];
+    axes.map[static_cast<std::size_t>(i + 3)] = sign + "r" + names[k];
+  }
+  if (!ok) {
+    std::ostringstream os;
+    os << R.format(Eigen::IOFormat(6, Eigen::DontAlignCols, ", ", "; ", "", "", "[", "]"));
+    throw Error(fmt::format(
+        "R_base_camera = {}: the camera's axes must be the base axes up to order and sign "
+        "(a signed permutation, det +1) for an axis map",
+        os.str()));
+  }
+  return axes;
 }
 
 }  // namespace markerservo

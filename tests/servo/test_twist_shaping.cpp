@@ -1,5 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
+#include <string>
+
+#include "markerservo/core/error.hpp"
 #include "markerservo/shaping/twist_shaping.hpp"
 
 namespace markerservo {
@@ -58,6 +64,54 @@ TEST(AxisMap, SignedPermutation) {
   want << -1, 3, 2, -4, 6, 5;
   EXPECT_EQ(map_axes(axes, t), want);
   EXPECT_EQ(map_axes(AxesConfig{}, t), t);
+}
+
+// Every one of the 24 axis-aligned rotations gives the map that rotates the twist by it.
+TEST(AxisMap, FromARotationRotatesTheTwist) {
+  Vector6d t;
+  t << 1, -2, 3, -4, 5, -6;
+  int rotations = 0;
+  for (int p = 0; p < 6; ++p) {
+    std::array<int, 3> perm{0, 1, 2};
+    for (int k = 0; k < p; ++k) std::next_permutation(perm.begin(), perm.end());
+    for (int signs = 0; signs < 8; ++signs) {
+      Eigen::Matrix3d R = Eigen::Matrix3d::Zero();
+      for (int i = 0; i < 3; ++i) R(i, perm[i]) = (signs >> i) & 1 ? -1.0 : 1.0;
+      if (R.determinant() < 0) continue;
+      ++rotations;
+      Vector6d want;
+      want << R * t.head<3>(), R * t.tail<3>();
+      EXPECT_EQ(map_axes(axes_from_rotation(R), t), want) << R;
+    }
+  }
+  EXPECT_EQ(rotations, 24);
+}
+
+// The closed loop's eye-in-hand camera looks along base x, its x to the robot's right (-y),
+// its y down (-z).
+TEST(AxisMap, FromTheForwardLookingCamera) {
+  Eigen::Matrix3d R;
+  R.col(0) = -Eigen::Vector3d::UnitY();
+  R.col(1) = -Eigen::Vector3d::UnitZ();
+  R.col(2) = Eigen::Vector3d::UnitX();
+  const AxesConfig axes = axes_from_rotation(R);
+  const std::array<std::string, 6> want{"z", "-x", "-y", "rz", "-rx", "-ry"};
+  EXPECT_EQ(axes.map, want);
+}
+
+TEST(AxisMap, FromARotationThatIsNotAxisAlignedIsAnError) {
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  try {
+    (void)axes_from_rotation(R);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("must be the base axes up to order and sign"),
+              std::string::npos)
+        << e.what();
+  }
+  Eigen::Matrix3d mirror = Eigen::Matrix3d::Identity();
+  mirror(0, 0) = -1;
+  EXPECT_THROW((void)axes_from_rotation(mirror), Error);
 }
 
 }  // namespace

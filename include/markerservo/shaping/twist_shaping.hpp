@@ -21,4 +21,11 @@ namespace markerservo {
 /// axes.map[i] (e.g. "-x").
 [[nodiscard]] Vector6d map_axes(const AxesConfig& axes, const Vector6d& twist_camera);
 
+/// The axis map of a camera whose axes are the robot's base axes up to order and sign, as
+/// R_base_camera says (columns: the camera's x, y, z in base axes): map_axes with it is the
+/// twist (v, w) rotated into the base frame, (R v, R w). Throws Error when R is not within
+/// `tolerance` (per entry) of a signed permutation matrix with determinant +1.
+[[nodiscard]] AxesConfig axes_from_rotation(const Eigen::Matrix3d& R_base_camera,
+                                            double tolerance = 1e-6);
+
 }  // namespace markerservo
