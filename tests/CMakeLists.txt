@@ -20,7 +20,7 @@ markerservo_test(test_synth synth/test_renderer.cpp synth/test_scenario.cpp synt
                             synth/test_footage.cpp)
 markerservo_test(test_source source/test_frame_source.cpp)
 markerservo_test(test_eval eval/test_detection_eval.cpp eval/test_plot.cpp eval/test_detection_run.cpp
-                           eval/test_twist_eval.cpp)
+                           eval/test_twist_eval.cpp eval/test_sim_run.cpp)
 target_link_libraries(test_source PRIVATE fmt::fmt)
 target_link_libraries(test_eval PRIVATE fmt::fmt)
 markerservo_test(test_cli cli/test_cli.cpp)
