@@ -20,7 +20,8 @@ markerservo_test(test_synth synth/test_renderer.cpp synth/test_scenario.cpp synt
                             synth/test_footage.cpp)
 markerservo_test(test_source source/test_frame_source.cpp)
 markerservo_test(test_eval eval/test_detection_eval.cpp eval/test_plot.cpp eval/test_detection_run.cpp
-                           eval/test_twist_eval.cpp eval/test_sim_run.cpp)
+                           eval/test_twist_eval.cpp eval/test_closed_loop.cpp
+                           eval/test_sim_run.cpp)
 target_link_libraries(test_source PRIVATE fmt::fmt)
 target_link_libraries(test_eval PRIVATE fmt::fmt)
 markerservo_test(test_cli cli/test_cli.cpp)
@@ -41,8 +42,7 @@ markerservo_test(test_detect detect/test_detector.cpp)
 markerservo_test(test_classify classify/test_hsv.cpp classify/test_auto_range.cpp)
 markerservo_test(test_view view/test_live_view.cpp)
 markerservo_test(test_servo servo/test_interaction.cpp servo/test_control_law.cpp
-                            servo/test_twist_shaping.cpp servo/test_servo_controller.cpp
-                            servo/test_closed_loop.cpp)
+                            servo/test_twist_shaping.cpp servo/test_servo_controller.cpp)
 markerservo_test(test_safety safety/test_safety_filter.cpp safety/test_control_loop.cpp)
 markerservo_test(test_robot robot/test_arm_kinematics.cpp robot/test_sim_arm.cpp)
 # The robot-side sinks, the space-mouse server against the real libspnav.

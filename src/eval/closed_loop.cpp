@@ -1,12 +1,18 @@
 #include "markerservo/eval/closed_loop.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <random>
 
 #include "markerservo/core/error.hpp"
+#include "markerservo/eval/sim_run.hpp"
+#include "markerservo/robot/sim_arm.hpp"
 #include "markerservo/servo_controller.hpp"
+#include "markerservo/shaping/twist_shaping.hpp"
 #include "markerservo/synth/truth.hpp"
 
 namespace markerservo {
@@ -36,15 +42,90 @@ double feature_error_px(const Detection& a, const Detection& b) {
 
 }  // namespace
 
+std::string_view to_string(TrialOutcome outcome) {
+  switch (outcome) {
+    case TrialOutcome::converged:
+      return "converged";
+    case TrialOutcome::lost:
+      return "lost";
+    case TrialOutcome::joint_limit:
+      return "joint_limit";
+    case TrialOutcome::singular:
+      return "singular";
+    case TrialOutcome::timeout:
+      return "timeout";
+  }
+  return "?";
+}
+
+std::string_view to_string(ClosedLoopCamera camera) {
+  return camera == ClosedLoopCamera::arm ? "arm" : "free";
+}
+
+std::string_view to_string(ClosedLoopTcp tcp) {
+  return tcp == ClosedLoopTcp::board ? "board" : "flange";
+}
+
+Eigen::Isometry3d closed_loop_T_flange_camera() {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(std::numbers::pi / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0, 0, 0.06);
+  return T;
+}
+
+int ClosedLoopResult::redraws() const {
+  int n = redraws_not_reached;
+  for (int j : redraws_joint_limit) n += j;
+  return n;
+}
+
+namespace {
+
+/// Where a Cartesian move ended.
+struct MoveResult {
+  bool reached = false;
+  int joint = -1;  ///< the joint whose position limit stopped the move, else -1
+};
+
+/// Moves `arm` from where it stands to the TCP pose `goal` (base frame) along a straight line
+/// with the rotation about one fixed axis, through the arm's own speed and position limits
+/// and its damping near singularities; reached within 10 nm and 10 nrad. A move that has not
+/// halved its error in 10 s of motion (damped at a singularity, or out of reach) gives up.
+MoveResult move_tool_to(SimArm& arm, const Eigen::Isometry3d& goal) {
+  // One step would cover the whole error where the speed limits allow; the later steps take
+  // out what the speed limits and the damping left.
+  constexpr double dt = 0.1;
+  constexpr int patience = 100;  // steps of dt
+  double best = std::numeric_limits<double>::infinity();
+  int since_halved = 0;
+  while (since_halved < patience) {
+    const Eigen::Isometry3d T = arm.tool_pose();
+    Vector6d e;
+    e << goal.translation() - T.translation(), log_so3(goal.linear() * T.linear().transpose());
+    if (e.head<3>().norm() < 1e-8 && e.tail<3>().norm() < 1e-8) return {true, -1};
+    if (e.norm() < 0.5 * best) {
+      best = e.norm();
+      since_halved = 0;
+    }
+    ++since_halved;
+    const ArmStep s = arm.step(e / dt, dt);
+    if (s.at_joint_limit) return {false, s.limiting_joint};
+  }
+  return {false, -1};
+}
+
+}  // namespace
+
 ClosedLoopResult run_closed_loop(const Config& config, const ClosedLoopOptions& o,
                                  const std::function<void(int)>& progress) {
   if (o.trials < 1 || o.max_steps < 1 || !(o.period_s > 0) || !(o.gain > 0) ||
       !(o.converged_px > 0) || !(o.noise_px >= 0) || !(o.max_offset_m >= 0) ||
-      !(o.max_angle_deg >= 0)) {
+      !(o.max_angle_deg >= 0) || o.max_draws < 1 || o.stall_frames < 1) {
     throw Error(
-        "closed loop: trials and steps must be positive, period, gain and the "
-        "convergence threshold above zero, offsets and noise not negative");
+        "closed loop: trials, steps, draws and stall frames must be positive, period, gain and "
+        "the convergence threshold above zero, offsets and noise not negative");
   }
+  const bool on_arm = o.camera == ClosedLoopCamera::arm;
   Config c = config;
   c.servo.dead_zone_linear = 0;
   c.servo.dead_zone_angular = 0;
@@ -59,6 +140,23 @@ ClosedLoopResult run_closed_loop(const Config& config, const ClosedLoopOptions& 
 
   ClosedLoopResult result;
   result.options = o;
+
+  // The arm at the armed view and the board where its camera sees it then.
+  const Eigen::Isometry3d T_flange_tool =
+      o.tcp == ClosedLoopTcp::board
+          ? Eigen::Isometry3d(o.T_flange_camera * Eigen::Translation3d(T_star.translation()))
+          : Eigen::Isometry3d::Identity();
+  const Vector6d q_armed = SimArm::joints_from_degrees(o.armed_deg);
+  SimArm arm(ArmKinematics::rv6s(T_flange_tool), q_armed, {}, o.T_flange_camera);
+  const Eigen::Isometry3d T_base_board = arm.camera_pose() * T_star;
+  const Eigen::Isometry3d T_camera_tool = o.T_flange_camera.inverse() * T_flange_tool;
+  if (on_arm) {
+    // The twist is the camera's motion in camera axes; the robot takes base axes. A fixed map
+    // can only be the mount's rotation at the armed view, where every trial ends.
+    if (!o.config_axes) c.axes = axes_from_rotation(arm.camera_pose().linear());
+    result.axes = c.axes;
+  }
+
   std::mt19937_64 rng(o.seed);
   std::normal_distribution<double> gauss(0.0, 1.0);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -69,51 +167,117 @@ ClosedLoopResult run_closed_loop(const Config& config, const ClosedLoopOptions& 
     } while (v.norm() < 1e-9);
     return v.normalized();
   };
+  const auto detect = [&](const Eigen::Isometry3d& T_camera_board) {
+    Detection d = ideal_detection(c.camera, c.board, T_camera_board);
+    if (o.noise_px > 0) {
+      for (MarkerObservation& m : d.markers) {
+        m.uv += o.noise_px * Eigen::Vector2d(gauss(rng), gauss(rng));
+      }
+    }
+    return d;
+  };
   std::vector<double> steps_converged, final_errors;
+  std::vector<TwistCommand> commands;
   for (int t = 0; t < o.trials; ++t) {
     ServoController controller(c, nullptr);
     if (!controller.arm(s_star)) throw Error("closed loop: cannot arm on the ideal board");
+    ClosedLoopTrial trial;
+    Eigen::Isometry3d T;
     // The start: the board displaced from the armed view by up to max_offset_m and turned
     // about its own centre by up to max_angle_deg (the product's displacement convention),
-    // as if the camera had moved by the inverse.
-    const double offset = o.max_offset_m * std::cbrt(unit(rng));
-    const double angle = o.max_angle_deg * std::numbers::pi / 180.0 * unit(rng);
-    Vector6d d0;
-    d0 << offset * random_direction(), angle * random_direction();
-    Eigen::Isometry3d T = apply_displacement(T_star, d0);
+    // as if the camera had moved by the inverse. On the arm, the camera must get there.
+    for (int draw = 0;; ++draw) {
+      if (draw == o.max_draws) {
+        throw Error(fmt::format(
+            "closed loop: trial {}: no start the arm reaches in {} draws; lower --max-offset "
+            "({} m) or --max-angle ({} deg)",
+            t, o.max_draws, o.max_offset_m, o.max_angle_deg));
+      }
+      const double offset = o.max_offset_m * std::cbrt(unit(rng));
+      const double angle = o.max_angle_deg * std::numbers::pi / 180.0 * unit(rng);
+      Vector6d d0;
+      d0 << offset * random_direction(), angle * random_direction();
+      T = apply_displacement(T_star, d0);
+      trial.start_offset_m = offset;
+      trial.start_angle_deg = angle * 180.0 / std::numbers::pi;
+      if (!on_arm) break;
+      arm.set_q(q_armed);
+      const MoveResult move = move_tool_to(arm, T_base_board * T.inverse() * T_camera_tool);
+      if (move.reached) {
+        T = arm.camera_pose().inverse() * T_base_board;
+        break;
+      }
+      ++trial.redraws;
+      if (move.joint >= 0) {
+        ++result.redraws_joint_limit[static_cast<std::size_t>(move.joint)];
+      } else {
+        ++result.redraws_not_reached;
+      }
+    }
+    std::optional<SimRobotChain> chain;
+    if (on_arm) chain.emplace(c, arm);
 
-    ClosedLoopTrial trial;
-    trial.start_offset_m = offset;
-    trial.start_angle_deg = angle * 180.0 / std::numbers::pi;
     trial.start_error_px = feature_error_px(ideal_detection(c.camera, c.board, T), s_star);
     double error = trial.start_error_px;
+    int stalled = 0;
+    bool damped = false;
     for (int k = 0; k < o.max_steps && !(error < o.converged_px); ++k) {
-      Detection d = ideal_detection(c.camera, c.board, T);
-      if (o.noise_px > 0) {
-        for (MarkerObservation& m : d.markers) {
-          m.uv += o.noise_px * Eigen::Vector2d(gauss(rng), gauss(rng));
-        }
-      }
-      const ServoOutput out = controller.update(d);
+      const ServoOutput out = controller.update(detect(T));
       trial.steps = k + 1;
-      if (!out.valid()) break;  // lost the board: a stop, not a convergence
-      // The twist moves the camera as the board moved: rotation about the armed board
-      // centre, translation of that centre.
-      const Vector6d step = out.twist * o.period_s;
-      const Eigen::Vector3d c_star = T_star.translation();
-      Eigen::Isometry3d M = Eigen::Isometry3d::Identity();
-      M.linear() = exp_so3(step.tail<3>());
-      M.translation() = c_star + step.head<3>() - M.linear() * c_star;
-      T = M.inverse() * T;
+      trial.law_status = out.status;
+      if (!out.valid()) {  // lost the board: a stop, not a convergence
+        trial.outcome = TrialOutcome::lost;
+        break;
+      }
+      if (on_arm) {
+        commands.clear();
+        const SimRobotFrame f =
+            chain->frame(controller, out, k * o.period_s, (k + 1) * o.period_s, &commands);
+        for (const TwistCommand& cmd : commands) {
+          result.max_linear_speed = std::max(result.max_linear_speed, cmd.twist.head<3>().norm());
+          result.max_angular_speed = std::max(result.max_angular_speed, cmd.twist.tail<3>().norm());
+        }
+        trial.min_sigma = std::min(trial.min_sigma, f.arm.sigma_min);
+        damped = f.arm.damping > 0;
+        trial.damped_steps += damped ? 1 : 0;
+        // A joint at its limit that the command pushes further holds the whole arm still; the
+        // camera then sees the same view, so the command pushes on for ever.
+        const bool held = f.arm.at_joint_limit && f.q_end == f.q_start;
+        stalled = held ? stalled + 1 : 0;
+        T = chain->arm().camera_pose().inverse() * T_base_board;
+        if (stalled == o.stall_frames) {
+          trial.outcome = TrialOutcome::joint_limit;
+          trial.joint = f.arm.limiting_joint;
+          error = feature_error_px(ideal_detection(c.camera, c.board, T), s_star);
+          break;
+        }
+      } else {
+        // The twist moves the camera as the board moved: rotation about the armed board
+        // centre, translation of that centre.
+        const Vector6d step = out.twist * o.period_s;
+        const Eigen::Vector3d c_star = T_star.translation();
+        Eigen::Isometry3d M = Eigen::Isometry3d::Identity();
+        M.linear() = exp_so3(step.tail<3>());
+        M.translation() = c_star + step.head<3>() - M.linear() * c_star;
+        T = M.inverse() * T;
+      }
       error = feature_error_px(ideal_detection(c.camera, c.board, T), s_star);
     }
     trial.final_error_px = error;
     trial.converged = error < o.converged_px;
     if (trial.converged) {
+      trial.outcome = TrialOutcome::converged;
       ++result.converged;
       steps_converged.push_back(trial.steps);
       result.max_final_error_px = std::max(result.max_final_error_px, error);
+    } else if (trial.outcome == TrialOutcome::timeout && damped) {
+      trial.outcome = TrialOutcome::singular;
     }
+    ++result.outcomes[static_cast<std::size_t>(trial.outcome)];
+    if (trial.outcome == TrialOutcome::joint_limit) {
+      ++result.joint_limit_stops[static_cast<std::size_t>(trial.joint)];
+    }
+    result.damped_trials += trial.damped_steps > 0 ? 1 : 0;
     final_errors.push_back(std::isfinite(error) ? error : 1e9);
     result.trials.push_back(trial);
     if (progress) progress(t);
@@ -134,12 +298,48 @@ nlohmann::json closed_loop_to_json(const ClosedLoopResult& r) {
                   {"gain", o.gain},
                   {"max_steps", o.max_steps},
                   {"converged_px", o.converged_px},
-                  {"noise_px", o.noise_px}};
+                  {"noise_px", o.noise_px},
+                  {"camera", to_string(o.camera)}};
+  if (o.camera == ClosedLoopCamera::arm) {
+    j["options"]["tcp"] = to_string(o.tcp);
+    j["options"]["armed_deg"] = o.armed_deg;
+    j["options"]["config_axes"] = o.config_axes;
+    j["options"]["stall_frames"] = o.stall_frames;
+    j["axes"] = r.axes.map;
+    std::vector<int> redraws(r.redraws_joint_limit.begin(), r.redraws_joint_limit.end());
+    j["redraws"] = {{"total", r.redraws()},
+                    {"joint_limit_per_joint", redraws},
+                    {"not_reached", r.redraws_not_reached}};
+    j["joint_limit_stops_per_joint"] = r.joint_limit_stops;
+    j["damped_trials"] = r.damped_trials;
+    j["max_linear_speed"] = r.max_linear_speed;
+    j["max_angular_speed"] = r.max_angular_speed;
+  }
   j["converged"] = r.converged;
   j["convergence_rate"] = r.convergence_rate();
   j["median_steps"] = r.median_steps;
   j["median_final_error_px"] = r.median_final_error_px;
   j["max_final_error_px"] = r.max_final_error_px;
+  for (int k = 0; k < kTrialOutcomes; ++k) {
+    const auto outcome = static_cast<TrialOutcome>(k);
+    j["outcomes"][std::string(to_string(outcome))] = r.count(outcome);
+  }
+  nlohmann::json trials = nlohmann::json::array();
+  for (const ClosedLoopTrial& t : r.trials) {
+    nlohmann::json e = {
+        {"outcome", to_string(t.outcome)},        {"steps", t.steps},
+        {"start_error_px", t.start_error_px},     {"final_error_px", t.final_error_px},
+        {"start_offset_m", t.start_offset_m},     {"start_angle_deg", t.start_angle_deg},
+        {"law_status", status_name(t.law_status)}};
+    if (o.camera == ClosedLoopCamera::arm) {
+      e["redraws"] = t.redraws;
+      e["min_sigma"] = t.min_sigma;
+      e["damped_steps"] = t.damped_steps;
+      if (t.joint >= 0) e["joint"] = fmt::format("J{}", t.joint + 1);
+    }
+    trials.push_back(e);
+  }
+  j["trials"] = trials;
   return j;
 }
 
