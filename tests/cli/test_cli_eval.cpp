@@ -1,8 +1,6 @@
 // `detect` and `eval` through the real binary: outputs, figures and error messages.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-
-#include "run_cli.hpp"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -15,6 +13,8 @@
 #include <opencv2/videoio.hpp>
 #include <sstream>
 #include <string>
+
+#include "run_cli.hpp"
 
 namespace {
 
@@ -179,6 +179,44 @@ TEST_F(CliEval, BadUsageExitsWithTwoAndSaysWhy) {
           " --accurate-px -1");
   EXPECT_EQ(r.code, 2);
   EXPECT_THAT(r.output, HasSubstr("--accurate-px = -1: must be in (0, 1000) px"));
+}
+
+// The closed loop on the arm (the default) and free-flying: the summary, the outcomes, the
+// per-trial JSON, and bad values named.
+TEST(CliClosedLoop, ArmAndFreeCamerasPrintTheirFigures) {
+  Result r = run("eval --closed-loop --trials 4");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("camera on the simulated arm (TCP at the armed board centre, "
+                                  "axes [z, -x, -y, rz, -rx, -ry] from the camera mount): 4 of "
+                                  "4 trials converged (100.00 %)"));
+  EXPECT_THAT(r.output, HasSubstr("outcomes: converged 4, lost 0, joint_limit 0, singular 0, "
+                                  "timeout 0"));
+  EXPECT_THAT(r.output, HasSubstr("largest command 0.250 m/s"));
+
+  r = run("eval --closed-loop --trials 4 --closed-loop-camera free");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("free-flying camera: 4 of 4 trials converged"));
+  EXPECT_THAT(r.output, ::testing::Not(HasSubstr("eval: arm:")));
+
+  // The configured identity map drives the camera away: every trial listed with its outcome.
+  const fs::path json =
+      fs::temp_directory_path() / ("markerservo_cli_loop_" + std::to_string(::getpid()) + ".json");
+  r = run("eval --closed-loop --trials 2 --closed-loop-axes config --json " + json.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("axes [x, y, z, rx, ry, rz] from the config): 0 of 2"));
+  EXPECT_THAT(r.output, HasSubstr("eval: trial 0: "));
+  EXPECT_THAT(r.output, HasSubstr("eval: trial 1: "));
+  const nlohmann::json j = nlohmann::json::parse(read_text(json));
+  fs::remove(json);
+  EXPECT_EQ(j["converged"], 0);
+  ASSERT_EQ(j["trials"].size(), 2u);
+  EXPECT_NE(j["trials"][0]["outcome"], "converged");
+  EXPECT_EQ(j["options"]["camera"], "arm");
+
+  r = run("eval --closed-loop --closed-loop-camera moon");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.output, HasSubstr("--closed-loop-camera"));
+  EXPECT_EQ(run("eval --closed-loop --closed-loop-tcp wrist").code, 2);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 // `markerservo eval`: the detector against ground truth, as the thesis's figures and a report.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <fstream>
 
@@ -26,22 +27,82 @@ struct EvalArgs {
   EvalOptions options;
   bool closed_loop = false;
   ClosedLoopOptions loop;
+  std::string camera = "arm";
+  std::string tcp = "board";
+  std::string axes_source = "mount";
 };
+
+/// "[z, -x, -y, rz, -rx, -ry]".
+std::string axes_text(const AxesConfig& axes) {
+  return fmt::format("[{}]", fmt::join(axes.map, ", "));
+}
 
 int run_closed_loop_eval(const EvalArgs& a) {
   const Config config = config_or_default(a.detector.config);
-  fmt::print(stderr, "eval: closed loop, law {}, {} trials\n", config.servo.law, a.loop.trials);
+  const bool on_arm = a.loop.camera == ClosedLoopCamera::arm;
+  fmt::print(stderr, "eval: closed loop, law {}, {} trials, camera {}\n", config.servo.law,
+             a.loop.trials, to_string(a.loop.camera));
   ProgressLine line("eval", a.loop.trials);
   const ClosedLoopResult r = run_closed_loop(config, a.loop, [&](int t) { line.update(t + 1); });
   line.finish();
+  const std::string camera =
+      on_arm ? fmt::format("camera on the simulated arm (TCP at the {}, axes {} from the {})",
+                           a.loop.tcp == ClosedLoopTcp::board ? "armed board centre" : "flange",
+                           axes_text(r.axes), a.loop.config_axes ? "config" : "camera mount")
+             : std::string("free-flying camera");
   fmt::print(
-      "eval: closed loop, law {} (L at {}, {} depth), gain {} /s, {} ms period: {} of {} trials "
-      "converged ({:.2f} %) from offsets up to {} m and {} deg; median {} steps; final feature "
-      "error median {:.4f} px, worst converged {:.4f} px (threshold {} px)\n",
+      "eval: closed loop, law {} (L at {}, {} depth), gain {} /s, {} ms period, {}: {} of {} "
+      "trials converged ({:.2f} %) from offsets up to {} m and {} deg; median {} steps; final "
+      "feature error median {:.4f} px, worst converged {:.4f} px (threshold {} px)\n",
       config.servo.law, config.servo.interaction, config.servo.depth, a.loop.gain,
-      a.loop.period_s * 1000, r.converged, r.trials.size(), 100.0 * r.convergence_rate(),
+      a.loop.period_s * 1000, camera, r.converged, r.trials.size(), 100.0 * r.convergence_rate(),
       a.loop.max_offset_m, a.loop.max_angle_deg, r.median_steps, r.median_final_error_px,
       r.max_final_error_px, a.loop.converged_px);
+  // Joints with a count, as "J4 3, J5 1"; "none" without.
+  const auto per_joint = [](const std::array<int, 6>& n) {
+    std::vector<std::string> parts;
+    for (std::size_t j = 0; j < 6; ++j) {
+      if (n[j] > 0) parts.push_back(fmt::format("J{} {}", j + 1, n[j]));
+    }
+    return parts.empty() ? std::string("none") : fmt::format("{}", fmt::join(parts, ", "));
+  };
+  std::vector<std::string> outcomes;
+  for (int k = 0; k < kTrialOutcomes; ++k) {
+    const auto o = static_cast<TrialOutcome>(k);
+    outcomes.push_back(fmt::format("{} {}", to_string(o), r.count(o)));
+  }
+  fmt::print("eval: outcomes: {}", fmt::join(outcomes, ", "));
+  if (r.count(TrialOutcome::joint_limit) > 0) {
+    fmt::print(" (joint limits: {})", per_joint(r.joint_limit_stops));
+  }
+  fmt::print("\n");
+  if (on_arm) {
+    fmt::print(
+        "eval: arm: {} starts redrawn as unreachable (the move met a joint limit: {}; not "
+        "reached: {}); {} trials met the damping near a singularity; largest command {:.3f} "
+        "m/s, {:.3f} rad/s (limits {}, {})\n",
+        r.redraws(), per_joint(r.redraws_joint_limit), r.redraws_not_reached, r.damped_trials,
+        r.max_linear_speed, r.max_angular_speed, config.limits.linear_speed,
+        config.limits.angular_speed);
+  }
+  // Every trial that did not converge, by number, up to a screenful (all of them in --json).
+  constexpr int kShown = 20;
+  int shown = 0, failed = 0;
+  for (std::size_t i = 0; i < r.trials.size(); ++i) {
+    const ClosedLoopTrial& t = r.trials[i];
+    if (t.converged) continue;
+    if (++failed > kShown) continue;
+    ++shown;
+    std::string why(to_string(t.outcome));
+    if (t.outcome == TrialOutcome::joint_limit) why += fmt::format(" (J{})", t.joint + 1);
+    if (t.outcome == TrialOutcome::lost) why += fmt::format(" ({})", status_name(t.law_status));
+    fmt::print(
+        "eval: trial {}: {} after {} steps; start {:.3f} m, {:.1f} deg ({:.1f} px), final "
+        "{:.2f} px{}\n",
+        i, why, t.steps, t.start_offset_m, t.start_angle_deg, t.start_error_px, t.final_error_px,
+        on_arm ? fmt::format(", smallest singular value {:.3f}", t.min_sigma) : std::string());
+  }
+  if (failed > shown) fmt::print("eval: ... and {} more (all in --json)\n", failed - shown);
   if (!a.json.empty()) {
     nlohmann::json j = closed_loop_to_json(r);
     j["law"] = config.servo.law;
@@ -54,7 +115,13 @@ int run_closed_loop_eval(const EvalArgs& a) {
 }
 
 int run_eval(const EvalArgs& a) {
-  if (a.closed_loop) return run_closed_loop_eval(a);
+  if (a.closed_loop) {
+    EvalArgs b = a;
+    b.loop.camera = a.camera == "free" ? ClosedLoopCamera::free : ClosedLoopCamera::arm;
+    b.loop.tcp = a.tcp == "flange" ? ClosedLoopTcp::flange : ClosedLoopTcp::board;
+    b.loop.config_axes = a.axes_source == "config";
+    return run_closed_loop_eval(b);
+  }
   if (a.detector.input.empty() == a.detections.empty()) {
     throw Error(
         "--input or --detections: give exactly one, the frames to detect in or the CSV "
@@ -149,9 +216,25 @@ Action add_eval(CLI::App& app) {
                   "wrong detection [px]")
       ->capture_default_str();
   sub->add_flag("--closed-loop", args->closed_loop,
-                "instead: run the configured control law in closed loop with a free-flying "
-                "camera from seeded random offsets, and print the convergence rate and the "
-                "final feature error");
+                "instead: run the configured control law in closed loop, the camera on the "
+                "simulated arm's flange (or free-flying), from seeded random offsets, and "
+                "print the convergence rate, the final feature error and how every trial ended");
+  sub->add_option("--closed-loop-camera", args->camera,
+                  "closed loop: arm (on the RV-6S's flange, through the axis map, safety layer "
+                  "and arm of `run --sink sim`) or free (moved by the twist itself, no limits: "
+                  "the law alone)")
+      ->check(CLI::IsMember({"arm", "free"}))
+      ->capture_default_str();
+  sub->add_option("--closed-loop-tcp", args->tcp,
+                  "closed loop, arm: the TCP the twist turns about: board (the armed board "
+                  "centre, 0.8 m along the optical axis) or flange (as `run --sink sim`)")
+      ->check(CLI::IsMember({"board", "flange"}))
+      ->capture_default_str();
+  sub->add_option("--closed-loop-axes", args->axes_source,
+                  "closed loop, arm: the axis map: mount (the camera mount's, [z, -x, -y, rz, "
+                  "-rx, -ry] for the forward-looking camera) or config (axes.map as configured)")
+      ->check(CLI::IsMember({"mount", "config"}))
+      ->capture_default_str();
   sub->add_option("--trials", args->loop.trials, "closed loop: trials")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
