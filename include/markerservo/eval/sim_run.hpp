@@ -48,7 +48,7 @@ class SimRobotChain {
   SafetyFilter safety_;
   SimArmSink arm_;
   double period_s_;
-  std::int64_t ticks_ = 0;  ///< control periods run; the next starts at ticks_ * period_s_
+  std::int64_t ticks_ = 0;       ///< control periods run; the next starts at ticks_ * period_s_
   bool previous_valid_ = false;  ///< the last command sent moved the arm on the next send
 };
 
