@@ -185,13 +185,46 @@ MarkerFinder::MarkerFinder(const BoardModel& board, const ColourLut& lut)
   }
 }
 
+namespace {
+
+constexpr int kNearEdge = 4;  // [px]
+
+bool near_image_edge(const cv::Mat& bgr, const Blob& blob) {
+  return blob.box.x < kNearEdge || blob.box.y < kNearEdge || blob.box.br().x > bgr.cols - kNearEdge ||
+         blob.box.br().y > bgr.rows - kNearEdge;
+}
+
+/// Whether a square whose blob reaches the image's edge is cut by it: some pixel of the
+/// image's outermost rows or columns beside it is `inner`. The sampled grid's last cell
+/// lies up to a step inside the image, and blur carries a colour a pixel further, so a
+/// square that ends a pixel from the edge reaches the grid's edge whole.
+template <class Inner>
+bool cut_by_edge(const cv::Mat& bgr, const Blob& blob, Inner inner) {
+  const cv::Rect near = cv::Rect(blob.box.x - kNearEdge, blob.box.y - kNearEdge, blob.box.width + 2 * kNearEdge,
+                                 blob.box.height + 2 * kNearEdge) &
+                        cv::Rect(0, 0, bgr.cols, bgr.rows);
+  const bool left = blob.box.x < kNearEdge, top = blob.box.y < kNearEdge;
+  const bool right = blob.box.br().x > bgr.cols - kNearEdge, bottom = blob.box.br().y > bgr.rows - kNearEdge;
+  const auto at = [&](int u, int v) { return inner(bgr.at<cv::Vec3b>(v, u)); };
+  for (int u = near.x; u < near.x + near.width; ++u) {
+    if ((top && at(u, 0)) || (bottom && at(u, bgr.rows - 1))) return true;
+  }
+  for (int v = near.y; v < near.y + near.height; ++v) {
+    if ((left && at(0, v)) || (right && at(bgr.cols - 1, v))) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
 std::vector<MarkerCandidate> MarkerFinder::find(const cv::Mat& bgr, const std::vector<Blob>& blobs,
                                                 std::uint8_t wanted) const {
   std::vector<MarkerCandidate> out;
   for (const Blob& blob : blobs) {
-    if (blob.touches_border || std::sqrt(blob.area) < kMinInnerPx) continue;
+    if (std::sqrt(blob.area) < kMinInnerPx) continue;
     for (const Kind& kind : kinds_) {
       if (kind.inner != blob.cls || (kind.markers & wanted) == 0) continue;
+      if (blob.touches_border && !near_image_edge(bgr, blob)) continue;  // cut by a search window
       MarkerCandidate c;
       c.markers = static_cast<std::uint8_t>(kind.markers & wanted);
       if (refine(bgr, blob, kind, c)) out.push_back(c);
@@ -294,6 +327,15 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
     return mix < 0.5f && (p - outer_colour - mix * d).squaredNorm() <= kOffLine * d2;
   };
   if (relaxed && first_look < 0.5) first_look = std::max(first_look, first.scan(0.3, 1.0, outer_like));
+  // A square cut by the image's edge has no measurable centre: a pixel on the edge that is
+  // mostly of the inner colour says it is cut.
+  if (blob.touches_border && cut_by_edge(bgr, blob, [&](const cv::Vec3b& px) {
+        const Eigen::Vector3f p = linear_colour(px);
+        const float mix = p.dot(w) + w0;
+        return mix > 0.5f && (p - outer_colour - mix * d).squaredNorm() <= kOffLine * d2;
+      })) {
+    return false;
+  }
   if (first_look < 0.5) return false;
   // And the outer square ends in the plate. A blob on a wall of the outer colour, or in a
   // dark room where every dark pixel passes for black, has no plate around it. A plate in

@@ -83,6 +83,41 @@ TEST(FastDetector, CleanFramesToAFewHundredthsOfAPixel) {
   }
 }
 
+// A square that ends a pixel above the image's bottom edge reaches the sampled grid's last
+// row whole: it is measured. Three pixels lower, cut by the edge, it is not.
+TEST(FastDetector, MeasuresASquareAtTheImageEdgeAndNotOneCutByIt) {
+  const Config c = default_config();
+  RenderOptions o;
+  o.hand = false;
+  o.background = {false, false};
+  const SceneRenderer r(c.camera, c.board, lighting_preset("clean"), o, 1);
+  auto detector = make_detector(c.board, c.camera, {"fast", false});
+  const double half_inner_px = 0.5 * c.camera.fx * c.board.inner_size / Scenario::home_pose().translation().z();
+  // The board moved down until D's inner square ends `gap` pixels above the last row's centre.
+  const auto pose_with_gap = [&](double gap) {
+    SceneState s;
+    for (double dy = 0; dy < 0.3; dy += 0.0001) {
+      s.T_camera_board = apply_displacement(Scenario::home_pose(), (Vector6d() << 0, dy, 0, 0, 0, 0).finished());
+      const FrameTruth t = compute_truth(c.camera, c.board, s, s.T_camera_board, 0, 0, 0);
+      if (t.markers[3].uv.y() + half_inner_px >= c.camera.height - 1 - gap) break;
+    }
+    return s;
+  };
+  const SceneState near = pose_with_gap(1.0);
+  const FrameTruth truth = compute_truth(c.camera, c.board, near, near.T_camera_board, 0, 0, 0);
+  ASSERT_LT(truth.markers[3].uv.y(), c.camera.height - half_inner_px);
+  const Detection d = detector->detect(r.render({near}, 0));
+  for (std::size_t k = 0; k < 4; ++k) {
+    ASSERT_EQ(d.markers[k].status, MarkerStatus::found) << kMarkerNames[k];
+    EXPECT_LT((d.markers[k].uv - truth.markers[k].uv).norm(), 0.3) << kMarkerNames[k];
+  }
+  const SceneState cut = pose_with_gap(-3.0);
+  detector->reset();
+  const Detection e = detector->detect(r.render({cut}, 0));
+  EXPECT_NE(e.markers[2].status, MarkerStatus::found);
+  EXPECT_NE(e.markers[3].status, MarkerStatus::found);
+}
+
 // The first eight seconds of `axes` (still, x, y and z out and back) in a cluttered room
 // with look-alike markers, under each preset. The full figures come from `markerservo eval`.
 TEST(FastDetector, AxesUnderEachPresetWithLookAlikes) {

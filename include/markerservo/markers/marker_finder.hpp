@@ -28,8 +28,8 @@ class MarkerFinder {
   MarkerFinder(const BoardModel& board, const ColourLut& lut);
 
   /// Candidates among `blobs` (from a classification of `bgr`) whose colours are those of
-  /// markers in `wanted` (bit k for marker k). Blobs that touch the image border are not
-  /// markers: their centre cannot be measured.
+  /// markers in `wanted` (bit k for marker k). A square cut by the image's edge is not a
+  /// marker: its centre cannot be measured.
   [[nodiscard]] std::vector<MarkerCandidate> find(const cv::Mat& bgr,
                                                   const std::vector<Blob>& blobs,
                                                   std::uint8_t wanted = 0x0f) const;
