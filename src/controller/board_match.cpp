@@ -133,8 +133,10 @@ std::optional<double> BoardMatcher::fit_cost(const std::vector<MarkerCandidate>&
     const double expected = std::sqrt(det) * board_.outer_size;
     const double ratio = cand(k).size_px / expected;
     // The measured area does not change with blur, and the map includes the foreshortening,
-    // so only occlusion, noise and the perspective an affine map misses move this ratio.
-    if (ratio < 0.7 || ratio > 1.45) return std::nullopt;
+    // so only occlusion, noise and the perspective an affine map misses move this ratio;
+    // and the mixed pixels at a small square's edge, by a pixel or so whatever its size.
+    const double slack = 3.0 / expected;
+    if (ratio < 0.7 - slack || ratio > 1.45 + slack) return std::nullopt;
     cost += std::pow(std::log(ratio), 2);
     // The marker's own shape against the local map: both give the image of the inner
     // square. Compared by the eigenvalues of model^-1 * seen (1 and 1 when they agree);
