@@ -151,7 +151,10 @@ std::optional<double> BoardMatcher::fit_cost(const std::vector<MarkerCandidate>&
     const double l2 = tr / 2 - disc;
     if (!(l2 > 0)) return std::nullopt;
     const double shape = std::max(std::abs(std::log(l1)), std::abs(std::log(l2)));
-    if (shape > std::log(2.5)) return std::nullopt;
+    // The same pixel or so of a far square's edge widens the shape's bounds (beside a
+    // nearer one, it would let a finger's blob pass for the marker).
+    const double shape_slack = expected < 12.0 ? 2.0 * std::log1p(slack) : 0.0;
+    if (shape > std::log(2.5) + shape_slack) return std::nullopt;
     cost += 0.5 * shape * shape;
   }
   return cost;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 
 namespace markerservo {
 namespace {
@@ -110,6 +111,34 @@ class SquareProbe {
         if (px != nullptr) visit(*px);
       }
     }
+  }
+
+  /// The median, over the ring's directions, of the radius between `r_lo` and `r_hi`
+  /// (unit-square units) where `value` is least; `value` < 0 marks a sample to ignore.
+  /// Nullopt when no direction has a sample.
+  template <class Value>
+  [[nodiscard]] std::optional<double> least_radius(double r_lo, double r_hi, Value value) const {
+    const int n = samples_between(r_lo, r_hi);
+    std::array<double, kRingSamples> radii{};
+    std::size_t found = 0;
+    for (const Eigen::Vector2d& dir : ring_directions()) {
+      float least = std::numeric_limits<float>::max();
+      double at_least = -1;
+      for (int i = 0; i < n; ++i) {
+        const double r = radius(r_lo, r_hi, i, n);
+        const cv::Vec3b* px = at(r * dir);
+        if (px == nullptr) continue;
+        const float x = value(*px);
+        if (x >= 0 && x < least) {
+          least = x;
+          at_least = r;
+        }
+      }
+      if (at_least >= 0) radii[found++] = at_least;
+    }
+    if (found == 0) return std::nullopt;
+    std::nth_element(radii.begin(), radii.begin() + found / 2, radii.begin() + found);
+    return radii[found / 2];
   }
 
   /// Fraction of the ring's directions with a sample between radii `r_lo` and `r_hi`
@@ -368,8 +397,22 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   // position are a pixel or so off, which the ellipse's margin absorbs.
   // A second pass re-centres the ellipse on the first estimate; it matters for strongly
   // tilted or blurred squares, whose blob is furthest from the truth.
+  // The ellipse must end inside the ring. A blob that a colour cast widened (warm light
+  // makes the white plate a dim yellow, on the line between a yellow square and its black
+  // ring) would otherwise take in the plate and measure the square that much too large: the
+  // ring's darkest pixels, in each direction, bound it.
+  double measure_r = ring_r;
+  const auto darkest = first.least_radius(0.3, 1.3, [&](const cv::Vec3b& px) {
+    const Eigen::Vector3f p = linear_colour(px);
+    const float mix = p.dot(w) + w0;
+    return (p - outer_colour - mix * d).squaredNorm() <= kOffLine * d2 ? std::max(mix, 0.0f) : -1.0f;
+  });
+  // The second pass, at the measured size, takes in the blurred edge again.
+  if (darkest) measure_r = std::min(ring_r, *darkest);
+  Eigen::Matrix2d weighted_cov = Eigen::Matrix2d::Zero();
   for (int pass = 0; pass < 2; ++pass) {
-    const Eigen::Matrix2d Q = (L * L.transpose()).inverse() / (ring_r * ring_r);
+    const double r_pass = pass == 0 ? measure_r : ring_r;
+    const Eigen::Matrix2d Q = (L * L.transpose()).inverse() / (r_pass * r_pass);
     const double qa = Q(0, 0), qb = Q(0, 1), qc = Q(1, 1);
     const double det_q = qa * qc - qb * qb;
     if (!(det_q > 0)) return false;
@@ -380,6 +423,7 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
     const int v0 = std::max(0, static_cast<int>(std::ceil(centre.y() - half_h)));
     const int v1 = std::min(bgr.rows - 1, static_cast<int>(std::floor(centre.y() + half_h)));
     double sw = 0, su = 0, sv = 0;
+    Eigen::Matrix2d second = Eigen::Matrix2d::Zero();  // weighted moments about the old centre
     for (int v = v0; v <= v1; v += stride) {
       const double dy = v - centre.y();
       const double disc = qb * qb * dy * dy - qa * (qc * dy * dy - 1.0);
@@ -388,7 +432,8 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
       const int u0 = std::max(0, static_cast<int>(std::ceil(centre.x() + (-qb * dy - root) / qa)));
       const int u1 = std::min(bgr.cols - 1, static_cast<int>(std::floor(centre.x() + (-qb * dy + root) / qa)));
       const auto* row = bgr.ptr<cv::Vec3b>(v);
-      float row_w = 0, row_u = 0;
+      const float dv = static_cast<float>(v - centre.y());
+      float row_w = 0, row_u = 0, row_uu = 0, row_uv = 0;
       for (int u = u0; u <= u1; u += stride) {
         const Eigen::Vector3f p(lin(row[u][0]), lin(row[u][1]), lin(row[u][2]));
         const float mix = p.dot(w) + w0;
@@ -396,18 +441,29 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
         // finger or glare in the window are off that line, and would weigh as inner.
         if ((p - outer_colour - mix * d).squaredNorm() > kOffLine * d2) continue;
         const float a = std::clamp(mix, 0.0f, 1.0f);
+        const float du = static_cast<float>(u - centre.x());
         row_w += a;
         row_u += a * static_cast<float>(u);
+        row_uu += a * du * du;
+        row_uv += a * du * dv;
       }
       sw += row_w;
       su += row_u;
       sv += static_cast<double>(row_w) * v;
+      second(0, 0) += row_uu;
+      second(0, 1) += row_uv;
+      second(1, 1) += static_cast<double>(row_w) * dv * dv;
     }
     if (!(sw > 0.5)) return false;
     const Eigen::Vector2d moved = Eigen::Vector2d(su / sw, sv / sw) - centre;
+    // The weights' own spread about the centroid: the shape of the square's image, blur
+    // included (a blur adds its own variance along the motion, about centre as
+    // much as a square of the blur's length).
+    second(1, 0) = second(0, 1);
+    weighted_cov = second / sw - moved * moved.transpose();
     centre += moved;
     L *= std::sqrt(sw * stride * stride / std::abs(L.determinant()));
-    if (moved.norm() < 0.25) break;
+    if (moved.norm() < 0.25 && r_pass == ring_r) break;
   }
 
   // The same ring test at the measured size and place.
@@ -427,7 +483,14 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   }
   c.uv = centre;
   c.size_px = outer_ratio_ * std::sqrt(std::abs(L.determinant()));
+  // The shape from the weights rather than the classified blob, whose outline a blur or a
+  // colour cast moves; scaled to the measured area, as L is.
+  const Eigen::LLT<Eigen::Matrix2d> shape(12.0 * weighted_cov);
   c.shape = L;
+  if (shape.info() == Eigen::Success) {
+    const Eigen::Matrix2d S = shape.matrixL();
+    if (std::abs(S.determinant()) > 1e-9) c.shape = S * std::sqrt(std::abs(L.determinant() / S.determinant()));
+  }
   return true;
 }
 

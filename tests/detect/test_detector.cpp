@@ -137,18 +137,21 @@ TEST(FastDetector, AxesUnderEachPresetWithLookAlikes) {
 
 // The far end of `far`: the board at 2.5 m, its inner squares 4.4 px across, their black
 // rings a blur of two pixels, in the cluttered room (whose noise makes blobs of every
-// colour in rings of dark grey). The evening's noise still defeats it at this distance.
+// colour in rings of dark grey). In the evening the warm light makes the white plate a dim
+// yellow, on the line between the yellow square and its black ring: measured to the ring's
+// darkest pixels, the yellow square keeps its size and the board its shape.
 TEST(FastDetector, FindsTheBoardAt2p5mInAClutteredRoom) {
 #ifdef MARKERSERVO_SANITIZED
   constexpr int kFrames = 6;
 #else
   constexpr int kFrames = 30;
 #endif
-  for (const char* preset : {"morning", "afternoon"}) {
+  for (const char* preset : {"morning", "afternoon", "evening"}) {
     const Score s = run_scenario("fast", true, "far", preset, kFrames, 1, 195);
+    const bool evening = std::string(preset) == "evening";  // noisier: fewer, looser
     EXPECT_EQ(s.wrong, 0) << preset;
-    EXPECT_GE(s.rate(), 0.8) << preset;
-    EXPECT_LT(s.rms(), 0.25) << preset;
+    EXPECT_GE(s.rate(), evening ? 0.5 : 0.8) << preset;
+    EXPECT_LT(s.rms(), evening ? 0.5 : 0.25) << preset;
   }
 }
 
