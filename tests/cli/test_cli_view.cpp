@@ -8,6 +8,7 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -191,7 +192,10 @@ TEST(RunWindow, KeysArmEnableAndQuitAndTheScreenshotShowsIt) {
   EXPECT_NE(r.output.find("run: 51 frames"), std::string::npos) << "q ends the run: " << r.output;
   EXPECT_NE(r.output.find("armed at frame 10"), std::string::npos) << r.output;
   // Enabled from frame 20 while the board moves right: the simulated tool moved.
-  EXPECT_EQ(r.output.find("0.0 mm travelled"), std::string::npos) << r.output;
+  // (The distance is parsed: "40.0 mm travelled" holds "0.0 mm travelled".)
+  std::smatch travelled;
+  ASSERT_TRUE(std::regex_search(r.output, travelled, std::regex(R"(([0-9.]+) mm travelled)"))) << r.output;
+  EXPECT_GT(std::stod(travelled[1].str()), 1.0) << r.output;
   const cv::Mat image = cv::imread(shot.string());
   ASSERT_FALSE(image.empty()) << r.output;
   EXPECT_EQ(image.size(), cv::Size(640, 480));
