@@ -80,6 +80,23 @@ Eigen::Matrix2d jacobian(const Eigen::Matrix3d& H, const Eigen::Vector2d& xy) {
 
 BoardMatcher::BoardMatcher(const BoardModel& board) : board_(board) {}
 
+double BoardMatcher::in_plane_angle(const std::vector<MarkerCandidate>& cands,
+                                    const std::array<int, 4>& pick) const {
+  // The board's x and y axes run along the image's u and v when it is upright.
+  std::size_t first = 4;
+  for (std::size_t k = 0; k < 4; ++k) {
+    if (pick[k] < 0) continue;
+    if (first == 4) {
+      first = k;
+      continue;
+    }
+    const Eigen::Vector2d b = board_.markers[k].position - board_.markers[first].position;
+    const Eigen::Vector2d i = cands[static_cast<std::size_t>(pick[k])].uv - cands[static_cast<std::size_t>(pick[first])].uv;
+    return std::atan2(b.x() * i.y() - b.y() * i.x(), b.dot(i));
+  }
+  return 0.0;
+}
+
 std::optional<double> BoardMatcher::fit_cost(const std::vector<MarkerCandidate>& cands,
                                              const std::array<int, 4>& pick) const {
   std::vector<std::size_t> used;
@@ -200,6 +217,7 @@ BoardMatch BoardMatcher::match(const std::vector<MarkerCandidate>& cands,
     if (options[k].size() > 4) options[k].resize(4);
   }
 
+  const bool has_prior = std::any_of(prior.begin(), prior.end(), [](const auto& p) { return p.has_value(); });
   BoardMatch best;
   best.cost = std::numeric_limits<double>::infinity();
   std::array<int, 4> pick{-1, -1, -1, -1};
@@ -225,6 +243,11 @@ BoardMatch BoardMatcher::match(const std::vector<MarkerCandidate>& cands,
     // costs more than leaving it out: the board moves as a whole, a look-alike does not
     // move with it.
     double cost = -1000.0 * count + 10.0 * *fit;
+    // Without a prior, markers alike in colour leave the board's symmetries open (four
+    // identical markers look the same turned half a turn): of those, the board nearest
+    // upright in the image. Distinct colours never tie, and tracking keeps the identities
+    // once found, whatever the turn.
+    if (!has_prior) cost += 0.5 * std::pow(in_plane_angle(cands, pick), 2);
     std::array<double, 4> jx{}, jy{};
     long jumps = 0;
     for (std::size_t k = 0; k < 4; ++k) {

@@ -24,18 +24,18 @@ struct Score {
   [[nodiscard]] double rate() const { return frames > 0 ? static_cast<double>(all_found) / frames : 0.0; }
 };
 
-/// Runs a detector over a rendered scenario and scores it against the truth.
-Score run_scenario(const std::string& kind, bool tracking, const std::string& scenario_name,
-                   const std::string& lighting_name, int frames, std::uint64_t seed = 1,
-                   int first_frame = 0) {
-  const Config c = default_config();
+/// Runs a detector over a rendered scenario, every `every`-th frame from `first_frame`, and
+/// scores it against the truth.
+Score run_scenario(const Config& c, const std::string& kind, bool tracking,
+                   const std::string& scenario_name, const std::string& lighting_name, int frames,
+                   std::uint64_t seed = 1, int first_frame = 0, int every = 1) {
   const Scenario scenario(scenario_name, seed);
   const Lighting lighting = lighting_preset(lighting_name);
   const SceneRenderer renderer(c.camera, c.board, lighting, {}, seed);
   auto detector = make_detector(c.board, c.camera, {kind, tracking});
   const Eigen::Isometry3d armed = scenario.at(0).T_camera_board;
   Score s;
-  for (int i = first_frame; i < first_frame + frames; ++i) {
+  for (int i = first_frame; i < first_frame + frames * every; i += every) {
     const double t = i / 30.0;
     double blur = 0;
     const auto shutter = shutter_states(scenario, c.camera, c.board, t, lighting.exposure_time, blur);
@@ -59,6 +59,70 @@ Score run_scenario(const std::string& kind, bool tracking, const std::string& sc
     ++s.frames;
   }
   return s;
+}
+
+Score run_scenario(const std::string& kind, bool tracking, const std::string& scenario_name,
+                   const std::string& lighting_name, int frames, std::uint64_t seed = 1,
+                   int first_frame = 0) {
+  return run_scenario(default_config(), kind, tracking, scenario_name, lighting_name, frames, seed,
+                      first_frame);
+}
+
+/// The default configuration with its board changed by `edit`, written out and read back
+/// as a user's file would be (so the board is one the configuration accepts).
+template <class Edit>
+Config with_board(Edit edit) {
+  Config c = default_config();
+  edit(c.board);
+  return parse_config(to_yaml(c), "test board");
+}
+
+#ifdef MARKERSERVO_SANITIZED
+constexpr int kBoardFrames = 4;
+#else
+constexpr int kBoardFrames = 25;
+#endif
+
+// Four identical markers: identity by the board's layout alone, kept across frames by
+// tracking (a board turned half a turn looks the same).
+TEST(FastDetector, FourIdenticalMarkersByTheLayout) {
+  const Config c = with_board([](BoardModel& b) {
+    for (MarkerSpec& m : b.markers) m.inner = "red";
+  });
+  const Score s = run_scenario(c, "fast", true, "combined", "afternoon", kBoardFrames, 1, 0, 8);
+  EXPECT_EQ(s.wrong, 0);
+  EXPECT_GE(s.rate(), 0.9);
+  EXPECT_LT(s.rms(), 0.25);
+}
+
+// Achromatic markers: a white dot on a black plate, whose outer squares are the plate.
+TEST(FastDetector, WhiteDotsOnABlackPlate) {
+  const Config c = with_board([](BoardModel& b) {
+    Colour white;
+    white.name = "white";
+    white.print = {255, 255, 255};
+    white.hsv = {0, 180, 0, 40, 200, 255};
+    b.colours.push_back(white);
+    b.plate = {22, 22, 22};
+    for (MarkerSpec& m : b.markers) m.inner = "white";
+  });
+  const Score s = run_scenario(c, "fast", true, "combined", "afternoon", kBoardFrames, 1, 0, 8);
+  EXPECT_EQ(s.wrong, 0);
+  EXPECT_GE(s.rate(), 0.9);
+  EXPECT_LT(s.rms(), 0.25);
+}
+
+// Three-colour markers: an inner and an outer square in a shared third "filter" square.
+TEST(FastDetector, ThreeColourMarkersWithASharedFilterSquare) {
+  const Config c = with_board([](BoardModel& b) {
+    b.filter_size = 0.05;
+    b.markers[3].inner = "red";  // the same as A: told apart by the layout
+    for (MarkerSpec& m : b.markers) m.filter = "blue";
+  });
+  const Score s = run_scenario(c, "fast", true, "combined", "afternoon", kBoardFrames, 1, 0, 8);
+  EXPECT_EQ(s.wrong, 0);
+  EXPECT_GE(s.rate(), 0.9);
+  EXPECT_LT(s.rms(), 0.25);
 }
 
 TEST(FastDetector, CleanFramesToAFewHundredthsOfAPixel) {

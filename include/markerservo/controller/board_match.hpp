@@ -40,6 +40,11 @@ class BoardMatcher {
                                                const std::array<int, 4>& pick) const;
 
  private:
+  /// The turn of the picked set in the image from upright [rad, -pi..pi], from its first
+  /// two markers.
+  [[nodiscard]] double in_plane_angle(const std::vector<MarkerCandidate>& candidates,
+                                      const std::array<int, 4>& pick) const;
+
   BoardModel board_;
 };
 
