@@ -235,7 +235,10 @@ void MelfaSim::apply_move(const mxt::Packet& p) {
     }
     // Numeric IK from the last solution: damped least squares on the pose error.
     Vector6d q = q_cmd_;
+    // Iterated full steps need the strong damping: a step near a singularity is not bounded
+    // by joint speeds here.
     ResolvedRateOptions dls;
+    dls.damping_max = 0.05;
     double residual_m = 0;
     for (int it = 0; it < 30; ++it) {
       const Eigen::Isometry3d T = kinematics_.T_base_tool(q);

@@ -14,6 +14,20 @@
 namespace markerservo {
 namespace {
 
+/// J3, the elbow, and J5, the wrist bend (J4 and J6 are aligned at J5 = 0).
+constexpr std::size_t kElbow = 2;
+constexpr std::size_t kWrist = 4;
+
+/// -1 or +1: the side of a singularity at q = boundary; 0 on it.
+int side_of(double q, double boundary = 0) { return q > boundary ? 1 : (q < boundary ? -1 : 0); }
+
+/// J3 of the stretched elbow, the wrist centre farthest from the J2 axis: the elbow
+/// singularity of an arm shaped like the RV-6S (J3's a along the forearm's start, J4's d along
+/// it), -72.4 deg on the RV-6S.
+double stretched_elbow(const ArmKinematics& k) {
+  return -std::atan2(k.joints()[3].d, k.joints()[2].a);
+}
+
 void check_q(const ArmKinematics& k, const Vector6d& q) {
   if (!q.allFinite() || !k.within_limits(q)) {
     const Eigen::IOFormat f(Eigen::StreamPrecision, Eigen::DontAlignCols, ", ", ", ", "", "", "[",
@@ -51,7 +65,10 @@ SimArm::SimArm(ArmKinematics kinematics, const Vector6d& q_home, const ResolvedR
     : kinematics_(std::move(kinematics)),
       options_(options),
       T_flange_camera_(T_flange_camera),
-      q_(q_home) {
+      q_(q_home),
+      q3_stretched_(stretched_elbow(kinematics_)),
+      elbow_side_(side_of(q_home[kElbow], q3_stretched_)),
+      wrist_side_(side_of(q_home[kWrist])) {
   auto positive = [](const char* key, double v) {
     if (!std::isfinite(v) || v <= 0) {
       throw Error(fmt::format("{} = {}: must be a finite number > 0", key, v));
@@ -81,6 +98,8 @@ void SimArm::set_q(const Vector6d& q) {
   check_q(kinematics_, q);
   q_ = q;
   q_dot_.setZero();
+  elbow_side_ = side_of(q[kElbow], q3_stretched_);
+  wrist_side_ = side_of(q[kWrist]);
 }
 
 Eigen::Isometry3d SimArm::tool_pose() const { return kinematics_.T_base_tool(q_); }
@@ -100,6 +119,20 @@ ArmStep SimArm::step(const Vector6d& twist_base, double dt) {
   const auto n = static_cast<int>(std::ceil(dt / options_.max_substep_s - 1e-9));
   const double h = n > 0 ? dt / n : 0.0;
   const auto& joints = kinematics_.joints();
+  // Position limits, with J3 and J5 kept on their sides of the elbow and wrist singularities
+  // while the configuration is kept: no mechanical limit, but the configuration flags a
+  // robot controller keeps in a Cartesian motion.
+  const bool keep = options_.keep_configuration;
+  const auto q_min = [&](std::size_t i) {
+    if (keep && i == kElbow && elbow_side_ > 0) return std::max(q3_stretched_, joints[i].q_min);
+    if (keep && i == kWrist && wrist_side_ > 0) return 0.0;
+    return joints[i].q_min;
+  };
+  const auto q_max = [&](std::size_t i) {
+    if (keep && i == kElbow && elbow_side_ < 0) return std::min(q3_stretched_, joints[i].q_max);
+    if (keep && i == kWrist && wrist_side_ < 0) return 0.0;
+    return joints[i].q_max;
+  };
   // The factor that brings every joint within its speed limit, with the joint that sets it.
   auto speed_scale = [&joints](const Vector6d& q_dot, int& limiting) {
     double scale = 1;
@@ -129,7 +162,7 @@ ArmStep SimArm::step(const Vector6d& twist_base, double dt) {
     for (std::size_t i = 0; i < 6; ++i) {
       const auto e = static_cast<Eigen::Index>(i);
       const double travel = s.q_dot[e] * scale * h;
-      const double room = travel > 0 ? joints[i].q_max - q_[e] : q_[e] - joints[i].q_min;
+      const double room = travel > 0 ? q_max(i) - q_[e] : q_[e] - q_min(i);
       if (std::abs(travel) > room) {
         scale *= std::max(room, 0.0) / std::abs(travel);
         limiting = static_cast<int>(i);
@@ -140,8 +173,11 @@ ArmStep SimArm::step(const Vector6d& twist_base, double dt) {
     for (std::size_t i = 0; i < 6; ++i) {
       const auto e = static_cast<Eigen::Index>(i);
       // Rounding must not carry a joint past its limit.
-      q_[e] = std::clamp(q_[e] + q_dot_[e] * h, joints[i].q_min, joints[i].q_max);
+      q_[e] = std::clamp(q_[e] + q_dot_[e] * h, q_min(i), q_max(i));
     }
+    // On a singularity the configuration is the side the arm leaves it to.
+    if (elbow_side_ == 0) elbow_side_ = side_of(q_[kElbow], q3_stretched_);
+    if (wrist_side_ == 0) wrist_side_ = side_of(q_[kWrist]);
     if (scale < result.scale) {
       result.scale = scale;
       result.limiting_joint = limiting;

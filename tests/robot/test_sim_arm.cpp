@@ -3,6 +3,7 @@
 #include <Eigen/SVD>
 #include <limits>
 #include <numbers>
+#include <utility>
 
 #include "markerservo/core/error.hpp"
 #include "markerservo/robot/sim_arm.hpp"
@@ -126,6 +127,7 @@ TEST(SimArm, SlowsDownWhenPushedToTheFullyStretchedArm) {
   const Eigen::Vector3d wrist =
       arm.kinematics().T_base_flange(arm.q()).translation() - 0.085 * Eigen::Vector3d(0, 0, -1);
   EXPECT_TRUE(damped);
+  EXPECT_GE(arm.q()[2], -std::atan2(0.315, 0.1) - 1e-12);  // the elbow did not pass the stretch
   EXPECT_GT((wrist - shoulder).norm(), 0.97 * reach);
   EXPECT_LT(last_speed, 0.05);  // stalled at the boundary, not blown up
 }
@@ -184,6 +186,120 @@ TEST(SimArm, JointSpeedLimitsScaleTheWholeVectorKeepingTheDirection) {
   EXPECT_TRUE((arm.q_dot().cwiseAbs().array() <= limits.array() + 1e-12).all());
   EXPECT_NEAR((arm.q_dot().cwiseAbs().array() / limits.array()).maxCoeff(), 1.0, 1e-9);
   EXPECT_LT((achieved.normalized() - t.normalized()).norm(), 1e-4);
+}
+
+/// The closed loop's set-up (eval/closed_loop.hpp): the camera's mount turned 90 deg about the
+/// tool axis, the TCP on the optical axis 0.86 m in front of the flange (the board centre).
+ArmKinematics board_tcp_rv6s() {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(std::numbers::pi / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0, 0, 0.86);
+  return ArmKinematics::rv6s(T);
+}
+
+/// Moves `arm` to the TCP pose `goal` as the closed loop reaches its starts: steps of 0.1 s
+/// commanding the whole remaining error. Returns the smallest and largest q5 met [rad].
+std::pair<double, double> move_to(SimArm& arm, const Eigen::Isometry3d& goal) {
+  double q5_min = arm.q()[4], q5_max = arm.q()[4];
+  for (int k = 0; k < 100; ++k) {
+    const Eigen::Isometry3d T = arm.tool_pose();
+    Vector6d e;
+    e << goal.translation() - T.translation(), log_so3(goal.linear() * T.linear().transpose());
+    if (e.norm() < 1e-9) break;
+    const ArmStep s = arm.step(e / 0.1, 0.1);
+    q5_min = std::min(q5_min, arm.q()[4]);
+    q5_max = std::max(q5_max, arm.q()[4]);
+    if (s.at_joint_limit) break;
+  }
+  return {q5_min, q5_max};
+}
+
+// Trial 49 of the closed loop (seed 42): from the armed pose (0, 25, 45, 0, -70, 0) deg, a
+// board 7.5 cm and 22 deg away puts the flange 0.33 m higher; the pose has two solutions
+// within the limits, J5 = -18.7 deg (the armed pose's wrist configuration, which the exact
+// straight line reaches with J4 turned to -153 deg as it passes 7 deg from J5 = 0) and
+// J5 = +18.7 deg with J4 = 27 deg. The old solver, heavily damped near the singularity,
+// stopped following the wrist there and let J5 through 0: the start had the wrist bent the
+// other way, and the way back asked for J4 = 180 deg, beyond its 160 deg limit.
+TEST(SimArm, ACartesianMoveKeepsTheWristConfiguration) {
+  const Vector6d q_armed = SimArm::joints_from_degrees({0, 25, 45, 0, -70, 0});
+  const Vector6d q_same = SimArm::joints_from_degrees({-3.6, 4.0, 1.1, -152.8, -18.7, 152.0});
+  Vector6d q_flipped = q_same;  // the other wrist: J4 + 180, -J5, J6 - 180 deg
+  q_flipped[3] += std::numbers::pi;
+  q_flipped[4] = -q_flipped[4];
+  q_flipped[5] -= std::numbers::pi;
+  const ArmKinematics k = board_tcp_rv6s();
+  ASSERT_TRUE(k.within_limits(q_same));
+  ASSERT_TRUE(k.within_limits(q_flipped));
+  const Eigen::Isometry3d goal = k.T_base_tool(q_same);
+  EXPECT_LT((k.T_base_tool(q_flipped).matrix() - goal.matrix()).norm(), 1e-12);
+
+  ResolvedRateOptions old;
+  old.damping_max = 0.05;
+  old.keep_configuration = false;
+  SimArm before(k, q_armed, old);
+  const auto [before_min, before_max] = move_to(before, goal);
+  EXPECT_GT(before.q()[4], 0.0);  // the wrist flipped on the way
+  EXPECT_LT(before_min, -60 * kDeg);
+
+  SimArm arm(k, q_armed);
+  const auto [q5_min, q5_max] = move_to(arm, goal);
+  EXPECT_LT(q5_max, 0.0);  // J5 never crossed 0
+  EXPECT_LT((arm.q() - q_same).cwiseAbs().maxCoeff(), 1e-6) << (arm.q() / kDeg).transpose();
+}
+
+// Near the wrist singularity the arm turns J4 and J6 round to follow the twist, within their
+// speed limits (the whole motion slowed by one factor, so the tool keeps its direction),
+// instead of being dragged through J5 = 0 with the part of the twist it cannot follow.
+TEST(SimArm, NearTheWristSingularityJ4TurnsWithinItsSpeedLimit) {
+  SimArm arm(ArmKinematics::rv6s(), twist(0, 0, 45 * kDeg, 0, -2 * kDeg, 0));
+  const Matrix6d J = arm.kinematics().jacobian(arm.q());
+  const Eigen::JacobiSVD<Matrix6d> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Vector6d t = 0.2 * svd.matrixU().col(5);  // the direction the wrist nearly lost
+  const Vector6d limits = q_dot_max(arm);
+  const Eigen::Isometry3d start = arm.tool_pose();
+  for (int k = 0; k < 10; ++k) {
+    const Vector6d q0 = arm.q();
+    const ArmStep s = arm.step(t, 0.01);
+    ASSERT_TRUE((arm.q_dot().cwiseAbs().array() <= limits.array() + 1e-12).all()) << k;
+    ASSERT_LE(std::abs(arm.q()[3] - q0[3]), limits[3] * 0.01 + 1e-12) << k;  // J4 bounded
+    ASSERT_LT(arm.q()[4], 0.0) << k;                                         // wrist kept
+    EXPECT_LT(s.scale, 1.0);  // slowed by a joint's speed limit
+  }
+  // Moved along the commanded twist, slower.
+  Vector6d moved;
+  moved << arm.tool_pose().translation() - start.translation(),
+      log_so3(arm.tool_pose().linear() * start.linear().transpose());
+  EXPECT_GT(moved.normalized().dot(t.normalized()), 0.99);
+  EXPECT_GT(moved.norm(), 0.05 * t.norm() * 0.1);
+}
+
+// A twist that turns J5 itself through 0 stops the arm on the singularity, as at a position
+// limit; turning back is followed. Without keep_configuration J5 goes through.
+TEST(SimArm, StopsAtTheWristSingularityInsteadOfFlippingTheWrist) {
+  const Vector6d q0 = twist(0, 0, 45 * kDeg, 0, -1 * kDeg, 0);
+  SimArm arm(ArmKinematics::rv6s(), q0);
+  const Matrix6d J = arm.kinematics().jacobian(q0);
+  const Vector6d t = 0.5 * J.col(4);  // the tool's twist of J5 alone at 0.5 rad/s
+  bool stopped = false;
+  for (int k = 0; k < 20; ++k) {
+    const ArmStep s = arm.step(t, 0.01);
+    ASSERT_LE(arm.q()[4], 0.0) << k;
+    if (s.at_joint_limit) {
+      stopped = true;
+      EXPECT_EQ(s.limiting_joint, 4);
+    }
+  }
+  EXPECT_TRUE(stopped);
+  EXPECT_NEAR(arm.q()[4], 0.0, 1e-12);
+  for (int k = 0; k < 10; ++k) arm.step(-t, 0.01);
+  EXPECT_LT(arm.q()[4], -2 * kDeg);
+
+  ResolvedRateOptions unkept;
+  unkept.keep_configuration = false;
+  SimArm flips(ArmKinematics::rv6s(), q0, unkept);
+  for (int k = 0; k < 20; ++k) flips.step(t, 0.01);
+  EXPECT_GT(flips.q()[4], 2 * kDeg);
 }
 
 TEST(SimArmSink, HaltsOnInvalidCommandsAndHoldsACommandAtMostMaxHold) {

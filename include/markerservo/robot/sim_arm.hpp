@@ -14,8 +14,19 @@ struct ResolvedRateOptions {
   /// about 9 deg of q5 from the wrist singularity (sigma_min ~ 0.33 q5) and about 20 deg of
   /// q3 from the stretched elbow (q3 = -72.4 deg).
   double singular_threshold = 0.05;
-  double damping_max = 0.05;     ///< damping lambda at a singularity (sigma_min = 0) [same units]
+  /// Damping lambda at a singularity (sigma_min = 0) [same units]. A numerical floor, not a
+  /// brake: near a singularity the joint speed limits bound the motion (one factor for the
+  /// whole vector), so the arm turns its wrist round the wrist singularity, J4 and J6 at their
+  /// speed limits and the tool slowed, instead of leaving out the part of the twist it cannot
+  /// follow and being dragged into the singularity (with 0.05, the value before, the wrist
+  /// went through J5 = 0 and came out in the other configuration).
+  double damping_max = 0.002;
   double max_substep_s = 0.002;  ///< longest integration step inside SimArm::step() [s]
+  /// Keep the arm's configuration, as a robot controller keeps its configuration flags
+  /// (Mitsubishi's ABOVE / BELOW and NONFLIP / FLIP) in a Cartesian motion: SimArm::step()
+  /// never carries J5 through the wrist singularity J5 = 0, nor J3 through the stretched
+  /// elbow, it stops there as at a position limit.
+  bool keep_configuration = true;
 };
 
 /// Joint velocities for a tool twist by damped least squares:
@@ -47,7 +58,11 @@ struct ArmStep {
 /// Joint speed limits and position limits scale the whole q_dot vector, so the tool keeps
 /// the commanded direction: slower, never sideways. A joint at a position limit that the
 /// command would push further stops the whole arm there (it never passes the limit); a
-/// command that moves it away is followed.
+/// command that moves it away is followed. With options.keep_configuration (the default) the
+/// arm keeps the configuration it was put in (constructor, set_q): the side of the stretched
+/// elbow J3 is on and the side of the wrist singularity J5 = 0, each held like a position
+/// limit, so a Cartesian motion never flips the elbow or the wrist, as a robot controller
+/// keeps its configuration flags. An arm put exactly on one takes the side it leaves it to.
 class SimArm {
  public:
   /// An arm at joint angles q_home [rad] (within the limits, else throws Error), with the
@@ -96,6 +111,9 @@ class SimArm {
   Eigen::Isometry3d T_flange_camera_;
   Vector6d q_;
   Vector6d q_dot_ = Vector6d::Zero();
+  double q3_stretched_;  ///< J3 of the stretched elbow [rad]
+  int elbow_side_ = 0;   ///< side of q3_stretched_ J3 is kept on; 0 not yet (on it)
+  int wrist_side_ = 0;   ///< side of J5 = 0 J5 is kept on; 0 not yet (on it)
 };
 
 }  // namespace markerservo
