@@ -155,30 +155,48 @@ TEST(ClosedLoopArm, NoReachableStartIsAnError) {
   }
 }
 
-// Trial 49 of seed 42 starts with the wrist bent the other way (J5 about +19 deg, the armed
-// pose has -70): the way back crosses the wrist singularity, where the damped solution turns
-// J4 and J6 against each other until J4 stops at its 160 deg limit and holds the arm. The
-// trial is stopped and named, not left to run out of steps.
-TEST(ClosedLoopArm, AJointLimitStopIsReportedAndNamed) {
+// Trial 49 of seed 42 used to start with the wrist bent the other way (J5 +19 deg, the armed
+// pose has -70): the heavily damped solver let J5 through 0 on the way to the start, and the
+// way back asked for J4 = 180 deg, beyond its 160 deg limit, where the arm stopped. The arm
+// now keeps its wrist configuration: the start has J5 = -19 deg, and every one of the 50
+// trials converges.
+TEST(ClosedLoopArm, TheStartThatStoppedAtJ4Converges) {
   Config config = default_config();
   config.servo.law = "triangles";
   ClosedLoopOptions o;
   o.trials = 50;
   const ClosedLoopResult r = run_closed_loop(config, o);
   const ClosedLoopTrial& t = r.trials[49];
+  EXPECT_NEAR(t.start_angle_deg, 22.3, 0.05);  // the same start as before
+  EXPECT_NEAR(t.start_offset_m, 0.075, 0.0005);
+  EXPECT_EQ(t.outcome, TrialOutcome::converged);
+  EXPECT_GT(t.damped_steps, 0);  // it passes near the wrist singularity
+  EXPECT_EQ(r.count(TrialOutcome::joint_limit), 0);
+  EXPECT_EQ(r.converged, 50);
+}
+
+// Trial 41 of seed 7 with the thesis's triangles starts with J4 near its limit and the law's
+// first commands push it further: the arm stops there. The trial is stopped and named, not
+// left to run out of steps.
+TEST(ClosedLoopArm, AJointLimitStopIsReportedAndNamed) {
+  Config config = default_config();
+  config.servo.law = "triangles";
+  ClosedLoopOptions o;
+  o.trials = 42;
+  o.seed = 7;
+  const ClosedLoopResult r = run_closed_loop(config, o);
+  const ClosedLoopTrial& t = r.trials[41];
   EXPECT_EQ(t.outcome, TrialOutcome::joint_limit);
   EXPECT_FALSE(t.converged);
   EXPECT_EQ(t.joint, 3);    // J4
   EXPECT_LT(t.steps, 100);  // stopped after stall_frames, long before max_steps
-  EXPECT_GT(t.damped_steps, 0);
-  EXPECT_LT(t.min_sigma, 0.05);  // inside the damping zone
   EXPECT_EQ(r.count(TrialOutcome::joint_limit), 1);
   EXPECT_EQ(r.joint_limit_stops[3], 1);
-  EXPECT_EQ(r.converged, 49);
+  EXPECT_EQ(r.converged, 41);
   const nlohmann::json j = closed_loop_to_json(r);
   EXPECT_EQ(j["outcomes"]["joint_limit"], 1);
-  EXPECT_EQ(j["trials"][49]["outcome"], "joint_limit");
-  EXPECT_EQ(j["trials"][49]["joint"], "J4");
+  EXPECT_EQ(j["trials"][41]["outcome"], "joint_limit");
+  EXPECT_EQ(j["trials"][41]["joint"], "J4");
 }
 
 // The default config's identity map drives the eye-in-hand camera the wrong way (forward is
