@@ -163,7 +163,12 @@ ClosedLoopResult run_closed_loop(const Config& config, const ClosedLoopOptions& 
   const auto random_direction = [&] {
     Eigen::Vector3d v;
     do {
-      v = Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng));
+      // One draw after the other: the order of a call's arguments is the compiler's choice,
+      // and the same seed must give the same trials everywhere (this is GCC's order).
+      const double z = gauss(rng);
+      const double y = gauss(rng);
+      const double x = gauss(rng);
+      v = Eigen::Vector3d(x, y, z);
     } while (v.norm() < 1e-9);
     return v.normalized();
   };
@@ -171,7 +176,9 @@ ClosedLoopResult run_closed_loop(const Config& config, const ClosedLoopOptions& 
     Detection d = ideal_detection(c.camera, c.board, T_camera_board);
     if (o.noise_px > 0) {
       for (MarkerObservation& m : d.markers) {
-        m.uv += o.noise_px * Eigen::Vector2d(gauss(rng), gauss(rng));
+        const double dv = gauss(rng);
+        const double du = gauss(rng);
+        m.uv += o.noise_px * Eigen::Vector2d(du, dv);
       }
     }
     return d;
