@@ -42,7 +42,7 @@ int run_closed_loop_eval(const EvalArgs& a) {
   const bool on_arm = a.loop.camera == ClosedLoopCamera::arm;
   fmt::print(stderr, "eval: closed loop, law {}, {} trials, camera {}\n", config.servo.law,
              a.loop.trials, to_string(a.loop.camera));
-  ProgressLine line("eval", a.loop.trials);
+  ProgressLine line("eval", a.loop.trials, "trials");
   const ClosedLoopResult r = run_closed_loop(config, a.loop, [&](int t) { line.update(t + 1); });
   line.finish();
   const std::string camera =

@@ -5,12 +5,14 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <utility>
 
 namespace markerservo::cli {
 
-ProgressLine::ProgressLine(std::string name, std::optional<int> total)
+ProgressLine::ProgressLine(std::string name, std::optional<int> total, std::string unit)
     : name_(std::move(name)),
       total_(total),
+      unit_(std::move(unit)),
       tty_(isatty(fileno(stderr)) != 0),
       start_(std::chrono::steady_clock::now()) {}
 
@@ -24,10 +26,10 @@ void ProgressLine::update(int done) {
     last_print_ = elapsed;
     if (total_) {
       const double left = done > 0 ? elapsed * (*total_ - done) / done : 0.0;
-      fmt::print(stderr, "\r{}: {}/{} frames ({:3d} %), {:.1f} s elapsed, {:.1f} s left ", name_,
-                 done, *total_, 100 * done / std::max(1, *total_), elapsed, left);
+      fmt::print(stderr, "\r{}: {}/{} {} ({:3d} %), {:.1f} s elapsed, {:.1f} s left ", name_,
+                 done, *total_, unit_, 100 * done / std::max(1, *total_), elapsed, left);
     } else {
-      fmt::print(stderr, "\r{}: {} frames, {:.1f} s elapsed ", name_, done, elapsed);
+      fmt::print(stderr, "\r{}: {} {}, {:.1f} s elapsed ", name_, done, unit_, elapsed);
     }
     return;
   }
@@ -35,10 +37,10 @@ void ProgressLine::update(int done) {
   if (step == last_step_) return;
   last_step_ = step;
   if (total_) {
-    fmt::print(stderr, "{}: {}/{} frames ({} %)\n", name_, done, *total_,
+    fmt::print(stderr, "{}: {}/{} {} ({} %)\n", name_, done, *total_, unit_,
                100 * done / std::max(1, *total_));
   } else {
-    fmt::print(stderr, "{}: {} frames\n", name_, done);
+    fmt::print(stderr, "{}: {} {}\n", name_, done, unit_);
   }
 }
 

@@ -11,7 +11,8 @@ namespace markerservo::cli {
 /// line per tenth of the job (per 500 items when the total is unknown).
 class ProgressLine {
  public:
-  ProgressLine(std::string name, std::optional<int> total);
+  /// `unit` names the items ("frames", "trials").
+  ProgressLine(std::string name, std::optional<int> total, std::string unit = "frames");
 
   /// `done` items of the total are finished.
   void update(int done);
@@ -22,6 +23,7 @@ class ProgressLine {
  private:
   std::string name_;
   std::optional<int> total_;
+  std::string unit_;
   bool tty_;
   std::chrono::steady_clock::time_point start_;
   double last_print_ = -1;
