@@ -171,7 +171,12 @@ std::optional<double> BoardMatcher::fit_cost(const std::vector<MarkerCandidate>&
     // The same pixel or so of a far square's edge widens the shape's bounds (beside a
     // nearer one, it would let a finger's blob pass for the marker).
     const double shape_slack = expected < 12.0 ? 2.0 * std::log1p(slack) : 0.0;
-    if (shape > std::log(2.5) + shape_slack) return std::nullopt;
+    // Motion blur stretches the seen shape along the motion only: a shape whose narrow
+    // axis agrees may be stretched as far again along the other (a blur as long as the
+    // square is wide). Its area, checked above, does not change with blur.
+    const double narrow = std::abs(std::log(l2)), wide = std::abs(std::log(l1));
+    const double bound = std::log(2.5) + shape_slack;
+    if (narrow > bound || wide > 2.0 * bound) return std::nullopt;
     cost += 0.5 * shape * shape;
   }
   return cost;

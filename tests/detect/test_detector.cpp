@@ -219,6 +219,20 @@ TEST(FastDetector, FindsTheBoardAt2p5mInAClutteredRoom) {
   }
 }
 
+// The evening's 3 Hz shake along x: 1/40 s of exposure smears each square by up to 13 px
+// along the motion, stretching its seen shape on one axis only.
+TEST(FastDetector, EveningShakeWithThirteenPixelsOfBlur) {
+#ifdef MARKERSERVO_SANITIZED
+  constexpr int kFrames = 4;
+#else
+  constexpr int kFrames = 16;
+#endif
+  const Score s = run_scenario(default_config(), "fast", true, "shake", "evening", kFrames, 1, 40, 2);
+  EXPECT_EQ(s.wrong, 0);
+  EXPECT_GE(s.rate(), 0.75);
+  EXPECT_LT(s.rms(), 0.5);
+}
+
 TEST(FastDetector, TracksAStillBoardInWindows) {
   const Config c = default_config();
   const Scenario scenario("still", 2);
