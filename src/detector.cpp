@@ -140,7 +140,10 @@ class FastDetector final : public Detector {
     for (std::size_t k = 0; k < 4; ++k) {
       if (!expected[k]) continue;
       const double size = size_estimate(k);
-      const double half = 0.6 * size + 4.0 + 1.5 * velocity_[k].norm();
+      // A predicted position is the board model's guess, a few pixels off under a strong
+      // tilt: a window that tight would cut the returning marker's blob at its edge.
+      const double reach = last_.markers[k].status == MarkerStatus::predicted ? 1.5 : 0.6;
+      const double half = reach * size + 4.0 + 1.5 * velocity_[k].norm();
       const cv::Rect window(static_cast<int>(std::floor(expected[k]->x() - half)),
                             static_cast<int>(std::floor(expected[k]->y() - half)),
                             static_cast<int>(2 * half) + 1, static_cast<int>(2 * half) + 1);
