@@ -61,8 +61,6 @@ float colour_contrast(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
   return sum > 1e-6f ? (a - b).norm() / sum : 0.0f;
 }
 
-/// The linear-light colour of a printed colour, in the pixels' BGR order.
-Eigen::Vector3f linear_colour(const Rgb& c) { return linear_colour(cv::Vec3b(c.b, c.g, c.r)); }
 
 /// Samples of an image around a square's image, in the square's own frame: `L` maps the
 /// unit square centred on the origin to pixels around `centre`. Motion blur stretches the
@@ -197,10 +195,10 @@ MarkerFinder::MarkerFinder(const BoardModel& board, const ColourLut& lut)
     const MarkerSpec& m = board.markers[k];
     Kind kind{lut.class_of(m.inner), lut.class_of(m.outer),
               m.filter ? lut.class_of(*m.filter) : std::uint8_t{0},
-              static_cast<std::uint8_t>(1u << k), linear_colour(board.colour(m.outer).print),
-              linear_colour(board.plate), luminance(linear_colour(board.colour(m.inner).print)),
-              colour_contrast(linear_colour(board.colour(m.inner).print),
-                              linear_colour(board.colour(m.outer).print))};
+              static_cast<std::uint8_t>(1u << k), linear_bgr(board.colour(m.outer).print),
+              linear_bgr(board.plate), luminance(linear_bgr(board.colour(m.inner).print)),
+              colour_contrast(linear_bgr(board.colour(m.inner).print),
+                              linear_bgr(board.colour(m.outer).print))};
     bool merged = false;
     for (Kind& existing : kinds_) {
       if (existing.inner == kind.inner && existing.outer == kind.outer &&
@@ -272,9 +270,7 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   if (!(std::abs(L.determinant()) > 1.0)) return false;
   Eigen::Vector2d centre = blob.centroid;
   const double ring_r = band_radius(1.0, outer_ratio_);
-  // Colours are mixed in linear light, the way the optics mix them.
-  const std::array<float, 256>& table = srgb_to_linear_table();
-  const auto lin = [&table](std::uint8_t v) { return table[v]; };
+  // Colours are mixed in linear light, the way the optics mix them (linear_colour).
 
   // The ring: most of a circle between the inner square and the outer one (in the square's
   // own affine frame, whatever its rotation) must be of the outer colour, and so for the
@@ -435,7 +431,7 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
       const float dv = static_cast<float>(v - centre.y());
       float row_w = 0, row_u = 0, row_uu = 0, row_uv = 0;
       for (int u = u0; u <= u1; u += stride) {
-        const Eigen::Vector3f p(lin(row[u][0]), lin(row[u][1]), lin(row[u][2]));
+        const Eigen::Vector3f p = linear_colour(row[u]);
         const float mix = p.dot(w) + w0;
         // Only colours on the way from the outer to the inner colour count: the plate, a
         // finger or glare in the window are off that line, and would weigh as inner.

@@ -20,10 +20,6 @@ constexpr int kHandFront = 2;
 constexpr int kHandBack = 3;
 constexpr int kMarkerBase = 4;
 
-Eigen::Vector3f linear_bgr(const Rgb& c) {
-  return {srgb_to_linear(c.b), srgb_to_linear(c.g), srgb_to_linear(c.r)};
-}
-
 /// Linear [0, 1] to sRGB 8 bit through a table fine enough for 8-bit output.
 class SrgbEncoder {
  public:

@@ -8,10 +8,6 @@
 namespace markerservo {
 namespace {
 
-Eigen::Vector3f linear_bgr(const Rgb& c) {
-  return {srgb_to_linear(c.b), srgb_to_linear(c.g), srgb_to_linear(c.r)};
-}
-
 /// Centroid of the inner colour of marker k, weighting each pixel by how much of the inner
 /// colour it holds (its linear colour between the outer and the inner colour). Only pixels
 /// that fall well inside the outer square take part, so the plate does not.

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <string>
@@ -42,6 +43,11 @@ struct Rgb {
 
 /// sRGB 8-bit value to linear light [0, 1].
 [[nodiscard]] inline float srgb_to_linear(std::uint8_t v) { return srgb_to_linear_table()[v]; }
+
+/// A printed colour in linear light [0, 1], in OpenCV's B, G, R order.
+[[nodiscard]] inline Eigen::Vector3f linear_bgr(const Rgb& c) {
+  return {srgb_to_linear(c.b), srgb_to_linear(c.g), srgb_to_linear(c.r)};
+}
 
 /// Parses "#rrggbb"; returns false on any other text.
 bool parse_hex_rgb(const std::string& text, Rgb& out);
