@@ -294,16 +294,12 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
     }
   }
   // A far marker's ring is a pixel or two wide, where no circle stays inside it: any sample
-  // of the outer colour on the way out counts for its direction.
+  // of the outer colour on the way out counts for its direction. (Its colour is taken
+  // below, from the same samples.)
   if (relaxed && first_look < 0.5) {
-    Eigen::Vector3f colour = Eigen::Vector3f::Zero();
-    const double hits = first.scan(0.3, 1.0, [&](const cv::Vec3b& px) {
+    first_look = std::max(first_look, first.scan(0.3, 1.0, [&](const cv::Vec3b& px) {
       return lut_.classify(px[0], px[1], px[2]) == kind.outer;
-    }, &colour);
-    if (hits > first_look) {
-      first_look = hits;
-      outer_colour = colour;
-    }
+    }));
   }
   if (!(first_look > 0)) return false;
   // A thin ring's mean colour is mostly its mixes with the plate and the inner square;
