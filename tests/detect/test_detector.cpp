@@ -83,16 +83,22 @@ constexpr int kBoardFrames = 4;
 constexpr int kBoardFrames = 25;
 #endif
 
+/// A board of another kind, tracked through every eighth frame of `combined` in the
+/// afternoon: no wrong identity, all found within 1.5 px in 90 % of the frames.
+void expect_tracked_through_combined(const Config& c) {
+  const Score s = run_scenario(c, "fast", true, "combined", "afternoon", kBoardFrames, 1, 0, 8);
+  EXPECT_EQ(s.wrong, 0);
+  EXPECT_GE(s.rate(), 0.9);
+  EXPECT_LT(s.rms(), 0.25);
+}
+
 // Four identical markers: identity by the board's layout alone, kept across frames by
 // tracking (a board turned half a turn looks the same).
 TEST(FastDetector, FourIdenticalMarkersByTheLayout) {
   const Config c = with_board([](BoardModel& b) {
     for (MarkerSpec& m : b.markers) m.inner = "red";
   });
-  const Score s = run_scenario(c, "fast", true, "combined", "afternoon", kBoardFrames, 1, 0, 8);
-  EXPECT_EQ(s.wrong, 0);
-  EXPECT_GE(s.rate(), 0.9);
-  EXPECT_LT(s.rms(), 0.25);
+  expect_tracked_through_combined(c);
 }
 
 // Achromatic markers: a white dot on a black plate, whose outer squares are the plate.
@@ -106,10 +112,7 @@ TEST(FastDetector, WhiteDotsOnABlackPlate) {
     b.plate = {22, 22, 22};
     for (MarkerSpec& m : b.markers) m.inner = "white";
   });
-  const Score s = run_scenario(c, "fast", true, "combined", "afternoon", kBoardFrames, 1, 0, 8);
-  EXPECT_EQ(s.wrong, 0);
-  EXPECT_GE(s.rate(), 0.9);
-  EXPECT_LT(s.rms(), 0.25);
+  expect_tracked_through_combined(c);
 }
 
 // Three-colour markers: an inner and an outer square in a shared third "filter" square.
@@ -119,10 +122,7 @@ TEST(FastDetector, ThreeColourMarkersWithASharedFilterSquare) {
     b.markers[3].inner = "red";  // the same as A: told apart by the layout
     for (MarkerSpec& m : b.markers) m.filter = "blue";
   });
-  const Score s = run_scenario(c, "fast", true, "combined", "afternoon", kBoardFrames, 1, 0, 8);
-  EXPECT_EQ(s.wrong, 0);
-  EXPECT_GE(s.rate(), 0.9);
-  EXPECT_LT(s.rms(), 0.25);
+  expect_tracked_through_combined(c);
 }
 
 TEST(FastDetector, CleanFramesToAFewHundredthsOfAPixel) {

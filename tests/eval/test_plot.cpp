@@ -11,6 +11,8 @@
 #include "markerservo/core/error.hpp"
 #include "markerservo/eval/plot.hpp"
 
+#include "../error_of.hpp"
+
 namespace markerservo {
 namespace {
 
@@ -22,14 +24,7 @@ fs::path temp_png(const std::string& name) {
   return fs::temp_directory_path() / fmt::format("markerservo_plot_{}_{}.png", ::getpid(), name);
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
+using markerservo::test::error_of;
 
 TEST(NiceTicks, RoundStepsCoverTheRange) {
   EXPECT_THAT(nice_ticks(0, 100, 5), ElementsAre(0, 20, 40, 60, 80, 100));

@@ -4,18 +4,13 @@
 #include "markerservo/core/error.hpp"
 #include "markerservo/view/live_view.hpp"
 
+#include "../error_of.hpp"
+
 namespace {
 
 using namespace markerservo;
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
+using markerservo::test::error_of;
 
 TEST(KeyScript, ParsesKeysAtFrames) {
   const KeyScript keys = parse_key_script("a@10, @20,space@21, q@50,esc@60");
