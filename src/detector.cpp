@@ -100,7 +100,7 @@ class FastDetector final : public Detector {
     }
     if (!tracked) {
       candidates = full_search(frame);
-      match = matcher_.match(candidates, prior(MarkerStatus::found));
+      match = matcher_.match(candidates, prior(false));
     }
     det.tracked = tracked;
     for (std::size_t k = 0; k < 4; ++k) {
@@ -135,7 +135,7 @@ class FastDetector final : public Detector {
   /// Looks for every marker known in the last frame inside a window around its predicted
   /// position. False when a marker found last time is not found again: search the frame.
   bool track(const cv::Mat& frame, std::vector<MarkerCandidate>& candidates, BoardMatch& match) {
-    const MarkerPrior expected = prior();
+    const MarkerPrior expected = prior(true);
     int lost = 0;
     for (std::size_t k = 0; k < 4; ++k) {
       if (!expected[k]) continue;
@@ -161,23 +161,23 @@ class FastDetector final : public Detector {
       if (candidates.size() == before && last_.markers[k].status == MarkerStatus::found) ++lost;
     }
     if (lost > 0) return false;
-    match = matcher_.match(candidates, prior(MarkerStatus::found));
+    match = matcher_.match(candidates, prior(false));
     if (match.count < last_.found()) return false;
     // While markers are missing, look at the whole frame now and then for their return.
     return match.count == 4 || frame_count_ % 15 != 0;
   }
 
   /// Where each marker should be in this frame: last position plus last motion, for the
-  /// markers found (or, with `MarkerStatus::predicted`, found or predicted) in the last frame.
-  /// The matcher gets found ones only: it keeps a pair of markers where the prior expects
-  /// both, and a predicted position is the board model's guess, with a finger beside it as
-  /// likely as the marker. Without tracking every frame stands alone.
-  MarkerPrior prior(MarkerStatus at_least = MarkerStatus::predicted) const {
+  /// markers found in the last frame and, with `with_predicted`, those predicted. The
+  /// matcher gets found ones only: it keeps a pair of markers where the prior expects both,
+  /// and a predicted position is the board model's guess, with a finger beside it as likely
+  /// as the marker. Without tracking every frame stands alone.
+  MarkerPrior prior(bool with_predicted) const {
     MarkerPrior p;
     if (!has_state_ || !options_.tracking) return p;
     for (std::size_t k = 0; k < 4; ++k) {
       const MarkerStatus s = last_.markers[k].status;
-      if (s == MarkerStatus::found || (s == MarkerStatus::predicted && at_least == MarkerStatus::predicted)) {
+      if (s == MarkerStatus::found || (with_predicted && s == MarkerStatus::predicted)) {
         p[k] = last_.markers[k].uv + velocity_[k];
       }
     }
