@@ -40,6 +40,8 @@ case "$kind" in
   sanitize) flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DMARKERSERVO_SANITIZE=ON) ;;
   *) echo "setup: unknown build kind '$kind' (release or sanitize)" >&2; exit 2 ;;
 esac
+# A developer's ccache, when there is one, makes rebuilds of other checkouts quick.
+command -v ccache >/dev/null && flags+=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 if [[ ! -f "$build/build.ninja" ]]; then
   cmake -S "$root" -B "$build" -G Ninja "${flags[@]}"
 fi
