@@ -20,8 +20,8 @@ int footage_frames(const Scenario& scenario, double fps, int max_frames) {
 }
 
 std::vector<SceneState> shutter_states(const Scenario& scenario, const CameraModel& camera,
-                                       const BoardModel& board, double time,
-                                       double exposure_time, double& blur_px) {
+                                       const BoardModel& board, double time, double exposure_time,
+                                       double& blur_px) {
   const SceneState mid = scenario.at(time);
   blur_px = 0;
   if (exposure_time <= 0) return {mid};
@@ -30,7 +30,8 @@ std::vector<SceneState> shutter_states(const Scenario& scenario, const CameraMod
   for (const Eigen::Vector3d& p : board.marker_points()) {
     const Eigen::Vector3d a = open.T_camera_board * p;
     const Eigen::Vector3d b = close.T_camera_board * p;
-    if (a.z() > 0 && b.z() > 0) blur_px = std::max(blur_px, (camera.project(a) - camera.project(b)).norm());
+    if (a.z() > 0 && b.z() > 0)
+      blur_px = std::max(blur_px, (camera.project(a) - camera.project(b)).norm());
   }
   if (blur_px < 0.25) return {mid};
   // Enough instants that consecutive ones are half a pixel apart, at most 16.
@@ -48,9 +49,30 @@ int fourcc_for(const std::filesystem::path& path) {
   if (ext == ".avi") return cv::VideoWriter::fourcc('M', 'J', 'P', 'G');
   if (ext == ".mkv") return cv::VideoWriter::fourcc('F', 'F', 'V', '1');
   if (ext == ".mp4") return cv::VideoWriter::fourcc('m', 'p', '4', 'v');
-  throw Error(fmt::format("--output = {}: unknown video type \"{}\"; use .avi (Motion JPEG), "
-                          ".mkv (lossless FFV1) or .mp4",
-                          path.string(), ext));
+  throw Error(
+      fmt::format("--output = {}: unknown video type \"{}\"; use .avi (Motion JPEG), "
+                  ".mkv (lossless FFV1) or .mp4",
+                  path.string(), ext));
+}
+
+cv::VideoWriter open_video_writer(const std::filesystem::path& path, double fps, cv::Size size,
+                                  int jpeg_quality, const std::string& option) {
+  const int fourcc = fourcc_for(path);
+  cv::VideoWriter writer;
+  if (path.extension() == ".avi") {
+    // Motion JPEG through OpenCV's own encoder: no codec library needed, deterministic.
+    writer.open(path.string(), cv::CAP_OPENCV_MJPEG, fourcc, fps, size,
+                {cv::VIDEOWRITER_PROP_QUALITY, jpeg_quality});
+  } else {
+    // FFmpeg's writer refuses the whole open for a property it does not know, and quality
+    // is one of them (FFV1 is lossless anyway).
+    writer.open(path.string(), cv::CAP_FFMPEG, fourcc, fps, size);
+  }
+  if (!writer.isOpened()) {
+    throw Error(
+        fmt::format("{} = {}: cannot open a video writer for this file", option, path.string()));
+  }
+  return writer;
 }
 
 FootageSummary render_footage(const Config& config, const FootageOptions& options,
@@ -67,15 +89,7 @@ FootageSummary render_footage(const Config& config, const FootageOptions& option
 
   cv::VideoWriter writer;
   if (!options.video.empty()) {
-    const int fourcc = fourcc_for(options.video);
-    // Motion JPEG through OpenCV's own encoder: no codec library needed, deterministic.
-    const int api = options.video.extension() == ".avi" ? cv::CAP_OPENCV_MJPEG : cv::CAP_FFMPEG;
-    writer.open(options.video.string(), api, fourcc, options.fps, size,
-                {cv::VIDEOWRITER_PROP_QUALITY, 95});
-    if (!writer.isOpened()) {
-      throw Error(fmt::format("--output = {}: cannot open a video writer for this file",
-                              options.video.string()));
-    }
+    writer = open_video_writer(options.video, options.fps, size, 95, "--output");
   }
   if (!options.images.empty()) {
     std::error_code ec;
@@ -107,17 +121,21 @@ FootageSummary render_footage(const Config& config, const FootageOptions& option
       double blur = 0;
       shutters[static_cast<std::size_t>(k)] =
           shutter_states(scenario, config.camera, config.board, t, exposure, blur);
-      truth.push_back(compute_truth(config.camera, config.board, scenario.at(t), armed, i, t, blur));
+      truth.push_back(
+          compute_truth(config.camera, config.board, scenario.at(t), armed, i, t, blur));
       summary.max_blur_px = std::max(summary.max_blur_px, blur);
     }
     // Frames are independent (each has its own noise seed), so they render in parallel and
     // the result does not depend on the number of threads.
-    cv::parallel_for_(cv::Range(0, count), [&](const cv::Range& r) {
-      for (int k = r.start; k < r.end; ++k) {
-        frames[static_cast<std::size_t>(k)] = renderer.render(
-            shutters[static_cast<std::size_t>(k)], static_cast<std::uint64_t>(first + k));
-      }
-    }, threads);
+    cv::parallel_for_(
+        cv::Range(0, count),
+        [&](const cv::Range& r) {
+          for (int k = r.start; k < r.end; ++k) {
+            frames[static_cast<std::size_t>(k)] = renderer.render(
+                shutters[static_cast<std::size_t>(k)], static_cast<std::uint64_t>(first + k));
+          }
+        },
+        threads);
     for (int k = 0; k < count; ++k) {
       const cv::Mat& f = frames[static_cast<std::size_t>(k)];
       if (writer.isOpened()) writer.write(f);
@@ -138,8 +156,7 @@ FootageSummary render_footage(const Config& config, const FootageOptions& option
     summary.frames_with_hidden_marker += hidden ? 1 : 0;
   }
   if (!options.truth.empty()) write_truth_csv(options.truth, truth);
-  summary.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return summary;
 }
 

@@ -1,14 +1,15 @@
 // The program's contract: exit codes and messages, through the real binary.
 #include <gtest/gtest.h>
-
-#include "run_cli.hpp"
 #include <sys/wait.h>
 
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/videoio.hpp>
 #include <string>
+
+#include "run_cli.hpp"
 
 namespace {
 
@@ -51,7 +52,8 @@ TEST(Cli, BadConfigExitsWithTwoAndNamesTheKey) {
       << r.output;
   const Result missing = run("synth --config /nonexistent.yaml");
   EXPECT_EQ(missing.code, 2);
-  EXPECT_NE(missing.output.find("--config = /nonexistent.yaml: cannot read this file"), std::string::npos);
+  EXPECT_NE(missing.output.find("--config = /nonexistent.yaml: cannot read this file"),
+            std::string::npos);
   const Result scenario = run("synth --scenario spin -o '' --truth ''");
   EXPECT_EQ(scenario.code, 2);
   EXPECT_NE(scenario.output.find("unknown scenario"), std::string::npos);
@@ -75,9 +77,40 @@ TEST(Cli, SynthWritesWhatItSays) {
   fs::remove_all(dir);
 }
 
+// The README's formats: .avi (Motion JPEG), .mkv (FFV1), .mp4, written by synth -o and by
+// detect --annotated, and read back with their frame count and size.
+TEST(Cli, SynthAndDetectWriteEveryVideoFormat) {
+  const fs::path dir = temp_dir() / "formats";
+  fs::create_directories(dir);
+  const auto expect_video = [](const fs::path& file, int frames) {
+    cv::VideoCapture capture(file.string());
+    ASSERT_TRUE(capture.isOpened()) << file;
+    EXPECT_EQ(capture.get(cv::CAP_PROP_FRAME_WIDTH), 320) << file;
+    EXPECT_EQ(capture.get(cv::CAP_PROP_FRAME_HEIGHT), 240) << file;
+    int read = 0;
+    for (cv::Mat frame; capture.read(frame);) ++read;
+    EXPECT_EQ(read, frames) << file;
+  };
+  for (const std::string ext : {".avi", ".mkv", ".mp4"}) {
+    const fs::path video = dir / ("t" + ext), annotated = dir / ("ann" + ext);
+    const Result synth = run("synth --scenario still --frames 5 --size 320x240 -o " +
+                             video.string() + " --truth ''");
+    ASSERT_EQ(synth.code, 0) << ext << ": " << synth.output;
+    EXPECT_EQ(synth.output.find("unsupported parameters"), std::string::npos) << synth.output;
+    expect_video(video, 5);
+    const Result detect =
+        run("detect --input " + video.string() + " --csv '' --annotated " + annotated.string());
+    ASSERT_EQ(detect.code, 0) << ext << ": " << detect.output;
+    EXPECT_NE(detect.output.find("detect: 5 frames"), std::string::npos) << detect.output;
+    expect_video(annotated, 5);
+  }
+  fs::remove_all(dir);
+}
+
 TEST(Cli, BoardWritesPngAndPdf) {
   const fs::path dir = temp_dir();
-  const Result r = run("board --png " + (dir / "b.png").string() + " --pdf " + (dir / "b.pdf").string());
+  const Result r =
+      run("board --png " + (dir / "b.png").string() + " --pdf " + (dir / "b.pdf").string());
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_GT(fs::file_size(dir / "b.png"), 1000u);
   EXPECT_GT(fs::file_size(dir / "b.pdf"), 500u);

@@ -75,11 +75,8 @@ int run_demo(const DemoArgs& a) {
   {
     std::unique_ptr<FrameSource> again = open_source(footage.string(), config);
     const fs::path annotated = out / "annotated.avi";
-    cv::VideoWriter video(annotated.string(), cv::CAP_OPENCV_MJPEG, fourcc_for(annotated), f.fps,
-                          cv::Size(config.camera.width, config.camera.height),
-                          std::vector<int>{cv::VIDEOWRITER_PROP_QUALITY, 90});
-    if (!video.isOpened())
-      throw Error(fmt::format("{}: cannot write this video", annotated.string()));
+    cv::VideoWriter video = open_video_writer(
+        annotated, f.fps, cv::Size(config.camera.width, config.camera.height), 90, "--out");
     ProgressLine line("demo: annotate", rendered.frames);
     for (std::size_t i = 0; i < sim.outputs.size(); ++i) {
       std::optional<cv::Mat> next = again->next();

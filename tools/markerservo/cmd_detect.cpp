@@ -45,14 +45,7 @@ int run_detect(const DetectArgs& a) {
     if (a.annotated.empty()) return;
     if (!video) {
       video_size = frame.size();
-      const std::filesystem::path path(a.annotated);
-      const int api = path.extension() == ".avi" ? cv::CAP_OPENCV_MJPEG : cv::CAP_FFMPEG;
-      video.emplace(a.annotated, api, fourcc_for(path), fps, video_size,
-                    std::vector<int>{cv::VIDEOWRITER_PROP_QUALITY, 90});
-      if (!video->isOpened()) {
-        throw Error(
-            fmt::format("--annotated = {}: cannot open a video writer for this file", a.annotated));
-      }
+      video = open_video_writer(a.annotated, fps, video_size, 90, "--annotated");
     }
     cv::Mat out = frame.clone();
     draw_detection(out, d);

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <opencv2/videoio.hpp>
 #include <optional>
 #include <string>
 
@@ -17,10 +18,11 @@ struct FootageOptions {
   std::string scenario = "axes";
   std::string lighting = "afternoon";
   std::uint64_t seed = 1;
-  double fps = 30.0;             ///< frame rate [1/s]
-  int max_frames = 0;            ///< stop after this many frames; 0 for the whole scenario
+  double fps = 30.0;   ///< frame rate [1/s]
+  int max_frames = 0;  ///< stop after this many frames; 0 for the whole scenario
   RenderOptions render;
-  std::filesystem::path video;   ///< .avi (Motion JPEG), .mkv (lossless FFV1) or .mp4; empty for none
+  std::filesystem::path
+      video;  ///< .avi (Motion JPEG), .mkv (lossless FFV1) or .mp4; empty for none
   std::filesystem::path images;  ///< folder for a PNG per frame; empty for none
   std::filesystem::path truth;   ///< ground-truth CSV; empty for none
   int threads = 0;               ///< render threads; 0 for all cores
@@ -29,8 +31,8 @@ struct FootageOptions {
 /// What was rendered.
 struct FootageSummary {
   int frames = 0;
-  double seconds = 0;      ///< wall-clock time of the whole job [s]
-  double max_blur_px = 0;  ///< the largest motion blur of any frame [px]
+  double seconds = 0;                 ///< wall-clock time of the whole job [s]
+  double max_blur_px = 0;             ///< the largest motion blur of any frame [px]
   int frames_with_hidden_marker = 0;  ///< frames where some marker is below kVisibleFraction
 };
 
@@ -52,5 +54,13 @@ FootageSummary render_footage(const Config& config, const FootageOptions& option
 
 /// The FOURCC code for a video path by its extension; throws Error for an unknown one.
 [[nodiscard]] int fourcc_for(const std::filesystem::path& path);
+
+/// An open writer for `path` by its extension: .avi through OpenCV's own Motion JPEG encoder
+/// at `jpeg_quality` [0..100], .mkv (FFV1) and .mp4 through FFmpeg, which takes no quality.
+/// `fps` [1/s], `size` [px]. Throws Error naming `option` (e.g. "--output") for an unknown
+/// extension or a file that cannot be opened.
+[[nodiscard]] cv::VideoWriter open_video_writer(const std::filesystem::path& path, double fps,
+                                                cv::Size size, int jpeg_quality,
+                                                const std::string& option);
 
 }  // namespace markerservo
