@@ -42,6 +42,29 @@ TEST(Cli, BadUsageExitsWithTwo) {
   EXPECT_NE(r.output.find("--supersample"), std::string::npos) << r.output;
 }
 
+// CLI11's own messages, in the product's words: the option and its value, a readable range,
+// an unknown command or option by name with the nearest known one, and the common prefix.
+TEST(Cli, ParserMessagesNameTheBadWordAndTheAllowedRange) {
+  const auto expect_error = [](const std::string& args, const std::string& message) {
+    const Result r = run(args);
+    EXPECT_EQ(r.code, 2) << args << ": " << r.output;
+    EXPECT_NE(r.output.find("markerservo: error: " + message), std::string::npos)
+        << args << ": " << r.output;
+    EXPECT_EQ(r.output.find("179769"), std::string::npos) << args << ": " << r.output;
+  };
+  expect_error("synth --frames -5 -o '' --truth ''", "--frames = -5: must be an integer >= 0");
+  expect_error("detect --input x.avi --frames -5", "--frames = -5: must be an integer >= 0");
+  expect_error("eval --closed-loop --trials 0", "--trials = 0: must be an integer >= 1");
+  expect_error("run --input x.avi --fps 0", "--fps = 0: must be a number > 0");
+  expect_error("synth --supersample 99", "--supersample = 99: must be an integer in [1, 8]");
+  expect_error("detec", "unknown command 'detec' (did you mean detect?)");
+  expect_error("fly", "unknown command 'fly'; the commands are demo, run, board, detect");
+  expect_error("detect --inptu x.avi",
+               "unknown option '--inptu' for detect (did you mean --input?)");
+  expect_error("detect --input x.avi --bogus 3", "unknown option '--bogus' for detect");
+  expect_error("detect", "--input is required");
+}
+
 TEST(Cli, BadConfigExitsWithTwoAndNamesTheKey) {
   const fs::path dir = temp_dir();
   const fs::path cfg = dir / "bad.yaml";

@@ -20,6 +20,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 using Result = markerservo::test::CliResult;
 
@@ -179,6 +180,30 @@ TEST_F(CliEval, BadUsageExitsWithTwoAndSaysWhy) {
           " --accurate-px -1");
   EXPECT_EQ(r.code, 2);
   EXPECT_THAT(r.output, HasSubstr("--accurate-px = -1: must be in (0, 1000) px"));
+}
+
+// What would fail after the last frame fails before the first: no progress line is printed.
+TEST_F(CliEval, EvalChecksTruthAndReportBeforeTheFrames) {
+  Result r = run("eval --input " + video().string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.output,
+              HasSubstr("markerservo: error: --truth: required, unless --input is synth:"));
+  EXPECT_THAT(r.output, Not(HasSubstr("frames (")));
+  const fs::path not_a_folder = dir_ / "plain_file";
+  std::ofstream(not_a_folder) << "x";
+  r = run("eval --input " + video().string() + " --truth " + truth().string() + " --report " +
+          (not_a_folder / "report").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.output,
+              HasSubstr("markerservo: error: --report = " + (not_a_folder / "report").string() +
+                        ": cannot write into this folder"));
+  EXPECT_THAT(r.output, Not(HasSubstr("frames (")));
+  r = run("eval --input " + video().string() + " --truth " + truth().string() + " --json " +
+          (not_a_folder / "e.json").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.output, HasSubstr("--json = " + (not_a_folder / "e.json").string() +
+                                  ": cannot write this file"));
+  EXPECT_THAT(r.output, Not(HasSubstr("frames (")));
 }
 
 // The closed loop on the arm (the default) and free-flying: the summary, the outcomes, the

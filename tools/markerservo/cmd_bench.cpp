@@ -244,14 +244,14 @@ Action add_bench(CLI::App& app) {
   sub->add_option("--config", args->config,
                   "configuration file: board and colours (default: built-in)");
   sub->add_option("--json", args->json, "write the figures as a JSON array to this file");
-  CLI::Option* frames =
+  CLI::Option* frames = require_integer(
       sub->add_option("--frames", args->frames, "frames per size, in clips of 5 consecutive frames")
-          ->capture_default_str()
-          ->check(CLI::Range(2, 100000));
-  CLI::Option* repeat =
+          ->capture_default_str(),
+      2, 100000);
+  CLI::Option* repeat = require_integer(
       sub->add_option("--repeat", args->repeat, "rounds over the frames per contender")
-          ->capture_default_str()
-          ->check(CLI::Range(1, 100000));
+          ->capture_default_str(),
+      1, 100000);
   sub->add_option("--sizes", args->sizes, "comma-separated WIDTHxHEIGHT list")
       ->capture_default_str();
   sub->add_option("--scenario", args->scenario,

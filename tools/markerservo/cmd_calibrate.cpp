@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "common.hpp"
 #include "markerservo/classify/auto_range.hpp"
 #include "markerservo/classify/hsv_threshold.hpp"
 #include "markerservo/config/config_edit.hpp"
@@ -276,20 +277,20 @@ Action add_calibrate(CLI::App& app) {
   sub->add_flag("--headless", args->headless, "no window: the range of --roi, written at once");
   sub->add_option("--roi", args->roi,
                   "rectangle over the marker, x,y,w,h [px]: its pixels give the range");
-  sub->add_option("--frame", args->frame, "use this frame of the input (from 0)")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+  require_integer(sub->add_option("--frame", args->frame, "use this frame of the input (from 0)")
+                      ->capture_default_str(),
+                  0);
   sub->add_flag("--write", args->write, "write the ranges into the --config file");
   sub->add_option("--output", args->output, "write the config with the new ranges to this file");
   sub->add_option("--keys", args->keys,
                   "test hook: key presses injected at frame numbers, \"n@5,q@9\"");
   sub->add_option("--screenshot", args->screenshot, "write the window's image at a frame, FILE@N");
-  sub->add_option("--width", args->capture.width, "camera input: frame width [px]")
-      ->check(CLI::PositiveNumber);
-  sub->add_option("--height", args->capture.height, "camera input: frame height [px]")
-      ->check(CLI::PositiveNumber);
-  sub->add_option("--fps", args->capture.fps, "camera input: frame rate [1/s]")
-      ->check(CLI::PositiveNumber);
+  require_integer(sub->add_option("--width", args->capture.width, "camera input: frame width [px]"),
+                  1);
+  require_integer(
+      sub->add_option("--height", args->capture.height, "camera input: frame height [px]"), 1);
+  require_number(sub->add_option("--fps", args->capture.fps, "camera input: frame rate [1/s]"), 0.0,
+                 std::numeric_limits<double>::infinity(), true);
   return [args] { return run_calibrate(*args); };
 }
 

@@ -165,8 +165,9 @@ Action add_demo(CLI::App& app) {
   sub->add_option("--lighting", args->lighting, "morning | afternoon | evening | clean")
       ->capture_default_str();
   sub->add_option("--seed", args->seed, "random seed of the scene")->capture_default_str();
-  sub->add_option("--frames", args->frames, "render only the first N frames (default: all)")
-      ->check(CLI::NonNegativeNumber);
+  require_integer(
+      sub->add_option("--frames", args->frames, "render only the first N frames (default: all)"),
+      0);
   return [args] { return run_demo(*args); };
 }
 

@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <filesystem>
 #include <fstream>
 
 #include "commands.hpp"
@@ -114,6 +115,31 @@ int run_closed_loop_eval(const EvalArgs& a) {
   return 0;
 }
 
+/// Creates the folder `path` when missing and checks that a file can be written into it;
+/// throws Error naming `option` otherwise.
+void check_writable_folder(const std::string& option, const std::filesystem::path& path) {
+  std::error_code ec;
+  std::filesystem::create_directories(path, ec);
+  const std::filesystem::path probe = path / ".markerservo_write_check";
+  if (!ec) {
+    std::ofstream(probe) << "";
+    if (!std::filesystem::exists(probe)) ec = std::make_error_code(std::errc::permission_denied);
+    std::filesystem::remove(probe, ec);
+  }
+  if (ec) {
+    throw Error(fmt::format("{} = {}: cannot write into this folder ({})", option, path.string(),
+                            ec.message()));
+  }
+}
+
+/// Checks that the file `path` can be written, leaving an existing one as it is.
+void check_writable_file(const std::string& option, const std::filesystem::path& path) {
+  const bool existed = std::filesystem::exists(path);
+  const bool ok = static_cast<bool>(std::ofstream(path, std::ios::app));
+  if (!existed && ok) std::filesystem::remove(path);
+  if (!ok) throw Error(fmt::format("{} = {}: cannot write this file", option, path.string()));
+}
+
 int run_eval(const EvalArgs& a) {
   if (a.closed_loop) {
     EvalArgs b = a;
@@ -127,6 +153,12 @@ int run_eval(const EvalArgs& a) {
         "--input or --detections: give exactly one, the frames to detect in or the CSV "
         "of an earlier `markerservo detect`");
   }
+  // What can fail after the work fails before it.
+  if (a.truth.empty() && a.detector.input.rfind("synth:", 0) != 0) {
+    throw Error("--truth: required, unless --input is synth:... (which brings its own truth)");
+  }
+  if (!a.report.empty()) check_writable_folder("--report", a.report);
+  if (!a.json.empty()) check_writable_file("--json", a.json);
   std::vector<Detection> detections;
   std::vector<FrameTruth> truth;
   std::string source;
@@ -146,11 +178,7 @@ int run_eval(const EvalArgs& a) {
     truth = std::move(run.truth);
     mean_ms = run.mean_ms();
   }
-  if (!a.truth.empty()) {
-    truth = read_truth_csv(a.truth);
-  } else if (truth.empty()) {
-    throw Error("--truth: required, unless --input is synth:... (which brings its own truth)");
-  }
+  if (!a.truth.empty()) truth = read_truth_csv(a.truth);
   // --frames evaluates the first frames of a longer truth.
   if (a.detector.frames > 0 && truth.size() > detections.size() &&
       detections.size() == static_cast<std::size_t>(a.detector.frames)) {
@@ -235,21 +263,22 @@ Action add_eval(CLI::App& app) {
                   "-rx, -ry] for the forward-looking camera) or config (axes.map as configured)")
       ->check(CLI::IsMember({"mount", "config"}))
       ->capture_default_str();
-  sub->add_option("--trials", args->loop.trials, "closed loop: trials")
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+  require_integer(
+      sub->add_option("--trials", args->loop.trials, "closed loop: trials")->capture_default_str(),
+      1);
   sub->add_option("--seed", args->loop.seed, "closed loop: random seed")->capture_default_str();
-  sub->add_option("--max-offset", args->loop.max_offset_m, "closed loop: largest start offset [m]")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
-  sub->add_option("--max-angle", args->loop.max_angle_deg,
-                  "closed loop: largest start rotation [deg]")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 90.0));
-  sub->add_option("--noise-px", args->loop.noise_px,
-                  "closed loop: Gaussian noise on the marker centres [px]")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+  require_number(sub->add_option("--max-offset", args->loop.max_offset_m,
+                                 "closed loop: largest start offset [m]")
+                     ->capture_default_str(),
+                 0.0);
+  require_number(sub->add_option("--max-angle", args->loop.max_angle_deg,
+                                 "closed loop: largest start rotation [deg]")
+                     ->capture_default_str(),
+                 0.0, 90.0);
+  require_number(sub->add_option("--noise-px", args->loop.noise_px,
+                                 "closed loop: Gaussian noise on the marker centres [px]")
+                     ->capture_default_str(),
+                 0.0);
   return [args] { return run_eval(*args); };
 }
 

@@ -114,24 +114,30 @@ Action add_melfa_sim(CLI::App& app) {
                   "configuration file whose sinks.melfa (port, cycle_ms, filter_ms) and "
                   "robot.home_deg to use (default: built-in)");
   sub->add_option("--host", args->host, "address to bind (default 127.0.0.1)");
-  sub->add_option("--port", args->port, "UDP port (default sinks.melfa.port, 10000)")
-      ->check(CLI::Range(0, 65535));
+  require_integer(
+      sub->add_option("--port", args->port, "UDP port (default sinks.melfa.port, 10000)"), 0,
+      65535);
   sub->add_option("--cycle-ms", args->cycle_ms,
                   "controller cycle [ms] (default sinks.melfa.cycle_ms: 7.11 CR750/CR800-Q, 3.5 "
                   "CR800-R/D)");
   sub->add_option("--filter-ms", args->filter_ms,
                   "Mxt filter time constant [ms] (default sinks.melfa.filter_ms)");
-  sub->add_option("--seconds", args->seconds, "stop after this long [s] (default: no limit)")
-      ->check(CLI::NonNegativeNumber);
+  require_number(
+      sub->add_option("--seconds", args->seconds, "stop after this long [s] (default: no limit)"),
+      0.0);
   sub->add_flag("--keep-running", args->keep_running,
                 "keep running after END (default: end with the sink's END)");
-  sub->add_option("--error-after", args->error_after,
-                  "cycles without a packet before the controller stops with an error (default 20)")
-      ->check(CLI::Range(1, 1000000));
-  sub->add_option("--delay-ms", args->delay_ms, "delay every reply [ms] (fault injection)")
-      ->check(CLI::Range(0.0, 10000.0));
-  sub->add_option("--drop-every", args->drop_every, "drop every n-th reply (fault injection)")
-      ->check(CLI::NonNegativeNumber);
+  require_integer(
+      sub->add_option(
+          "--error-after", args->error_after,
+          "cycles without a packet before the controller stops with an error (default 20)"),
+      1, 1000000);
+  require_number(
+      sub->add_option("--delay-ms", args->delay_ms, "delay every reply [ms] (fault injection)"),
+      0.0, 10000.0);
+  require_integer(
+      sub->add_option("--drop-every", args->drop_every, "drop every n-th reply (fault injection)"),
+      0);
   sub->add_option("--csv", args->csv,
                   "write the tool path per cycle: time_s, state, target and tool x y z [mm], "
                   "tool a b c [rad], q1..q6 [rad]");

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "commands.hpp"
+#include "common.hpp"
 #include "detection_job.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/eval/tool_path.hpp"
@@ -272,10 +273,11 @@ Action add_run(CLI::App& app) {
                   "write frame,valid,vx,vy,vz,wx,wy,wz (the controller twist, camera axes, "
                   "before the axis map), status, markers, the displacement and the robot-axis "
                   "twist per frame");
-  sub->add_option("--arm-frame", args->arm_frame,
-                  "arm at this frame, or the first after it with all four markers (default: "
-                  "the first such frame)")
-      ->check(CLI::NonNegativeNumber);
+  require_integer(
+      sub->add_option("--arm-frame", args->arm_frame,
+                      "arm at this frame, or the first after it with all four markers (default: "
+                      "the first such frame)"),
+      0);
   sub->add_option("--sink", args->sinks,
                   "send the safety-filtered twist here; repeat for several: " + sink_forms());
   sub->add_flag("--enable", args->enable,

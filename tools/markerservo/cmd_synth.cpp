@@ -6,9 +6,9 @@
 
 #include "commands.hpp"
 #include "common.hpp"
-#include "progress.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/synth/footage.hpp"
+#include "progress.hpp"
 
 namespace markerservo::cli {
 namespace {
@@ -40,8 +40,8 @@ void apply_size(Config& config, const std::string& text) {
   char extra = 0;
   if (std::sscanf(text.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x' || w < 16 ||
       h < 16 || w > 8192 || h > 8192) {
-    throw Error(fmt::format("--size = \"{}\": must be WIDTHxHEIGHT, each in [16, 8192], e.g. 1280x720",
-                            text));
+    throw Error(fmt::format(
+        "--size = \"{}\": must be WIDTHxHEIGHT, each in [16, 8192], e.g. 1280x720", text));
   }
   const double scale = static_cast<double>(w) / config.camera.width;
   CameraModel& c = config.camera;
@@ -88,10 +88,11 @@ int run_synth(const SynthArgs& a) {
   if (line) line->finish();
   fmt::print("synth: scenario {} under {} light, seed {}, {}x{} at {} fps\n", a.scenario,
              a.lighting, a.seed, config.camera.width, config.camera.height, a.fps);
-  fmt::print("synth: {} frames in {:.1f} s ({:.1f} ms per frame); largest blur {:.1f} px; {} "
-             "frames with a marker hidden or outside\n",
-             s.frames, s.seconds, 1000.0 * s.seconds / std::max(1, s.frames), s.max_blur_px,
-             s.frames_with_hidden_marker);
+  fmt::print(
+      "synth: {} frames in {:.1f} s ({:.1f} ms per frame); largest blur {:.1f} px; {} "
+      "frames with a marker hidden or outside\n",
+      s.frames, s.seconds, 1000.0 * s.seconds / std::max(1, s.frames), s.max_blur_px,
+      s.frames_with_hidden_marker);
   if (!o.video.empty()) fmt::print("synth: video  {}\n", o.video.string());
   if (!o.images.empty()) fmt::print("synth: images {}/frame_NNNNNN.png\n", o.images.string());
   if (!o.truth.empty()) fmt::print("synth: truth  {}\n", o.truth.string());
@@ -108,16 +109,22 @@ Action add_synth(CLI::App& app) {
       "(board pose, displacement from the first pose, each marker's projected centre and "
       "visibility).");
   sub->add_option("--config", args->config, "configuration file (default: built-in)");
-  sub->add_option("--scenario", args->scenario, "motion to render (see --list)")->capture_default_str();
+  sub->add_option("--scenario", args->scenario, "motion to render (see --list)")
+      ->capture_default_str();
   sub->add_option("--lighting", args->lighting, "morning | afternoon | evening | clean")
       ->capture_default_str();
-  sub->add_option("--seed", args->seed, "random seed: same seed, same footage")->capture_default_str();
-  sub->add_option("--size", args->size, "WIDTHxHEIGHT, e.g. 1280x720 (default: the config's camera)");
+  sub->add_option("--seed", args->seed, "random seed: same seed, same footage")
+      ->capture_default_str();
+  sub->add_option("--size", args->size,
+                  "WIDTHxHEIGHT, e.g. 1280x720 (default: the config's camera)");
   sub->add_option("--fps", args->fps, "frame rate [1/s]")->capture_default_str();
-  sub->add_option("--frames", args->frames, "stop after N frames (default: whole scenario)");
-  sub->add_option("--supersample", args->supersample, "rays per pixel along each axis [1..8]")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 8));
+  require_integer(
+      sub->add_option("--frames", args->frames, "stop after N frames (default: whole scenario)"),
+      0);
+  require_integer(
+      sub->add_option("--supersample", args->supersample, "rays per pixel along each axis [1..8]")
+          ->capture_default_str(),
+      1, 8);
   sub->add_flag("--no-clutter", args->no_clutter, "plain wall instead of a room");
   sub->add_flag("--no-distractors", args->no_distractors,
                 "no blobs in the marker colours and no look-alike markers");

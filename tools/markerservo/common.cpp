@@ -1,9 +1,143 @@
 #include "common.hpp"
 
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <vector>
+
+#include "markerservo/core/error.hpp"
+
 namespace markerservo::cli {
+namespace {
+
+/// Edit distance of two short words (insertions, deletions, substitutions).
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+/// " (did you mean X?)" for the nearest of `known` within a third of the word, else "".
+std::string did_you_mean(const std::string& word, const std::vector<std::string>& known) {
+  const std::string* best = nullptr;
+  std::size_t best_distance = std::max<std::size_t>(2, word.size() / 3) + 1;
+  for (const std::string& k : known) {
+    const std::size_t d = edit_distance(word, k);
+    if (d < best_distance) {
+      best_distance = d;
+      best = &k;
+    }
+  }
+  return best ? fmt::format(" (did you mean {}?)", *best) : std::string();
+}
+
+std::vector<std::string> command_names(const CLI::App& app) {
+  std::vector<std::string> names;
+  for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+    names.push_back(sub->get_name());
+  }
+  return names;
+}
+
+std::vector<std::string> option_names(const CLI::App& app) {
+  std::vector<std::string> names;
+  for (const CLI::Option* o : app.get_options()) {
+    for (const std::string& l : o->get_lnames()) names.push_back("--" + l);
+    for (const std::string& s : o->get_snames()) names.push_back("-" + s);
+  }
+  return names;
+}
+
+}  // namespace
 
 Config config_or_default(const std::string& path) {
   return path.empty() ? default_config() : load_config(path);
+}
+
+CLI::Option* require_integer(CLI::Option* option, long long lo, long long hi) {
+  const std::string allowed = hi == std::numeric_limits<long long>::max()
+                                  ? fmt::format("an integer >= {}", lo)
+                                  : fmt::format("an integer in [{}, {}]", lo, hi);
+  const std::string name = option->get_name();
+  option->check(CLI::Validator(
+      [name, allowed, lo, hi](std::string& text) {
+        long long value = 0;
+        const char* end = text.data() + text.size();
+        const auto [ptr, ec] = std::from_chars(text.data(), end, value);
+        if (ec != std::errc() || ptr != end || value < lo || value > hi) {
+          throw Error(fmt::format("{} = {}: must be {}", name, text, allowed));
+        }
+        return std::string();
+      },
+      hi == std::numeric_limits<long long>::max() ? fmt::format(">= {}", lo)
+                                                  : fmt::format("in [{}, {}]", lo, hi)));
+  return option;
+}
+
+CLI::Option* require_number(CLI::Option* option, double lo, double hi, bool lo_open) {
+  const std::string allowed =
+      std::isinf(hi) ? fmt::format("a number {} {}", lo_open ? ">" : ">=", lo)
+                     : fmt::format("a number in {}{}, {}]", lo_open ? "(" : "[", lo, hi);
+  const std::string name = option->get_name();
+  option->check(CLI::Validator(
+      [name, allowed, lo, hi, lo_open](std::string& text) {
+        std::size_t used = 0;
+        double value = std::numeric_limits<double>::quiet_NaN();
+        try {
+          value = std::stod(text, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        const bool above = lo_open ? value > lo : value >= lo;
+        if (used != text.size() || text.empty() || !std::isfinite(value) || !above || value > hi) {
+          throw Error(fmt::format("{} = {}: must be {}", name, text, allowed));
+        }
+        return std::string();
+      },
+      std::isinf(hi) ? fmt::format("{} {}", lo_open ? ">" : ">=", lo)
+                     : fmt::format("in {}{}, {}]", lo_open ? "(" : "[", lo, hi)));
+  return option;
+}
+
+std::string parse_error_message(const CLI::App& app, int argc, char** argv,
+                                const CLI::ParseError& error) {
+  // The first word that is no option names the command; CLI11 only says one is required.
+  const std::vector<std::string> commands = command_names(app);
+  if (app.get_subcommands().empty() && argc > 1 && argv[1][0] != '-') {
+    const std::string word = argv[1];
+    if (std::find(commands.begin(), commands.end(), word) == commands.end()) {
+      const std::string hint = did_you_mean(word, commands);
+      return hint.empty() ? fmt::format("unknown command '{}'; the commands are {}", word,
+                                        fmt::join(commands, ", "))
+                          : fmt::format("unknown command '{}'{}", word, hint);
+    }
+  }
+  if (app.get_subcommands().empty() && dynamic_cast<const CLI::RequiredError*>(&error)) {
+    return fmt::format("a command is required, one of {}", fmt::join(commands, ", "));
+  }
+  // An unknown option first: a misspelt --input would otherwise read "--input is required".
+  const CLI::App* sub = app.get_subcommands().empty() ? &app : app.get_subcommands().front();
+  for (const std::string& arg : sub->remaining()) {
+    if (arg.size() < 2 || arg[0] != '-' || std::isdigit(static_cast<unsigned char>(arg[1]))) {
+      continue;
+    }
+    const std::string flag = arg.substr(0, arg.find('='));
+    const std::string where = sub == &app ? std::string() : " for " + sub->get_name();
+    return fmt::format("unknown option '{}'{}{}", flag, where,
+                       did_you_mean(flag, option_names(*sub)));
+  }
+  return error.what();
 }
 
 }  // namespace markerservo::cli

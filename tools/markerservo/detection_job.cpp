@@ -22,14 +22,17 @@ CLI::Option* add_detector_options(CLI::App* sub, DetectorArgs& args, bool input_
       ->check(CLI::IsMember({"fast", "reference"}));
   sub->add_flag("--no-tracking", args.no_tracking,
                 "search every frame whole, no search windows around the last positions");
-  sub->add_option("--frames", args.frames, "stop after N frames (default: all)")
-      ->check(CLI::NonNegativeNumber);
-  sub->add_option("--width", args.capture.width, "camera input: frame width to ask for [px]")
-      ->check(CLI::PositiveNumber);
-  sub->add_option("--height", args.capture.height, "camera input: frame height to ask for [px]")
-      ->check(CLI::PositiveNumber);
-  sub->add_option("--fps", args.capture.fps, "camera input: frame rate to ask for [1/s]")
-      ->check(CLI::PositiveNumber);
+  require_integer(sub->add_option("--frames", args.frames, "stop after N frames (default: all)"),
+                  0);
+  require_integer(
+      sub->add_option("--width", args.capture.width, "camera input: frame width to ask for [px]"),
+      1);
+  require_integer(sub->add_option("--height", args.capture.height,
+                                  "camera input: frame height to ask for [px]"),
+                  1);
+  require_number(
+      sub->add_option("--fps", args.capture.fps, "camera input: frame rate to ask for [1/s]"), 0.0,
+      std::numeric_limits<double>::infinity(), true);
   return input;
 }
 

@@ -7,6 +7,7 @@
 #include <map>
 
 #include "commands.hpp"
+#include "common.hpp"
 #include "markerservo/core/error.hpp"
 
 int main(int argc, char** argv) {
@@ -38,8 +39,16 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     // --help and --version are successes; anything else is bad usage: exit code 2.
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
+    if (e.get_exit_code() == 0) return app.exit(e);
+    const CLI::App* sub = app.get_subcommands().empty() ? nullptr : app.get_subcommands().front();
+    fmt::print(stderr, "markerservo: error: {}\nRun `markerservo {}--help` for the options.\n",
+               markerservo::cli::parse_error_message(app, argc, argv, e),
+               sub ? sub->get_name() + " " : std::string());
+    return 2;
+  } catch (const markerservo::Error& e) {
+    // An option's value out of its range (common.hpp's checks).
+    fmt::print(stderr, "markerservo: error: {}\n", e.what());
+    return 2;
   }
   try {
     for (const CLI::App* sub : app.get_subcommands()) {
