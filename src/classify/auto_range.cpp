@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <opencv2/imgproc.hpp>
 #include <vector>
 
 #include "markerservo/core/error.hpp"
@@ -91,6 +92,73 @@ double fraction_inside(const cv::Mat& hsv, const HsvRange& range) {
     }
   }
   return static_cast<double>(inside) / static_cast<double>(hsv.total());
+}
+
+cv::Vec3b rgb_to_hsv(const Rgb& rgb) {
+  cv::Mat3b pixel(1, 1, cv::Vec3b(rgb.b, rgb.g, rgb.r)), hsv;
+  cv::cvtColor(pixel, hsv, cv::COLOR_BGR2HSV);
+  return hsv(0, 0);
+}
+
+RangeCheck check_auto_range(const cv::Mat& frame_hsv, const cv::Rect& roi, const HsvRange& range,
+                            const Colour& colour, const std::vector<Colour>& colours,
+                            const RangeCheckOptions& options) {
+  RangeCheck check;
+  const cv::Mat sample = frame_hsv(roi);
+  double sum_cos = 0, sum_sin = 0, sum_s = 0, sum_v = 0;
+  std::size_t grey = 0;
+  for (int r = 0; r < sample.rows; ++r) {
+    const cv::Vec3b* row = sample.ptr<cv::Vec3b>(r);
+    for (int c = 0; c < sample.cols; ++c) {
+      const double angle = 2 * std::numbers::pi * row[c][0] / kHueCircle;
+      sum_cos += std::cos(angle);
+      sum_sin += std::sin(angle);
+      sum_s += row[c][1];
+      sum_v += row[c][2];
+      grey += row[c][1] < options.grey_saturation ? 1 : 0;
+    }
+  }
+  const double n = static_cast<double>(sample.total());
+  double mean_h = std::atan2(sum_sin, sum_cos) * kHueCircle / (2 * std::numbers::pi);
+  if (mean_h < 0) mean_h += kHueCircle;
+  check.mean_hsv = {mean_h, sum_s / n, sum_v / n};
+  check.grey_share = static_cast<double>(grey) / n;
+
+  const double outside_total = static_cast<double>(frame_hsv.total()) - n;
+  const double inside_frame =
+      fraction_inside(frame_hsv, range) * static_cast<double>(frame_hsv.total());
+  const double inside_roi = fraction_inside(sample, range) * n;
+  check.frame_share = outside_total > 0 ? (inside_frame - inside_roi) / outside_total : 0.0;
+
+  const bool chromatic = !(colour.hsv.h_lo == 0 && colour.hsv.h_hi >= kHueCircle);
+  if (chromatic && check.grey_share > options.max_grey_share) {
+    check.problems.push_back(fmt::format(
+        "the rectangle is mostly grey ({:.0f} % of its pixels below saturation {}), not the "
+        "colour of a marker",
+        100 * check.grey_share, options.grey_saturation));
+  }
+  for (const Colour& other : colours) {
+    if (other.name == colour.name) continue;
+    const cv::Vec3b print = rgb_to_hsv(other.print);
+    if (range.contains(print[0], print[1], print[2])) {
+      check.problems.push_back(
+          fmt::format("the range holds {}'s printed colour (h {}, s {}, v {}): it overlaps {}",
+                      other.name, print[0], print[1], print[2], other.name));
+      continue;
+    }
+    const double share = fraction_inside(sample, other.hsv);
+    if (share > options.max_other_share) {
+      check.problems.push_back(
+          fmt::format("{:.0f} % of the rectangle lies in {}'s range: it holds {}", 100 * share,
+                      other.name, other.name));
+    }
+  }
+  if (check.frame_share > options.max_frame_share) {
+    check.problems.push_back(fmt::format(
+        "the range takes {:.1f} % of the frame outside the rectangle for {} (at most {:.0f} %)",
+        100 * check.frame_share, colour.name, 100 * options.max_frame_share));
+  }
+  return check;
 }
 
 }  // namespace markerservo

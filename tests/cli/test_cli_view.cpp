@@ -123,6 +123,42 @@ TEST(CalibrateHeadless, TheRedMarkersRectangleGivesARangeHoldingItsColour) {
   EXPECT_NE(text.str().find("# A hue range with h[0] > h[1] wraps through 0"), std::string::npos);
 }
 
+// A rectangle on the white plate between A and B gives a range of every hue: refused with
+// the reasons and what the rectangle held (a run-time failure, exit 1); --force writes it.
+TEST(CalibrateHeadless, APlateRectangleIsRefusedUnlessForced) {
+  const RenderedFrame& f = rendered_frame();
+  const std::string plate = std::to_string(static_cast<int>(f.a_u) + 30) + "," +
+                            std::to_string(static_cast<int>(f.a_v) - 4) + ",9,9";
+  const fs::path config = default_config_file(), out = temp_dir() / "plate.yaml";
+  fs::remove(out);
+  const std::string args = "calibrate --headless --config " + config.string() + " --input " +
+                           f.folder.string() + " --colour red --roi " + plate + " --output " +
+                           out.string();
+  const auto refused = run_cli(args);
+  EXPECT_EQ(refused.code, 1) << refused.output;
+  EXPECT_NE(refused.output.find("markerservo: failed: calibrate: red: h [0, 180]"),
+            std::string::npos)
+      << refused.output;
+  EXPECT_NE(refused.output.find("not written: the rectangle is mostly grey (100 % of its pixels "
+                                "below saturation 32)"),
+            std::string::npos)
+      << refused.output;
+  EXPECT_NE(refused.output.find("it overlaps yellow"), std::string::npos) << refused.output;
+  EXPECT_NE(refused.output.find("% of the frame outside the rectangle for red"), std::string::npos)
+      << refused.output;
+  EXPECT_NE(refused.output.find("the rectangle holds mean h "), std::string::npos)
+      << refused.output;
+  EXPECT_NE(refused.output.find("--force to write it anyway"), std::string::npos) << refused.output;
+  EXPECT_FALSE(fs::exists(out)) << refused.output;
+
+  const auto forced = run_cli(args + " --force");
+  ASSERT_EQ(forced.code, 0) << forced.output;
+  EXPECT_NE(forced.output.find("calibrate: warning: red: written anyway (--force)"),
+            std::string::npos)
+      << forced.output;
+  EXPECT_TRUE(fs::exists(out));
+}
+
 TEST(CalibrateHeadless, WrongRectanglesAndColoursAreErrors) {
   const std::string input = " --input " + rendered_frame().folder.string();
   const auto outside = run_cli("calibrate --headless --colour red --roi 630,10,20,20" + input);
@@ -194,7 +230,8 @@ TEST(RunWindow, KeysArmEnableAndQuitAndTheScreenshotShowsIt) {
   // Enabled from frame 20 while the board moves right: the simulated tool moved.
   // (The distance is parsed: "40.0 mm travelled" holds "0.0 mm travelled".)
   std::smatch travelled;
-  ASSERT_TRUE(std::regex_search(r.output, travelled, std::regex(R"(([0-9.]+) mm travelled)"))) << r.output;
+  ASSERT_TRUE(std::regex_search(r.output, travelled, std::regex(R"(([0-9.]+) mm travelled)")))
+      << r.output;
   EXPECT_GT(std::stod(travelled[1].str()), 1.0) << r.output;
   const cv::Mat image = cv::imread(shot.string());
   ASSERT_FALSE(image.empty()) << r.output;

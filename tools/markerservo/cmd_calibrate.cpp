@@ -33,6 +33,7 @@ struct CalibrateArgs {
   std::string roi;
   int frame = 0;
   bool write = false;
+  bool force = false;
   std::string output;
   std::string keys;
   std::string screenshot;
@@ -71,17 +72,38 @@ cv::Rect checked_roi(const std::string& text, cv::Size frame) {
   return roi;
 }
 
-/// The automatic range of `roi` in `frame`, with what it covers, printed.
-HsvRange auto_range(const cv::Mat& frame, const cv::Rect& roi, const Colour& colour) {
-  cv::Mat hsv;
-  cv::cvtColor(frame(roi), hsv, cv::COLOR_BGR2HSV);
-  const HsvRange range = estimate_hsv_range(hsv);
+/// The automatic range of `roi` in `frame` and its check against the configured colours,
+/// with what it covers and what the rectangle held, printed.
+struct AutoRange {
+  HsvRange range;
+  RangeCheck check;
+};
+
+AutoRange auto_range(const cv::Mat& frame, const cv::Rect& roi, const Colour& colour,
+                     const Config& config) {
+  cv::Mat frame_hsv;
+  cv::cvtColor(frame, frame_hsv, cv::COLOR_BGR2HSV);
+  const cv::Mat hsv = frame_hsv(roi);
+  AutoRange a;
+  a.range = estimate_hsv_range(hsv);
+  a.check = check_auto_range(frame_hsv, roi, a.range, colour, config.board.colours);
   fmt::print(
       "calibrate: {}: {} from the {}x{} rectangle at ({}, {}), {:.1f} % of its pixels "
       "inside (was {}, {:.1f} %)\n",
-      colour.name, show(range), roi.width, roi.height, roi.x, roi.y,
-      100 * fraction_inside(hsv, range), show(colour.hsv), 100 * fraction_inside(hsv, colour.hsv));
-  return range;
+      colour.name, show(a.range), roi.width, roi.height, roi.x, roi.y,
+      100 * fraction_inside(hsv, a.range), show(colour.hsv),
+      100 * fraction_inside(hsv, colour.hsv));
+  fmt::print(
+      "calibrate: {}: the rectangle holds mean h {:.0f}, s {:.0f}, v {:.0f}, {:.0f} % grey "
+      "pixels; the range takes {:.1f} % of the rest of the frame\n",
+      colour.name, a.check.mean_hsv[0], a.check.mean_hsv[1], a.check.mean_hsv[2],
+      100 * a.check.grey_share, 100 * a.check.frame_share);
+  return a;
+}
+
+/// Why the range of a rectangle is refused, one line: "the rectangle ...; the range ...".
+std::string refusal(const RangeCheck& check) {
+  return fmt::format("{}", fmt::join(check.problems, "; "));
 }
 
 /// Writes the accepted ranges into the config text, to --output or (with --write) --config.
@@ -128,8 +150,20 @@ int run_headless(const CalibrateArgs& a, const Config& config, const std::string
   std::unique_ptr<FrameSource> source = open_source(a.input, config, a.capture);
   const cv::Mat frame = frame_at(*source, a.frame, a.input);
   const cv::Rect roi = checked_roi(a.roi, frame.size());
-  const HsvRange range = auto_range(frame, roi, colour);
-  write_ranges(a, text, {{colour.name, range}});
+  const AutoRange range = auto_range(frame, roi, colour, config);
+  if (!range.check.usable()) {
+    if (!a.force) {
+      // A run-time failure, not bad usage: the options were right, the rectangle was not.
+      fmt::print(stderr,
+                 "markerservo: failed: calibrate: {}: {} not written: {}. Put the rectangle on "
+                 "the {} marker's inner square, or give --force to write it anyway\n",
+                 colour.name, show(range.range), refusal(range.check), colour.name);
+      return 1;
+    }
+    fmt::print(stderr, "calibrate: warning: {}: written anyway (--force): {}\n", colour.name,
+               refusal(range.check));
+  }
+  write_ranges(a, text, {{colour.name, range.range}});
   return 0;
 }
 
@@ -204,7 +238,7 @@ int run_window(const CalibrateArgs& a, const Config& config, const std::string& 
   for (std::size_t c = 0; c < colours.size() && !quit; ++c) {
     const Colour& colour = colours[c];
     set_trackbars(colour.hsv);
-    if (roi && c == 0) set_trackbars(auto_range(frame, *roi, colour));
+    if (roi && c == 0) set_trackbars(auto_range(frame, *roi, colour, config).range);
     fmt::print("calibrate: {}: {} (n/Enter accept, s skip, q finish, Esc abandon)\n", colour.name,
                show(colour.hsv));
     for (bool next = false; !next; ++i) {
@@ -214,7 +248,7 @@ int run_window(const CalibrateArgs& a, const Config& config, const std::string& 
       if (drag.done) {
         roi = *drag.done;
         drag.done.reset();
-        set_trackbars(auto_range(frame, *roi, colour));
+        set_trackbars(auto_range(frame, *roi, colour, config).range);
       }
       const HsvRange range = read_trackbars();
       cv::Mat hsv;
@@ -231,7 +265,19 @@ int run_window(const CalibrateArgs& a, const Config& config, const std::string& 
       int key = cv::waitKey(30);
       if (const auto it = keys.find(i); it != keys.end()) key = it->second;
       key = key < 0 ? -1 : key & 0xff;
-      if (key == 'n' || key == 13 || key == 10) {
+      std::optional<RangeCheck> refused;
+      if ((key == 'n' || key == 13 || key == 10) && roi && !a.force) {
+        cv::Mat frame_hsv;
+        cv::cvtColor(frame, frame_hsv, cv::COLOR_BGR2HSV);
+        RangeCheck check = check_auto_range(frame_hsv, *roi, range, colour, config.board.colours);
+        if (!check.usable()) refused = std::move(check);
+      }
+      if (refused) {
+        fmt::print(
+            "calibrate: frame {}: {} not accepted: {}; move the trackbars or drag another "
+            "rectangle (--force accepts it anyway)\n",
+            i, colour.name, refusal(*refused));
+      } else if (key == 'n' || key == 13 || key == 10) {
         accepted.emplace_back(colour.name, range);
         fmt::print("calibrate: frame {}: {} accepted: {}\n", i, colour.name, show(range));
         next = true;
@@ -281,6 +327,9 @@ Action add_calibrate(CLI::App& app) {
                       ->capture_default_str(),
                   0);
   sub->add_flag("--write", args->write, "write the ranges into the --config file");
+  sub->add_flag("--force", args->force,
+                "write (or accept) a rectangle's range even when it is refused: a mostly grey "
+                "rectangle, a range overlapping another colour or taking much of the frame");
   sub->add_option("--output", args->output, "write the config with the new ranges to this file");
   sub->add_option("--keys", args->keys,
                   "test hook: key presses injected at frame numbers, \"n@5,q@9\"");

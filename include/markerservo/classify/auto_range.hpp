@@ -1,6 +1,8 @@
 #pragma once
 
 #include <opencv2/core.hpp>
+#include <string>
+#include <vector>
 
 #include "markerservo/core/colour.hpp"
 
@@ -28,5 +30,37 @@ struct AutoRangeOptions {
 
 /// Fraction of the pixels of `hsv` (CV_8UC3) that `range` contains [0, 1]; 0 for no pixels.
 [[nodiscard]] double fraction_inside(const cv::Mat& hsv, const HsvRange& range);
+
+/// When check_auto_range refuses a range.
+struct RangeCheckOptions {
+  int grey_saturation = 32;       ///< a pixel below this saturation has no usable hue [0..255]
+  double max_grey_share = 0.5;    ///< most a chromatic colour's rectangle may be grey [0, 1]
+  double max_frame_share = 0.05;  ///< most of the frame outside the rectangle in the range [0, 1]
+  double max_other_share = 0.5;   ///< most of the rectangle in another colour's range [0, 1]
+};
+
+/// What the rectangle held and what its range would do, with the reasons to refuse it.
+struct RangeCheck {
+  cv::Vec3d mean_hsv;      ///< circular mean hue [0..180), mean saturation and value [0..255]
+  double grey_share = 0;   ///< of the rectangle's pixels, those below grey_saturation [0, 1]
+  double frame_share = 0;  ///< of the frame's pixels outside the rectangle, those in range [0, 1]
+  std::vector<std::string> problems;  ///< one sentence per reason; empty: the range is usable
+
+  [[nodiscard]] bool usable() const { return problems.empty(); }
+};
+
+/// Checks the range estimated from `roi` of `frame_hsv` (CV_8UC3) for `colour` against the
+/// other configured colours: it is refused when the rectangle is mostly grey although the
+/// colour has a hue (configured hue range narrower than the circle), when it holds another
+/// colour's printed colour or the rectangle lies mostly in another colour's range, or when it
+/// classifies more than max_frame_share of the rest of the frame as this colour.
+/// Precondition: roi inside the frame.
+[[nodiscard]] RangeCheck check_auto_range(const cv::Mat& frame_hsv, const cv::Rect& roi,
+                                          const HsvRange& range, const Colour& colour,
+                                          const std::vector<Colour>& colours,
+                                          const RangeCheckOptions& options = {});
+
+/// The OpenCV HSV of an sRGB colour (hue 0..180).
+[[nodiscard]] cv::Vec3b rgb_to_hsv(const Rgb& rgb);
 
 }  // namespace markerservo
