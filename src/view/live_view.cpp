@@ -68,6 +68,11 @@ cv::Mat compose_live_view(const cv::Mat& frame, const Detection& detection,
   return image;
 }
 
+const char* calibration_keys_help() {
+  return "n/Enter: accept, next  s: skip  q: finish, write the accepted  Esc: abandon, write "
+         "nothing  drag: auto range";
+}
+
 cv::Mat compose_calibration_view(const cv::Mat& frame, const cv::Mat& mask,
                                  const std::string& colour, const HsvRange& range,
                                  const cv::Rect& roi) {
@@ -81,8 +86,7 @@ cv::Mat compose_calibration_view(const cv::Mat& frame, const cv::Mat& mask,
       fmt::format("{}: h [{}, {}]{} s [{}, {}] v [{}, {}]", colour, range.h_lo, range.h_hi,
                   range.wraps() ? " (wraps)" : "", range.s_lo, range.s_hi, range.v_lo, range.v_hi);
   outlined_text(image, line, {8, 22}, 0.6, {255, 255, 255});
-  outlined_text(image, "n/Enter: accept and next  s: skip  q/Esc: quit  drag: auto range",
-                {8, image.rows - 10}, 0.5, {255, 255, 255});
+  outlined_text(image, calibration_keys_help(), {8, image.rows - 10}, 0.5, {255, 255, 255});
   return image;
 }
 

@@ -130,6 +130,16 @@ TEST(Cli, SynthAndDetectWriteEveryVideoFormat) {
   fs::remove_all(dir);
 }
 
+// The product's output speaks of its own figures, not of the project's issue tracker.
+TEST(Cli, BenchOutputNamesNoIssue) {
+  if (run("bench --help").code != 0) GTEST_SKIP() << "built without the benchmarks";
+  const Result r = run("bench --frames 5 --repeat 1 --sizes 160x120");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("targets (PRODUCT.md, wall-clock medians)"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("issue"), std::string::npos) << r.output;
+}
+
 TEST(Cli, BoardWritesPngAndPdf) {
   const fs::path dir = temp_dir();
   const Result r =

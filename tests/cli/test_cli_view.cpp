@@ -257,6 +257,10 @@ TEST(CalibrateWindow, TheRectanglesRangeIsAcceptedWithNAndWritten) {
                              " --keys 'n@6' --screenshot " + shot.string() + "@3" + " --output " +
                              out.string());
   ASSERT_EQ(r.code, 0) << r.output;
+  // The keys the window shows: q keeps what was accepted, Esc throws it away.
+  EXPECT_NE(r.output.find("q: finish, write the accepted  Esc: abandon, write nothing"),
+            std::string::npos)
+      << r.output;
   EXPECT_NE(r.output.find("calibrate: frame 6: red accepted"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("calibrate: wrote"), std::string::npos) << r.output;
   std::ifstream in(out);

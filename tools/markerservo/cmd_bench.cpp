@@ -150,7 +150,7 @@ void print_report(const bench::BenchReport& r, const std::vector<cv::Size>& size
         100 * worst);
   }
 
-  fmt::print("\ntargets (issue 3, wall-clock medians):\n");
+  fmt::print("\ntargets (PRODUCT.md, wall-clock medians):\n");
   for (const cv::Size& s : sizes) {
     const bench::EntryResult* fast = bench::find_entry(r, s, "fast_full");
     const bench::EntryResult* track = bench::find_entry(r, s, "fast_tracking");

@@ -239,8 +239,8 @@ int run_window(const CalibrateArgs& a, const Config& config, const std::string& 
     const Colour& colour = colours[c];
     set_trackbars(colour.hsv);
     if (roi && c == 0) set_trackbars(auto_range(frame, *roi, colour, config).range);
-    fmt::print("calibrate: {}: {} (n/Enter accept, s skip, q finish, Esc abandon)\n", colour.name,
-               show(colour.hsv));
+    fmt::print("calibrate: {}: {} (keys: {})\n", colour.name, show(colour.hsv),
+               calibration_keys_help());
     for (bool next = false; !next; ++i) {
       if (source->live() || source->frame_count().value_or(1) > 1) {
         if (std::optional<cv::Mat> f = source->next()) frame = std::move(*f);

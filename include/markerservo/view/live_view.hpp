@@ -32,6 +32,9 @@ struct LiveStatus {
                                         const Vector6d& twist, const LimitsConfig& limits,
                                         const LiveStatus& status);
 
+/// The calibration window's keys, drawn at its foot: q keeps what was accepted, Esc does not.
+[[nodiscard]] const char* calibration_keys_help();
+
 /// The image of `markerservo calibrate`'s window: `frame` (CV_8UC3) on the left, the binary
 /// mask (CV_8UC1, the thesis's chain) on the right, a line naming the colour and its range,
 /// and the rectangle `roi` (if not empty) drawn on the frame.
