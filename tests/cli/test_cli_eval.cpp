@@ -124,7 +124,11 @@ TEST_F(CliEval, EvalReportsTheFiguresFromVideoOrCsvAlike) {
 TEST_F(CliEval, EvalOfASynthInputNeedsNoTruthFile) {
   const Result r = run("eval --input synth:still:clean:3 --frames 4 --no-tracking");
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_THAT(r.output, HasSubstr("synth still under clean light, seed 3"));
+  // The frames evaluated lead the header; the source is named once, not on stderr again.
+  EXPECT_THAT(r.output, HasSubstr("eval: 4 frames of synth still under clean light, seed 3"));
+  EXPECT_EQ(r.output.find("synth still under clean light"),
+            r.output.rfind("synth still under clean light"))
+      << r.output;
   EXPECT_THAT(r.output, HasSubstr("| frames | 4 | 616 |"));
   // --frames also cuts a longer truth file.
   const Result cut =

@@ -2,6 +2,8 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -171,9 +173,17 @@ int run_eval(const EvalArgs& a) {
     source = a.detections;
   } else {
     DetectionSetup setup = open_detection(a.detector, "eval");
-    source = fmt::format("{}, {} detector{}", setup.source->description(), a.detector.detector,
+    // The frames evaluated lead, so that "--frames 120" of a longer source reads as such.
+    std::optional<int> frames = setup.source->frame_count();
+    if (a.detector.frames > 0)
+      frames = std::min(frames.value_or(a.detector.frames), a.detector.frames);
+    source = fmt::format("{}{}, {} detector{}",
+                         frames ? fmt::format("{} frames of ", *frames) : std::string(),
+                         setup.source->description(), a.detector.detector,
                          a.detector.no_tracking ? " without tracking" : "");
-    DetectionRun run = run_with_progress(setup, a.detector, "eval");
+    fmt::print("eval: {}\n", source);
+    std::fflush(stdout);
+    DetectionRun run = run_with_progress(setup, a.detector, "eval", {}, false);
     detections = std::move(run.detections);
     truth = std::move(run.truth);
     mean_ms = run.mean_ms();
@@ -190,7 +200,8 @@ int run_eval(const EvalArgs& a) {
       evaluate_laws(detections, truth, config_or_default(a.detector.config));
   const std::string twist_md = twist_tables(twists);
 
-  fmt::print("eval: {}\n\n{}\n", source, summary_table(report));
+  if (!a.detections.empty()) fmt::print("eval: {}\n", source);  // from --input: named above
+  fmt::print("\n{}\n", summary_table(report));
   if (mean_ms) fmt::print("eval: {:.3f} ms per frame on average\n", *mean_ms);
   fmt::print(
       "\nTwist check: each commanded axis regressed on the six true displacement axes\n\n{}\n",

@@ -62,12 +62,13 @@ DetectionSetup open_detection(const DetectorArgs& args, const std::string& name)
 }
 
 DetectionRun run_with_progress(DetectionSetup& setup, const DetectorArgs& args,
-                               const std::string& name, const FrameCallback& on_frame) {
+                               const std::string& name, const FrameCallback& on_frame,
+                               bool announce) {
   FrameSource& source = *setup.source;
   std::optional<int> total = source.frame_count();
   if (total && args.frames > 0) total = std::min(*total, args.frames);
   if (!total && args.frames > 0) total = args.frames;
-  fmt::print(stderr, "{}: {}\n", name, source.description());
+  if (announce) fmt::print(stderr, "{}: {}\n", name, source.description());
   ProgressLine line(name, total);
   const auto progress = [&](int i, const cv::Mat& frame, const Detection& d) {
     if (on_frame) on_frame(i, frame, d);

@@ -40,8 +40,10 @@ struct DetectionSetup {
 DetectionSetup open_detection(const DetectorArgs& args, const std::string& name);
 
 /// Runs the detector on every frame (or --frames of them), showing progress on stderr as
-/// `name: ...`; on_frame is called after each frame.
+/// `name: ...`; on_frame is called after each frame. With `announce`, first names the source
+/// on stderr (a caller that names it itself passes false).
 DetectionRun run_with_progress(DetectionSetup& setup, const DetectorArgs& args,
-                               const std::string& name, const FrameCallback& on_frame = {});
+                               const std::string& name, const FrameCallback& on_frame = {},
+                               bool announce = true);
 
 }  // namespace markerservo::cli
