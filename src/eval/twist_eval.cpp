@@ -1,12 +1,14 @@
 #include "markerservo/eval/twist_eval.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <numbers>
 
 #include "markerservo/core/error.hpp"
 #include "markerservo/eval/plot.hpp"
@@ -17,7 +19,59 @@ namespace {
 
 constexpr std::array<const char*, 6> kAxes{"x", "y", "z", "rx", "ry", "rz"};
 
+/// Per axis, the largest value minus the smallest.
+Vector6d range_of(const std::vector<Vector6d>& values) {
+  if (values.empty()) return Vector6d::Zero();
+  Vector6d lo = values.front(), hi = values.front();
+  for (const Vector6d& v : values) {
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  return hi - lo;
+}
+
+/// An axis's motion in its unit: "4.1 mm" or "1.8 deg".
+std::string motion_text(int axis, double value) {
+  return axis < 3 ? fmt::format("{:.1f} mm", 1000 * value)
+                  : fmt::format("{:.1f} deg", value * 180 / std::numbers::pi);
+}
+
 }  // namespace
+
+std::string not_measurable_reason(const TwistRegression& r, int i,
+                                  const TwistRegressionOptions& options) {
+  if (r.measurable[static_cast<std::size_t>(i)]) return {};
+  if (r.samples < options.min_samples) {
+    return fmt::format("{} frames with a command, at least {} needed", r.samples,
+                       options.min_samples);
+  }
+  const double min_range = i < 3 ? options.min_linear_range : options.min_angular_range;
+  return fmt::format("{} moved {}, at least {} needed", kAxes[static_cast<std::size_t>(i)],
+                     motion_text(i, r.range[i]), motion_text(i, min_range));
+}
+
+std::string twist_summary(const TwistRegression& r) {
+  if (!r.any_measurable()) {
+    if (r.samples < TwistRegressionOptions{}.min_samples) {
+      return "cannot be computed: " + not_measurable_reason(r, 0);
+    }
+    std::vector<std::string> why;
+    for (int i = 0; i < 6; ++i) why.push_back(not_measurable_reason(r, i));
+    return fmt::format("cannot be computed: no axis moved enough ({})", fmt::join(why, "; "));
+  }
+  double own_min = 1e9, r2_min = 1e9;
+  std::vector<std::string> axes;
+  for (int i = 0; i < 6; ++i) {
+    if (!r.measurable[static_cast<std::size_t>(i)]) continue;
+    own_min = std::min(own_min, r.beta(i, i));
+    r2_min = std::min(r2_min, r.r_squared[i]);
+    axes.emplace_back(kAxes[static_cast<std::size_t>(i)]);
+  }
+  return fmt::format(
+      "own coefficient >= {:.3f}, cross <= {:.3f}, R-squared >= {:.3f} over {} (the axes that "
+      "moved enough)",
+      own_min, r.max_leak(), r2_min, fmt::join(axes, ", "));
+}
 
 double TwistRegression::max_cross(int i) const {
   double m = 0;
@@ -27,8 +81,24 @@ double TwistRegression::max_cross(int i) const {
   return m;
 }
 
+double TwistRegression::max_leak() const {
+  double m = 0;
+  for (int j = 0; j < 6; ++j) {
+    if (!measurable[static_cast<std::size_t>(j)]) continue;
+    for (int i = 0; i < 6; ++i) {
+      if (i != j) m = std::max(m, std::abs(beta(i, j)));
+    }
+  }
+  return m;
+}
+
+bool TwistRegression::any_measurable() const {
+  return std::any_of(measurable.begin(), measurable.end(), [](bool m) { return m; });
+}
+
 TwistRegression regress_twist(const std::vector<Vector6d>& commanded,
-                              const std::vector<Vector6d>& truth) {
+                              const std::vector<Vector6d>& truth,
+                              const TwistRegressionOptions& options) {
   if (commanded.size() != truth.size()) {
     throw Error(fmt::format("twist regression: {} commanded twists but {} true displacements",
                             commanded.size(), truth.size()));
@@ -36,6 +106,7 @@ TwistRegression regress_twist(const std::vector<Vector6d>& commanded,
   TwistRegression r;
   const int n = static_cast<int>(commanded.size());
   r.samples = n;
+  r.range = range_of(truth);
   if (n < 8) return r;
   Eigen::MatrixXd X(n, 6), Y(n, 6);
   for (int k = 0; k < n; ++k) {
@@ -57,7 +128,9 @@ TwistRegression regress_twist(const std::vector<Vector6d>& commanded,
   standardise(Y, y_varied);
   std::vector<int> cols;
   for (int j = 0; j < 6; ++j) {
-    if (r.moved[j]) cols.push_back(j);
+    const double min_range = j < 3 ? options.min_linear_range : options.min_angular_range;
+    r.measurable[j] = r.moved[j] && n >= options.min_samples && r.range[j] >= min_range;
+    if (r.measurable[j]) cols.push_back(j);
   }
   if (cols.empty()) return r;
   Eigen::MatrixXd Xs(n, static_cast<int>(cols.size()));
@@ -157,15 +230,28 @@ std::string twist_tables(const std::vector<TwistEval>& evals) {
       "R-squared x y z rx ry rz |\n|---|---|---|---|---|\n";
   for (const TwistEval& e : evals) {
     const TwistRegression& r = e.regression;
+    // An axis that did not move enough has no figure: "-", not a number that means nothing.
     std::string own, r2;
-    double cross = 0;
     for (int i = 0; i < 6; ++i) {
-      own += fmt::format("{}{:.3f}", i ? " " : "", r.beta(i, i));
-      r2 += fmt::format("{}{:.3f}", i ? " " : "", r.r_squared[i]);
-      cross = std::max(cross, r.max_cross(i));
+      const bool m = r.measurable[static_cast<std::size_t>(i)];
+      own += fmt::format("{}{}", i ? " " : "", m ? fmt::format("{:.3f}", r.beta(i, i)) : "-");
+      r2 += fmt::format("{}{}", i ? " " : "", m ? fmt::format("{:.3f}", r.r_squared[i]) : "-");
     }
-    md += fmt::format("| {} | {} of {} | {} | {:.3f} | {} |\n", e.label, e.valid, e.frames, own,
-                      cross, r2);
+    md += fmt::format("| {} | {} of {} | {} | {} | {} |\n", e.label, e.valid, e.frames, own,
+                      r.any_measurable() ? fmt::format("{:.3f}", r.max_leak()) : "-", r2);
+  }
+  if (!evals.empty()) {
+    const TwistRegression& r = evals.front().regression;
+    std::vector<std::string> why;
+    for (int i = 0; i < 6 && r.any_measurable(); ++i) {
+      const std::string reason = not_measurable_reason(r, i);
+      if (!reason.empty()) why.push_back(reason);
+    }
+    if (!r.any_measurable()) {
+      md += fmt::format("\n\"-\": the figures {}.\n", twist_summary(r));
+    } else if (!why.empty()) {
+      md += fmt::format("\n\"-\": not computed ({}).\n", fmt::join(why, "; "));
+    }
   }
   if (evals.empty()) return md;
   const TwistEval& e = evals.front();
@@ -192,8 +278,10 @@ void write_twist_plot(const TwistEval& e, const std::filesystem::path& png) {
   plot.y_label = "axis (each scaled to its largest true value)";
   plot.x_min = e.time.front();
   plot.x_max = std::max(e.time.back(), plot.x_min + 1e-3);
-  plot.y_min = -0.8;
-  plot.y_max = 11.0 + 0.8;
+  // Each trace spans its offset +-0.98 (clamped below): rz, the lowest at offset 0, reaches
+  // -0.98 and x, the highest at 10, 10.98; the axes hold both with a margin.
+  plot.y_min = -1.1;
+  plot.y_max = 10.0 + 1.1;
   plot.height = 700;
   const PlotColour colours[6] = {{0.85, 0.2, 0.2}, {0.2, 0.6, 0.2}, {0.2, 0.3, 0.85},
                                  {0.8, 0.5, 0.1},  {0.5, 0.2, 0.7}, {0.1, 0.6, 0.7}};

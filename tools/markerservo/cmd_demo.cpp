@@ -119,14 +119,6 @@ int run_demo(const DemoArgs& a) {
   }
 
   // 6. A short summary.
-  const TwistRegression& reg = twists.front().regression;
-  double own_min = 1e9, cross_max = 0, r2_min = 1e9;
-  for (int i = 0; i < 6; ++i) {
-    if (!reg.moved[static_cast<std::size_t>(i)]) continue;
-    own_min = std::min(own_min, reg.beta(i, i));
-    cross_max = std::max(cross_max, reg.max_cross(i));
-    r2_min = std::min(r2_min, reg.r_squared[i]);
-  }
   const ToolPathSummary path = summarise_tool_path(sim.tool_path);
   fmt::print("demo: {} frames of {} under {} light rendered in {:.1f} s\n", rendered.frames,
              a.scenario, a.lighting, rendered.seconds);
@@ -135,10 +127,8 @@ int run_demo(const DemoArgs& a) {
       "a wrong identity, centre error {:.3f} px RMS, {:.3f} ms per frame\n",
       100.0 * report.counts.detection_rate(), report.counts.wrong, report.error.rms,
       detections.mean_ms());
-  fmt::print(
-      "demo: twist ({} law): own coefficient >= {:.3f}, cross <= {:.3f}, R-squared >= "
-      "{:.3f} over the axes that moved\n",
-      config.servo.law, own_min, cross_max, r2_min);
+  fmt::print("demo: twist ({} law): {}\n", config.servo.law,
+             twist_summary(twists.front().regression));
   fmt::print(
       "demo: simulated arm: armed at frame {}, {} commands ({} halted), tool travelled "
       "{:.0f} mm, ended ({:+.1f}, {:+.1f}, {:+.1f}) mm from its start\n",

@@ -21,17 +21,43 @@ struct TwistRegression {
   /// has the identity. Zero where an axis did not vary.
   Eigen::Matrix<double, 6, 6> beta = Eigen::Matrix<double, 6, 6>::Zero();
   Vector6d r_squared = Vector6d::Zero();  ///< per commanded axis [0..1]
+  Vector6d range = Vector6d::Zero();      ///< largest minus smallest of each true axis [m, rad]
   std::array<bool, 6> moved{};            ///< true axis varied (standard deviation above zero)
-  int samples = 0;                        ///< frames with a valid command
+  /// True axis moved enough, over enough frames, for its figures to mean something: only
+  /// these enter the fit, and only their rows are reported (TwistRegressionOptions).
+  std::array<bool, 6> measurable{};
+  int samples = 0;  ///< frames with a valid command
+
+  /// Largest |beta(i, j)| with i != j over the measurable true axes j: how much the motion
+  /// that was measured leaks into the other commanded axes.
+  [[nodiscard]] double max_leak() const;
+
+  /// True when some axis is measurable.
+  [[nodiscard]] bool any_measurable() const;
 
   /// Largest |beta(i, j)| with j != i over the row of commanded axis i.
   [[nodiscard]] double max_cross(int i) const;
 };
 
-/// Regresses commanded[k] (six axes) on truth[k] (six axes) over the k given. Throws Error
-/// when the two differ in length.
+/// The least a true axis must move, and the fewest frames, for the regression to say how
+/// the command follows it: below them the figures are noise and are not computed.
+struct TwistRegressionOptions {
+  int min_samples = 30;             ///< frames with a valid command [-]
+  double min_linear_range = 0.02;   ///< max - min of a translation axis [m], twice the dead zone
+  double min_angular_range = 0.07;  ///< max - min of a rotation axis [rad] (4 degrees)
+};
+
+/// Regresses commanded[k] (six axes) on truth[k] (six axes) over the k given, on the true
+/// axes that are measurable (see TwistRegressionOptions). Throws Error when the two differ
+/// in length.
 [[nodiscard]] TwistRegression regress_twist(const std::vector<Vector6d>& commanded,
-                                            const std::vector<Vector6d>& truth);
+                                            const std::vector<Vector6d>& truth,
+                                            const TwistRegressionOptions& options = {});
+
+/// Why no figure is computed for axis `i` ("12 frames with a command, at least 30 needed",
+/// "moved 4.1 mm, at least 20 mm needed"); empty when it is measurable.
+[[nodiscard]] std::string not_measurable_reason(const TwistRegression& r, int i,
+                                                const TwistRegressionOptions& options = {});
 
 /// A control law run over footage with truth.
 struct TwistEval {
@@ -45,6 +71,12 @@ struct TwistEval {
   std::vector<Vector6d> truth;  ///< true displacement from the arm frame's pose [m, rad]
   TwistRegression regression;
 };
+
+/// The own-coefficient, cross and R-squared summary over the measurable axes, e.g. "own
+/// coefficient >= 0.951, cross <= 0.102, R-squared >= 0.903 over x, rz", or why it cannot be
+/// computed ("cannot be computed: no axis moved enough (x moved 4.1 mm, at least 20 mm needed;
+/// ...)").
+[[nodiscard]] std::string twist_summary(const TwistRegression& r);
 
 /// Runs the law of `servo` on the detections (arming at the first frame with all four
 /// markers found, as `markerservo run` does) and regresses its commanded twist on the true
