@@ -32,6 +32,8 @@ markerservo_test(test_cli_run cli/test_cli_run.cpp)
 add_dependencies(test_cli_run markerservo_cli)
 markerservo_test(test_cli_view cli/test_cli_view.cpp)
 add_dependencies(test_cli_view markerservo_cli)
+markerservo_test(test_cli_summaries cli/test_cli_summaries.cpp)
+add_dependencies(test_cli_summaries markerservo_cli)
 
 # The installed package works for a program outside the project.
 add_test(NAME package.install_and_consume

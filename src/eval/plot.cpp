@@ -276,7 +276,14 @@ void write_line_plot(const LinePlot& p, const std::filesystem::path& png) {
     c.text(a.left - 8, top + 10, e.label, kSmallFont, 1);
     c.rectangle(a.left, top + 1, a.right - a.left, row - 2, {0.97, 0.97, 0.97});
     const double tick_width = std::max(1.0, (a.right - a.left) / (p.x_max - p.x_min));
-    for (const double x : e.x) {
+    for (std::size_t k = 0; k < e.x.size(); ++k) {
+      const double x = e.x[k];
+      if (k < e.x_end.size()) {
+        // A span: from its start to its end, clipped to the axis, at least a pixel wide.
+        const double from = a.px(std::max(x, p.x_min)), to = a.px(std::min(e.x_end[k], p.x_max));
+        if (to >= from - 1) c.rectangle(from, top + 1, std::max(1.0, to - from), row - 2, e.colour);
+        continue;
+      }
       if (x < p.x_min || x > p.x_max) continue;
       c.rectangle(a.px(x) - 0.5 * tick_width, top + 1, tick_width, row - 2, e.colour);
     }

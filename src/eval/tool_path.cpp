@@ -45,7 +45,9 @@ void write_tool_path_plot(const std::vector<ToolPoseSample>& path, const std::fi
   const PlotColour colours[3] = {{0.85, 0.2, 0.2}, {0.2, 0.6, 0.2}, {0.2, 0.3, 0.85}};
   const char* names[3] = {"x", "y", "z"};
   double lo = -1, hi = 1;
-  EventRow halted{"halted", {0.5, 0.5, 0.5}, {}};
+  // The spans of invalid commands, each from its first command to the next valid one: the
+  // simulated arm stands still over exactly these.
+  EventRow halted{"halted", {0.5, 0.5, 0.5}, {}, {}};
   for (int axis = 0; axis < 3; ++axis) {
     LineSeries s{names[axis], colours[axis], {}, {}, 1.4};
     for (const ToolPoseSample& p : path) {
@@ -57,8 +59,12 @@ void write_tool_path_plot(const std::vector<ToolPoseSample>& path, const std::fi
     }
     plot.series.push_back(std::move(s));
   }
-  for (std::size_t k = 0; k < path.size(); k += 10) {
-    if (!path[k].valid) halted.x.push_back(path[k].time_s);
+  for (std::size_t k = 0; k < path.size(); ++k) {
+    if (path[k].valid) continue;
+    const std::size_t first = k;
+    while (k + 1 < path.size() && !path[k + 1].valid) ++k;
+    halted.x.push_back(path[first].time_s);
+    halted.x_end.push_back(k + 1 < path.size() ? path[k + 1].time_s : path[k].time_s);
   }
   plot.events.push_back(std::move(halted));
   const double margin = 0.05 * (hi - lo);

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <exception>
 
@@ -22,12 +23,14 @@ constexpr std::size_t kMaxSinkErrors = 100;
 }  // namespace
 
 ControlLoop::ControlLoop(const LimitsConfig& limits,
-                         std::vector<std::reference_wrapper<Sink>> sinks, double rate_hz)
+                         std::vector<std::reference_wrapper<Sink>> sinks, double rate_hz,
+                         LoopClock clock)
     : sinks_(std::move(sinks)),
       period_s_(checked_period(rate_hz)),
       epoch_(Clock::now()),
+      clock_(clock),
       filter_(limits, period_s_) {
-  thread_ = std::thread([this] { run(); });
+  if (clock_ == LoopClock::steady) thread_ = std::thread([this] { run(); });
 }
 
 ControlLoop::~ControlLoop() { stop(); }
@@ -36,9 +39,41 @@ double ControlLoop::to_loop_time(Clock::time_point t) const {
   return std::chrono::duration<double>(t - epoch_).count();
 }
 
-double ControlLoop::now_s() const { return to_loop_time(Clock::now()); }
+double ControlLoop::now_s() const {
+  if (clock_ == LoopClock::simulated) {
+    const std::lock_guard lock(mutex_);
+    return simulated_now_s_;
+  }
+  return to_loop_time(Clock::now());
+}
+
+void ControlLoop::run_simulated_until(double time_s) {
+  // Tick times from their index, as SimRobotChain does: a sum of periods would drift.
+  std::unique_lock lock(mutex_);
+  while (!stopping_ &&
+         static_cast<double>(simulated_ticks_) * period_s_ < time_s - 1e-9 * period_s_) {
+    const TwistCommand command = filter_.step(static_cast<double>(simulated_ticks_) * period_s_);
+    ++simulated_ticks_;
+    last_ = command;
+    lock.unlock();
+    send_to_all(command);
+    lock.lock();
+  }
+  simulated_now_s_ = std::max(simulated_now_s_, time_s);
+}
 
 void ControlLoop::submit(const std::optional<Vector6d>& twist, double frame_time_s) {
+  if (clock_ == LoopClock::simulated) {
+    if (!std::isfinite(frame_time_s) || frame_time_s < now_s()) {
+      throw Error(
+          fmt::format("frame_time_s = {}: must be finite and not before the last frame ({})",
+                      frame_time_s, now_s()));
+    }
+    run_simulated_until(frame_time_s);
+    const std::lock_guard lock(mutex_);
+    if (!stopping_) filter_.submit(twist, frame_time_s, frame_time_s);
+    return;
+  }
   const std::lock_guard lock(mutex_);
   if (stopping_) return;
   // The time is read under the lock, so a tick never sees a submission from its future.
@@ -112,7 +147,7 @@ void ControlLoop::stop() {
   {
     const std::lock_guard lock(mutex_);
     filter_.set_enabled(false);
-    last = filter_.step(now_s());
+    last = filter_.step(clock_ == LoopClock::simulated ? simulated_now_s_ : now_s());
     last_ = last;
   }
   send_to_all(last);

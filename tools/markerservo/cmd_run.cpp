@@ -105,8 +105,16 @@ int run_run(const RunArgs& a) {
     if (auto* s = dynamic_cast<SimArmSink*>(sinks.back().get())) sim = s;
   }
   std::optional<ControlLoop> loop;
+  // A synthetic scene renders its frames in batches and slower than real time on a small
+  // machine: on the steady clock the watchdog would halt the robot between batches. Its own
+  // clock (frame i at i / fps) is the honest one, for the robot as for the scene.
+  const bool scene_clock = a.detector.input.rfind("synth:", 0) == 0;
   if (!sinks.empty()) {
-    loop.emplace(config.limits, refs, config.robot.rate_hz);
+    loop.emplace(config.limits, refs, config.robot.rate_hz,
+                 scene_clock ? ControlLoop::LoopClock::simulated : ControlLoop::LoopClock::steady);
+    if (scene_clock) {
+      fmt::print(stderr, "run: synth input: the control loop runs in the scene's time\n");
+    }
     loop->set_enabled(a.enable);
     if (!a.enable) {
       fmt::print(stderr, "run: the dead-man is released ({}): the sinks get zero commands\n",
@@ -154,7 +162,8 @@ int run_run(const RunArgs& a) {
     const Vector6d robot = controller.to_robot(out.twist);
     if (csv) csv->write(i, out, robot);
     if (loop) {
-      loop->submit(out.valid() ? std::optional<Vector6d>(robot) : std::nullopt, loop->now_s());
+      loop->submit(out.valid() ? std::optional<Vector6d>(robot) : std::nullopt,
+                   scene_clock ? i / fps : loop->now_s());
     }
     if (window) {
       const auto now = std::chrono::steady_clock::now();

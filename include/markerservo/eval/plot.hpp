@@ -34,7 +34,10 @@ struct LineSeries {
 struct EventRow {
   std::string label;
   PlotColour colour;
-  std::vector<double> x;
+  std::vector<double> x;  ///< where each event starts [x units]
+  /// Where each event ends [x units], as many as x; empty: each is one x unit wide (a frame
+  /// on a frame axis).
+  std::vector<double> x_end = {};
 };
 
 /// A line plot with axes, ticks, labels, a legend, shaded sections and event rows.

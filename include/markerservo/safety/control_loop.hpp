@@ -26,14 +26,25 @@ namespace markerservo {
 /// The thread starts in the constructor and ends in stop() or the destructor. submit(),
 /// set_enabled() and the accessors may be called from any thread. The sinks must outlive
 /// the loop; their send() runs on the loop's thread.
+///
+/// With LoopClock::simulated there is no thread: the loop keeps the time of the frames it is
+/// given (a synthetic scene's own clock), and each submit() first runs the control periods
+/// that start before the frame's time. A source slower than real time then slows the robot's
+/// time with it, instead of stalling the watchdog between frames.
 class ControlLoop {
  public:
   using Clock = std::chrono::steady_clock;
 
+  /// Where the loop's time comes from.
+  enum class LoopClock {
+    steady,     ///< its own thread ticks on the steady clock (cameras, video files)
+    simulated,  ///< the frames' times drive the ticks (a scene rendered on the fly)
+  };
+
   /// Starts ticking at `rate_hz` [Hz] (in (0, 1000]) with `limits`; throws Error for a bad
   /// rate ("rate_hz = 0: must be a number in (0, 1000]") or bad limits (see SafetyFilter).
   ControlLoop(const LimitsConfig& limits, std::vector<std::reference_wrapper<Sink>> sinks,
-              double rate_hz = 100.0);
+              double rate_hz = 100.0, LoopClock clock = LoopClock::steady);
 
   /// Stops the loop as stop() does.
   ~ControlLoop();
@@ -42,14 +53,16 @@ class ControlLoop {
   ControlLoop& operator=(const ControlLoop&) = delete;
 
   /// The latest control-law output (robot base frame, m/s and rad/s; nullopt = controller not
-  /// seen) and the capture time of its frame on this loop's clock [s] (see now_s()).
+  /// seen) and the capture time of its frame on this loop's clock [s] (see now_s()). With
+  /// LoopClock::simulated, first runs the periods that start before frame_time_s, which then
+  /// becomes now_s(); frames must come in time order.
   void submit(const std::optional<Vector6d>& twist, double frame_time_s);
 
   /// The dead-man input: motion only while enabled. Starts disabled.
   void set_enabled(bool enabled);
 
-  /// Seconds since the loop was constructed, on the steady clock: the clock of frame times
-  /// and of TwistCommand::time_s [s].
+  /// Seconds since the loop was constructed, on the steady clock, or with LoopClock::simulated
+  /// the last frame's time: the clock of frame times and of TwistCommand::time_s [s].
   [[nodiscard]] double now_s() const;
 
   /// The same clock for a time point taken elsewhere, e.g. a frame's capture time [s].
@@ -75,10 +88,14 @@ class ControlLoop {
  private:
   void run();
   void send_to_all(const TwistCommand& command);
+  void run_simulated_until(double time_s);
 
   std::vector<std::reference_wrapper<Sink>> sinks_;
   double period_s_;
   Clock::time_point epoch_;
+  LoopClock clock_;
+  double simulated_now_s_ = 0;        ///< LoopClock::simulated: the latest frame time [s]
+  std::int64_t simulated_ticks_ = 0;  ///< periods run; the next starts at ticks * period [s]
 
   mutable std::mutex mutex_;
   std::condition_variable wake_;
