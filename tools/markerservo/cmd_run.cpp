@@ -215,8 +215,12 @@ int run_run(const RunArgs& a) {
 
   fmt::print("run: {} frames, law {} (L at {}, {} depth), ", frames, config.servo.law,
              config.servo.interaction, config.servo.depth);
-  if (armed_at < 0) {
-    fmt::print("never armed: no frame showed all four markers\n");
+  if (armed_at < 0 && a.no_auto_arm) {
+    fmt::print(
+        "never armed: --no-auto-arm left arming to the window's key a, and it did not arm\n");
+  } else if (armed_at < 0) {
+    fmt::print("never armed: no frame{} showed all four markers\n",
+               a.arm_frame > 0 ? fmt::format(" from --arm-frame {} on", a.arm_frame) : "");
   } else {
     fmt::print("armed at frame {}; a command in {} frames ({:.1f} %)\n", armed_at, valid,
                frames ? 100.0 * valid / frames : 0.0);
