@@ -172,6 +172,33 @@ TEST(ControlLoop, DrivesTheSimulatedArmWithinTheSpeedLimit) {
   EXPECT_EQ(arm.commands(), commands);  // stopped: nothing more arrives
 }
 
+// The scene's clock: each frame runs the periods before its time, however long the wall
+// clock took between frames, so the watchdog never sees the rendering time.
+TEST(ControlLoop, ASimulatedClockRunsThePeriodsBeforeEachFrame) {
+  RecordingSink sink;
+  ControlLoop loop(LimitsConfig{}, {sink}, 100.0, ControlLoop::LoopClock::simulated);
+  loop.set_enabled(true);
+  std::this_thread::sleep_for(50ms);
+  EXPECT_TRUE(sink.entries().empty()) << "no thread ticks on its own";
+  for (int i = 0; i < 6; ++i) {
+    loop.submit(vx(0.05), i / 30.0);
+    EXPECT_DOUBLE_EQ(loop.now_s(), i / 30.0);
+    std::this_thread::sleep_for(i == 3 ? 250ms : 0ms);  // a slow frame: longer than the watchdog
+  }
+  const auto e = sink.entries();
+  // Periods at 0, 0.01, ..., 0.16: those before the last frame at 5/30 s.
+  ASSERT_EQ(e.size(), 17u);
+  for (std::size_t k = 0; k < e.size(); ++k) {
+    EXPECT_NEAR(e[k].command.time_s, 0.01 * static_cast<double>(k), 1e-12);
+    EXPECT_EQ(e[k].command.sequence, k);
+    EXPECT_TRUE(e[k].command.valid) << "period " << k << " halted";
+  }
+  EXPECT_THROW(loop.submit(vx(0.05), 0.1), Error);  // before the last frame
+  loop.stop();
+  EXPECT_FALSE(sink.entries().back().command.valid);
+  EXPECT_EQ(sink.stop_calls(), 1);
+}
+
 TEST(ControlLoop, RejectsABadRate) {
   RecordingSink sink;
   try {
