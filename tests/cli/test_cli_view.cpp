@@ -279,4 +279,31 @@ TEST(CalibrateWindow, TheRectanglesRangeIsAcceptedWithNAndWritten) {
   EXPECT_LT(white, 640 * 400 / 50);
 }
 
+// In the window, n on a rectangle's refused range does not accept it (the colour stays on),
+// and with --force it does.
+TEST(CalibrateWindow, APlateRectanglesRangeIsNotAcceptedUnlessForced) {
+  if (!have_xvfb()) GTEST_SKIP() << "xvfb-run is not installed (Debian packages xvfb, xauth)";
+  const RenderedFrame& f = rendered_frame();
+  const std::string plate = std::to_string(static_cast<int>(f.a_u) + 30) + "," +
+                            std::to_string(static_cast<int>(f.a_v) - 4) + ",9,9";
+  const fs::path config = default_config_file(), out = temp_dir() / "window_plate.yaml";
+  fs::remove(out);
+  const std::string args = "calibrate --config " + config.string() + " --input " +
+                           f.folder.string() + " --colour red --roi " + plate + " --output " +
+                           out.string() + " --keys 'n@3,q@6'";
+  const auto r = run_in_xvfb(args);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("calibrate: frame 3: red not accepted: the rectangle is mostly grey"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("calibrate: no colour accepted, nothing written"), std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(out));
+  const auto forced = run_in_xvfb(args + " --force");
+  ASSERT_EQ(forced.code, 0) << forced.output;
+  EXPECT_NE(forced.output.find("calibrate: frame 3: red accepted"), std::string::npos)
+      << forced.output;
+  EXPECT_TRUE(fs::exists(out));
+}
+
 }  // namespace
