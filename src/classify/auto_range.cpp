@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <opencv2/imgproc.hpp>
 #include <vector>
@@ -110,19 +111,24 @@ RangeCheck check_auto_range(const cv::Mat& frame_hsv, const cv::Rect& roi, const
   for (int r = 0; r < sample.rows; ++r) {
     const cv::Vec3b* row = sample.ptr<cv::Vec3b>(r);
     for (int c = 0; c < sample.cols; ++c) {
+      sum_s += row[c][1];
+      sum_v += row[c][2];
+      // A grey pixel's hue is noise: the mean hue is of the coloured pixels.
+      if (row[c][1] < options.grey_saturation) {
+        ++grey;
+        continue;
+      }
       const double angle = 2 * std::numbers::pi * row[c][0] / kHueCircle;
       sum_cos += std::cos(angle);
       sum_sin += std::sin(angle);
-      sum_s += row[c][1];
-      sum_v += row[c][2];
-      grey += row[c][1] < options.grey_saturation ? 1 : 0;
     }
   }
   const double n = static_cast<double>(sample.total());
   double mean_h = std::atan2(sum_sin, sum_cos) * kHueCircle / (2 * std::numbers::pi);
   if (mean_h < 0) mean_h += kHueCircle;
-  check.mean_hsv = {mean_h, sum_s / n, sum_v / n};
   check.grey_share = static_cast<double>(grey) / n;
+  check.mean_hsv = {grey < sample.total() ? mean_h : std::numeric_limits<double>::quiet_NaN(),
+                    sum_s / n, sum_v / n};
 
   const double outside_total = static_cast<double>(frame_hsv.total()) - n;
   const double inside_frame =

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/highgui.hpp>
@@ -93,11 +94,13 @@ AutoRange auto_range(const cv::Mat& frame, const cv::Rect& roi, const Colour& co
       colour.name, show(a.range), roi.width, roi.height, roi.x, roi.y,
       100 * fraction_inside(hsv, a.range), show(colour.hsv),
       100 * fraction_inside(hsv, colour.hsv));
+  const double h = a.check.mean_hsv[0];
   fmt::print(
-      "calibrate: {}: the rectangle holds mean h {:.0f}, s {:.0f}, v {:.0f}, {:.0f} % grey "
+      "calibrate: {}: the rectangle holds mean h {}, s {:.0f}, v {:.0f}, {:.0f} % grey "
       "pixels; the range takes {:.1f} % of the rest of the frame\n",
-      colour.name, a.check.mean_hsv[0], a.check.mean_hsv[1], a.check.mean_hsv[2],
-      100 * a.check.grey_share, 100 * a.check.frame_share);
+      colour.name, std::isnan(h) ? std::string("- (all grey)") : fmt::format("{:.0f}", h),
+      a.check.mean_hsv[1], a.check.mean_hsv[2], 100 * a.check.grey_share,
+      100 * a.check.frame_share);
   return a;
 }
 

@@ -41,7 +41,9 @@ struct RangeCheckOptions {
 
 /// What the rectangle held and what its range would do, with the reasons to refuse it.
 struct RangeCheck {
-  cv::Vec3d mean_hsv;      ///< circular mean hue [0..180), mean saturation and value [0..255]
+  /// Circular mean hue of the pixels that are not grey [0..180) (NaN when all are grey), mean
+  /// saturation and value of all [0..255].
+  cv::Vec3d mean_hsv;
   double grey_share = 0;   ///< of the rectangle's pixels, those below grey_saturation [0, 1]
   double frame_share = 0;  ///< of the frame's pixels outside the rectangle, those in range [0, 1]
   std::vector<std::string> problems;  ///< one sentence per reason; empty: the range is usable
