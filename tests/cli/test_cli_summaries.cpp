@@ -162,6 +162,20 @@ TEST(CliDemoSummary, TheTwistPlotHoldsEveryAxis) {
   EXPECT_LT(lowest, bottom - 4) << "rz runs off the bottom of the axes at row " << bottom;
 }
 
+// Files written after the work are checked before it: no frame is processed.
+TEST(CliRunSummary, OutputsWrittenAtTheEndAreCheckedBeforeTheFirstFrame) {
+  for (const std::string args :
+       {"run --input synth:still --headless --sink sim --frames 5 --tool-path /nonexistent/t.csv",
+        "run --input synth:still --headless --sink sim --frames 5 --tool-plot /nonexistent/t.png",
+        "synth --frames 5 -o '' --truth /nonexistent/t.csv"}) {
+    const auto r = run_cli(args);
+    EXPECT_EQ(r.code, 2) << args << ": " << r.output;
+    EXPECT_NE(r.output.find(": cannot write this file"), std::string::npos) << args << r.output;
+    EXPECT_NE(r.output.find("markerservo: error: --t"), std::string::npos) << args << r.output;
+    EXPECT_EQ(r.output.find("frames ("), std::string::npos) << args << ": " << r.output;
+  }
+}
+
 bool have_xvfb() { return std::system("command -v xvfb-run >/dev/null 2>&1") == 0; }
 
 // With --no-auto-arm only the window's key a arms: a run quit before it says so, not that no

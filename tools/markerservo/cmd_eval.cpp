@@ -117,31 +117,6 @@ int run_closed_loop_eval(const EvalArgs& a) {
   return 0;
 }
 
-/// Creates the folder `path` when missing and checks that a file can be written into it;
-/// throws Error naming `option` otherwise.
-void check_writable_folder(const std::string& option, const std::filesystem::path& path) {
-  std::error_code ec;
-  std::filesystem::create_directories(path, ec);
-  const std::filesystem::path probe = path / ".markerservo_write_check";
-  if (!ec) {
-    std::ofstream(probe) << "";
-    if (!std::filesystem::exists(probe)) ec = std::make_error_code(std::errc::permission_denied);
-    std::filesystem::remove(probe, ec);
-  }
-  if (ec) {
-    throw Error(fmt::format("{} = {}: cannot write into this folder ({})", option, path.string(),
-                            ec.message()));
-  }
-}
-
-/// Checks that the file `path` can be written, leaving an existing one as it is.
-void check_writable_file(const std::string& option, const std::filesystem::path& path) {
-  const bool existed = std::filesystem::exists(path);
-  const bool ok = static_cast<bool>(std::ofstream(path, std::ios::app));
-  if (!existed && ok) std::filesystem::remove(path);
-  if (!ok) throw Error(fmt::format("{} = {}: cannot write this file", option, path.string()));
-}
-
 int run_eval(const EvalArgs& a) {
   if (a.closed_loop) {
     EvalArgs b = a;

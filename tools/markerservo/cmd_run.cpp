@@ -86,6 +86,8 @@ int run_run(const RunArgs& a) {
       std::find(a.sinks.begin(), a.sinks.end(), "sim") == a.sinks.end()) {
     throw Error("--tool-path/--tool-plot: need the simulated arm, --sink sim");
   }
+  if (!a.tool_csv.empty()) check_writable_file("--tool-path", a.tool_csv);
+  if (!a.tool_plot.empty()) check_writable_file("--tool-plot", a.tool_plot);
   DetectionSetup setup = open_detection(a.detector, "run");
   auto stoppable = std::make_unique<StoppableSource>(std::move(setup.source));
   StoppableSource* source = stoppable.get();

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <fstream>
 #include <vector>
 
 #include "markerservo/core/error.hpp"
@@ -63,6 +64,28 @@ std::vector<std::string> option_names(const CLI::App& app) {
 
 Config config_or_default(const std::string& path) {
   return path.empty() ? default_config() : load_config(path);
+}
+
+void check_writable_folder(const std::string& option, const std::filesystem::path& path) {
+  std::error_code ec;
+  std::filesystem::create_directories(path, ec);
+  const std::filesystem::path probe = path / ".markerservo_write_check";
+  if (!ec) {
+    std::ofstream(probe) << "";
+    if (!std::filesystem::exists(probe)) ec = std::make_error_code(std::errc::permission_denied);
+    std::filesystem::remove(probe, ec);
+  }
+  if (ec) {
+    throw Error(fmt::format("{} = {}: cannot write into this folder ({})", option, path.string(),
+                            ec.message()));
+  }
+}
+
+void check_writable_file(const std::string& option, const std::filesystem::path& path) {
+  const bool existed = std::filesystem::exists(path);
+  const bool ok = static_cast<bool>(std::ofstream(path, std::ios::app));
+  if (!existed && ok) std::filesystem::remove(path);
+  if (!ok) throw Error(fmt::format("{} = {}: cannot write this file", option, path.string()));
 }
 
 CLI::Option* require_integer(CLI::Option* option, long long lo, long long hi) {

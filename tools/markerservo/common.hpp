@@ -1,6 +1,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <filesystem>
 #include <limits>
 #include <string>
 
@@ -26,6 +27,15 @@ CLI::Option* require_integer(CLI::Option* option, long long lo,
 CLI::Option* require_number(CLI::Option* option, double lo,
                             double hi = std::numeric_limits<double>::infinity(),
                             bool lo_open = false);
+
+/// Creates the folder `path` when missing and checks that a file can be written into it, so
+/// that a command fails before its work rather than after it; throws Error naming `option`
+/// ("--report = out/r: cannot write into this folder (Not a directory)").
+void check_writable_folder(const std::string& option, const std::filesystem::path& path);
+
+/// Checks that the file `path` can be written, leaving an existing one as it is; throws
+/// Error naming `option` ("--json = /x/e.json: cannot write this file").
+void check_writable_file(const std::string& option, const std::filesystem::path& path);
 
 /// What to print for a failed parse of `app` from argv: an unknown command or option by its
 /// name, with the nearest known one, before CLI11's own message (e.g. "--input is required").
