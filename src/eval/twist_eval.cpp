@@ -45,6 +45,12 @@ std::string not_measurable_reason(const TwistRegression& r, int i,
     return fmt::format("{} frames with a command, at least {} needed", r.samples,
                        options.min_samples);
   }
+  if (r.moved_with[static_cast<std::size_t>(i)] >= 0) {
+    return fmt::format("{} moved together with {} (correlation {:.2f})",
+                       kAxes[static_cast<std::size_t>(i)],
+                       kAxes[static_cast<std::size_t>(r.moved_with[static_cast<std::size_t>(i)])],
+                       r.correlation[i]);
+  }
   const double min_range = i < 3 ? options.min_linear_range : options.min_angular_range;
   return fmt::format("{} moved {}, at least {} needed", kAxes[static_cast<std::size_t>(i)],
                      motion_text(i, r.range[i]), motion_text(i, min_range));
@@ -57,7 +63,8 @@ std::string twist_summary(const TwistRegression& r) {
     }
     std::vector<std::string> why;
     for (int i = 0; i < 6; ++i) why.push_back(not_measurable_reason(r, i));
-    return fmt::format("cannot be computed: no axis moved enough ({})", fmt::join(why, "; "));
+    return fmt::format("cannot be computed: no axis moved enough on its own ({})",
+                       fmt::join(why, "; "));
   }
   double own_min = 1e9, r2_min = 1e9;
   std::vector<std::string> axes;
@@ -86,7 +93,11 @@ double TwistRegression::max_leak() const {
   for (int j = 0; j < 6; ++j) {
     if (!measurable[static_cast<std::size_t>(j)]) continue;
     for (int i = 0; i < 6; ++i) {
-      if (i != j) m = std::max(m, std::abs(beta(i, j)));
+      // A commanded axis whose own true axis moved with the measured ones follows them too:
+      // that is not a leak.
+      if (i != j && moved_with[static_cast<std::size_t>(i)] < 0) {
+        m = std::max(m, std::abs(beta(i, j)));
+      }
     }
   }
   return m;
@@ -130,8 +141,39 @@ TwistRegression regress_twist(const std::vector<Vector6d>& commanded,
   for (int j = 0; j < 6; ++j) {
     const double min_range = j < 3 ? options.min_linear_range : options.min_angular_range;
     r.measurable[j] = r.moved[j] && n >= options.min_samples && r.range[j] >= min_range;
+  }
+  // Axes that moved together (a sway is a turn and a shift at once) cannot be told apart by
+  // the fit: their coefficients grow large with opposite signs. The axis most explained by
+  // the others (largest variance inflation, the diagonal of the inverse correlation matrix)
+  // leaves the fit until every one left moved enough on its own.
+  while (true) {
+    std::vector<int> in;
+    for (int j = 0; j < 6; ++j) {
+      if (r.measurable[j]) in.push_back(j);
+    }
+    if (in.size() < 2) break;
+    const int m = static_cast<int>(in.size());
+    Eigen::MatrixXd C(m, m);
+    for (int a = 0; a < m; ++a) {
+      for (int b = 0; b < m; ++b) C(a, b) = X.col(in[a]).dot(X.col(in[b])) / (n - 1);
+    }
+    const Eigen::VectorXd vif = C.completeOrthogonalDecomposition().pseudoInverse().diagonal();
+    Eigen::Index worst = 0;
+    if (vif.maxCoeff(&worst) <= options.max_inflation) break;
+    // Name the axis it moved with most alike.
+    int with = -1;
+    for (int b = 0; b < m; ++b) {
+      if (b != worst && (with < 0 || std::abs(C(worst, b)) > std::abs(C(worst, with)))) with = b;
+    }
+    const int j = in[static_cast<std::size_t>(worst)];
+    r.measurable[j] = false;
+    r.moved_with[j] = in[static_cast<std::size_t>(with)];
+    r.correlation[j] = C(worst, with);
+  }
+  for (int j = 0; j < 6; ++j) {
     if (r.measurable[j]) cols.push_back(j);
   }
+
   if (cols.empty()) return r;
   Eigen::MatrixXd Xs(n, static_cast<int>(cols.size()));
   for (std::size_t c = 0; c < cols.size(); ++c) Xs.col(static_cast<int>(c)) = X.col(cols[c]);

@@ -125,16 +125,23 @@ TEST(CliDemoSummary, TheTwistFigureNeedsFramesAndMotion) {
             std::string::npos)
       << r.output;
   EXPECT_EQ(r.output.find("own coefficient >="), std::string::npos) << r.output;
+  // The hand's sway turns and shifts the board at once: x and rz cannot be told apart.
+  const auto sway = run_cli("eval --input synth:occluded --frames 240");
+  ASSERT_EQ(sway.code, 0) << sway.output;
+  EXPECT_NE(sway.output.find("x moved together with rz (correlation 1.00)"), std::string::npos)
+      << sway.output;
+  EXPECT_NE(sway.output.find("y moved 3.6 mm, at least 20.0 mm needed"), std::string::npos)
+      << sway.output;
 }
 
-// All six axes at once: every axis measured, and the lowest trace (rz) stays inside the
-// plot's axes instead of running off the bottom.
+// All six axes at once: the axes that moved on their own are measured, and the lowest trace
+// (rz) stays inside the plot's axes instead of running off the bottom.
 TEST(CliDemoSummary, TheTwistPlotHoldsEveryAxis) {
   const fs::path out = temp_dir() / "demo_combined";
   const auto r = run_cli("demo --scenario combined --frames 120 --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("over x, y, z, rx, ry, rz (the axes that moved enough)"),
-            std::string::npos)
+  // In 4 s the sinusoids are not yet apart: x, rx and ry moved with others and are left out.
+  EXPECT_NE(r.output.find("over y, z, rz (the axes that moved enough)"), std::string::npos)
       << r.output;
   const cv::Mat image = cv::imread((out / "report/twist_timeline.png").string());
   ASSERT_FALSE(image.empty());

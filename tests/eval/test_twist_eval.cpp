@@ -50,5 +50,38 @@ TEST(TwistRegression, NoiseLowersRSquaredAndStillAxesStayOut) {
   EXPECT_THROW((void)regress_twist(commanded, {}), std::exception);
 }
 
+// A sway shifts and turns at once: x and rz, moving alike, cannot be told apart and get no
+// figure; y, moving on its own, keeps its own; too little motion or too few frames, none.
+TEST(TwistRegression, AxesThatMovedTogetherOrTooLittleAreNotMeasured) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> g(0, 1);
+  std::vector<Vector6d> truth, commanded;
+  for (int k = 0; k < 400; ++k) {
+    Vector6d x = Vector6d::Zero();
+    x[0] = 0.05 * g(rng);
+    x[5] = 2.0 * x[0] + 0.001 * g(rng);  // rz follows x
+    x[1] = 0.05 * g(rng);
+    x[2] = 0.001 * g(rng);  // z: about 6 mm in all, below the 20 mm
+    truth.push_back(x);
+    commanded.push_back(x);
+  }
+  const TwistRegression r = regress_twist(commanded, truth);
+  EXPECT_TRUE(r.measurable[1]);
+  EXPECT_NEAR(r.beta(1, 1), 1.0, 1e-6);
+  EXPECT_FALSE(r.measurable[0] && r.measurable[5]);
+  const int left_out = r.measurable[0] ? 5 : 0;
+  EXPECT_EQ(r.moved_with[static_cast<std::size_t>(left_out)], 5 - left_out);
+  EXPECT_GT(std::abs(r.correlation[left_out]), 0.99);
+  EXPECT_FALSE(r.measurable[2]);
+  EXPECT_NE(not_measurable_reason(r, 2).find("z moved "), std::string::npos);
+  EXPECT_NE(not_measurable_reason(r, left_out).find(" moved together with "), std::string::npos);
+
+  const std::vector<Vector6d> few_c(commanded.begin(), commanded.begin() + 20);
+  const std::vector<Vector6d> few_t(truth.begin(), truth.begin() + 20);
+  const TwistRegression f = regress_twist(few_c, few_t);
+  EXPECT_FALSE(f.any_measurable());
+  EXPECT_EQ(twist_summary(f), "cannot be computed: 20 frames with a command, at least 30 needed");
+}
+
 }  // namespace
 }  // namespace markerservo

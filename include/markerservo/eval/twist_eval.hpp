@@ -26,10 +26,16 @@ struct TwistRegression {
   /// True axis moved enough, over enough frames, for its figures to mean something: only
   /// these enter the fit, and only their rows are reported (TwistRegressionOptions).
   std::array<bool, 6> measurable{};
-  int samples = 0;  ///< frames with a valid command
+  /// The other true axis this one moved together with most alike, when it moved too much
+  /// with the others (TwistRegressionOptions::max_inflation), -1 for none: the fit cannot
+  /// tell them apart.
+  std::array<int, 6> moved_with{-1, -1, -1, -1, -1, -1};
+  Vector6d correlation = Vector6d::Zero();  ///< with moved_with [-1, 1]
+  int samples = 0;                          ///< frames with a valid command
 
-  /// Largest |beta(i, j)| with i != j over the measurable true axes j: how much the motion
-  /// that was measured leaks into the other commanded axes.
+  /// Largest |beta(i, j)| with i != j over the measurable true axes j and the commanded axes
+  /// i whose true axis did not move with them: how much the motion that was measured leaks
+  /// into the other commanded axes.
   [[nodiscard]] double max_leak() const;
 
   /// True when some axis is measurable.
@@ -45,6 +51,9 @@ struct TwistRegressionOptions {
   int min_samples = 30;             ///< frames with a valid command [-]
   double min_linear_range = 0.02;   ///< max - min of a translation axis [m], twice the dead zone
   double min_angular_range = 0.07;  ///< max - min of a rotation axis [rad] (4 degrees)
+  /// Most an axis's variance may be inflated by the others it moved with (1 / (1 - R^2) of it
+  /// on them; 10 is the usual limit) [-].
+  double max_inflation = 10.0;
 };
 
 /// Regresses commanded[k] (six axes) on truth[k] (six axes) over the k given, on the true
@@ -55,7 +64,8 @@ struct TwistRegressionOptions {
                                             const TwistRegressionOptions& options = {});
 
 /// Why no figure is computed for axis `i` ("12 frames with a command, at least 30 needed",
-/// "moved 4.1 mm, at least 20 mm needed"); empty when it is measurable.
+/// "x moved 4.1 mm, at least 20 mm needed", "x moved together with rz (correlation -0.99)");
+/// empty when it is measurable.
 [[nodiscard]] std::string not_measurable_reason(const TwistRegression& r, int i,
                                                 const TwistRegressionOptions& options = {});
 
