@@ -1,5 +1,5 @@
 # markerservo configuration: the built-in default.
-# Every key is described in README.md, section "Configuration". Lengths in metres,
+# Every key is described in docs/configuration.md. Lengths in metres,
 # angles in degrees where the key says _deg, hues in OpenCV's 0..180.
 
 camera:
@@ -72,12 +72,12 @@ sinks:
     host: 127.0.0.1
     port: 47800
     format: json          # json | binary
-  dds:                    # ROS 2: geometry_msgs/msg/TwistStamped over DDS (README "ROS 2 (DDS)")
+  dds:                    # ROS 2: geometry_msgs/msg/TwistStamped over DDS (docs/sinks.md)
     topic: /servo_node/delta_twist_cmds   # ROS topic (DDS topic "rt/servo_node/..."): MoveIt Servo's input
     frame_id: base_link   # header.frame_id: the robot's base frame
     domain_id: 0          # ROS_DOMAIN_ID, 0..232
     rate_hz: 0            # [Hz] publications per second, 1..1000; 0 = every command (robot.rate_hz)
-  melfa:                  # Mitsubishi MELFA by real-time external control (README "Mitsubishi MELFA (MXT)")
+  melfa:                  # Mitsubishi MELFA by real-time external control (docs/melfa.md)
     host: 127.0.0.1       # the controller's address (factory default 192.168.0.20)
     port: 10000           # MXT's UDP port
     cycle_ms: 7.11        # [ms]: 7.11 on CR750/CR751 and CR800-Q, 3.5 on CR800-R and CR800-D

@@ -1,4 +1,4 @@
-// Receives markerservo's UDP twist stream and prints each command (README.md, "UDP twist
+// Receives markerservo's UDP twist stream and prints each command (docs/sinks.md, "UDP twist
 // stream"). Both datagram forms, JSON and binary, are read with markerservo::decode_twist.
 //
 //   01_udp_receiver [PORT [BIND_ADDRESS [COUNT]]]     defaults: 47800 127.0.0.1, forever

@@ -1,6 +1,6 @@
 // An ordinary libspnav program, nothing of markerservo in it: connects to the space-mouse
 // daemon (spacenavd, or markerservo's drop-in when SPNAV_SOCKET names its socket) and prints
-// what it is told (README.md, "Space mouse").
+// what it is told (docs/sinks.md, "Space mouse").
 //
 //   SPNAV_SOCKET=/run/user/1000/markerservo-spnav.sock 02_spnav_print [EVENTS [TIMEOUT_S]]
 //

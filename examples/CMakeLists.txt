@@ -1,4 +1,4 @@
-# Numbered examples, one per README section.
+# Numbered examples of the README and docs/.
 add_executable(01_udp_receiver 01_udp_receiver.cpp)
 target_link_libraries(01_udp_receiver PRIVATE markerservo::markerservo markerservo_warnings)
 if(SPNAV_FOUND)

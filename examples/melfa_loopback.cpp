@@ -1,4 +1,4 @@
-// README "Mitsubishi MELFA (MXT)": the melfa sink driving the controller simulator on loopback
+// docs/melfa.md: the melfa sink driving the controller simulator on loopback
 // through the real control loop: a 50 mm square in x-y with a turn about z, and 0.3 s of lost
 // replies on the third side. Writes melfa_path.csv and melfa_path.png into the folder given
 // (default: the current one) and prints the sink's status.

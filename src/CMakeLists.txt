@@ -1,4 +1,4 @@
-# The library, one folder per pipeline stage (see README.md, "Layout").
+# The library, one folder per pipeline stage (see docs/library.md, "Layout").
 # Re-read on every change of the file: the program embeds it as its built-in default.
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/config/default.yaml)
 file(READ ${PROJECT_SOURCE_DIR}/config/default.yaml MARKERSERVO_DEFAULT_CONFIG)

@@ -363,7 +363,7 @@ RobotConfig read_robot(const Section& s) {
     if (!n.IsSequence() || n.size() != 6) {
       fail(s.key("home_deg"), n, "must be a list of 6 joint angles J1..J6 [deg]");
     }
-    // The simulated arm's joint limits (README.md, "Simulated arm").
+    // The simulated arm's joint limits (docs/simulated-arm.md).
     const ArmKinematics arm = ArmKinematics::rv6s();
     for (std::size_t i = 0; i < 6; ++i) {
       const DhJoint& j = arm.joints()[i];

@@ -17,7 +17,7 @@ Lighting lighting_preset(const std::string& name) {
   if (name == "morning") {
     // Cool daylight from a window on the left: a strong gradient across the room, sun glare
     // on the board at some tilts, a fast shutter. The glare is that of a matte print (the
-    // README asks for one): it pales the colours; a glossy print would erase them.
+    // docs/running.md asks for one): it pales the colours; a glossy print would erase them.
     l.cast = {1.10, 1.0, 0.90};
     l.exposure = 1.0;
     l.ambient = 0.35;

@@ -261,7 +261,7 @@ Action add_run(CLI::App& app) {
       "to the sinks.");
   add_detector_options(sub, args->detector, true);
   sub->add_flag("--headless", args->headless,
-                "no window; without it the live view opens (README.md, \"Live view\")");
+                "no window; without it the live view opens (docs/running.md, \"Live view\")");
   sub->add_flag("--no-auto-arm", args->no_auto_arm,
                 "do not arm by itself at the first full frame; arm with the window's key a");
   sub->add_option("--keys", args->keys,

@@ -14,7 +14,7 @@ struct AutoRangeOptions {
   double sv_factor = 0.7;    ///< the s and v lower bounds are this times their percentile [-]
 };
 
-/// The HSV range of the pixels of a marker (README.md, "Calibrate the colours"):
+/// The HSV range of the pixels of a marker (docs/detection.md, "Calibrate the colours"):
 ///  - hue: the circular mean on OpenCV's 0..180 circle, then the hue_tail and 1 - hue_tail
 ///    quantiles of each pixel's signed distance to that mean, widened by hue_margin; the
 ///    range wraps through 0 (h_lo > h_hi) when it crosses it, as red does. A range of 180 or

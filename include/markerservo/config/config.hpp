@@ -63,7 +63,7 @@ struct SpnavSinkConfig {
 struct UdpSinkConfig {
   std::string host = "127.0.0.1";  ///< receiver: a host name or a numeric IPv4 / IPv6 address
   int port = 47800;                ///< receiver's UDP port
-  std::string format = "json";     ///< json | binary (README.md, "UDP twist stream")
+  std::string format = "json";     ///< json | binary (docs/sinks.md, "UDP twist stream")
   bool operator==(const UdpSinkConfig&) const = default;
 };
 
@@ -73,7 +73,7 @@ inline constexpr int kMaxDdsDomainId = 232;
 /// The rule for DdsSinkConfig::rate_hz, worded for error messages.
 inline constexpr const char* kDdsRateRule = "must be 0 (every command) or a number in [1, 1000]";
 
-/// The ROS 2 sink: geometry_msgs/msg/TwistStamped over DDS (README.md, "ROS 2 (DDS)").
+/// The ROS 2 sink: geometry_msgs/msg/TwistStamped over DDS (docs/sinks.md, "ROS 2 (DDS)").
 struct DdsSinkConfig {
   /// Absolute ROS 2 topic name; the DDS topic is "rt" + topic. The default is MoveIt Servo's
   /// twist input (its node servo_node, its topic ~/delta_twist_cmds).
@@ -85,7 +85,7 @@ struct DdsSinkConfig {
 };
 
 /// A Mitsubishi MELFA controller driven by real-time external control (MXT) over UDP
-/// (README.md, "Mitsubishi MELFA (MXT)"): the `sinks.melfa` section.
+/// (docs/melfa.md): the `sinks.melfa` section.
 struct MelfaConfig {
   std::string host = "127.0.0.1";  ///< the controller's IPv4 address or host name
   int port = 10000;                ///< the controller's UDP port (MXT listens on 10000)
@@ -96,7 +96,7 @@ struct MelfaConfig {
   /// Consecutive missed replies after which the sink stops commanding motion [cycles].
   int max_missed = 10;
   /// The Mxt filter of the controller program (`Mxt 1,0,<filter_ms>`) [ms]; the sink sends
-  /// nothing of it, the simulator applies it, the README's program must use the same.
+  /// nothing of it, the simulator applies it, docs/melfa.md's program must use the same.
   double filter_ms = 10.0;
   /// A twist older than this (no send() since) counts as zero [ms].
   double command_timeout_ms = 100.0;
@@ -117,7 +117,7 @@ struct SinksConfig {
   bool operator==(const SinksConfig&) const = default;
 };
 
-/// The whole configuration file. See README.md, section "Configuration", for every key.
+/// The whole configuration file. See docs/configuration.md for every key.
 struct Config {
   CameraModel camera;
   BoardModel board;

@@ -73,7 +73,7 @@ struct ClosedLoopOptions {
   /// The arm's joints at the armed view, J1..J6 [deg]: upper arm 25 deg forward, forearm 70
   /// deg down, wrist 70 deg up, the tool axis horizontal along base x, the flange at
   /// (0.490, 0, 0.342) m; J5 in the middle of its range on this side of the wrist singularity
-  /// (README.md, "Closed loop").
+  /// (docs/control-laws.md, "Closed loop").
   std::array<double, 6> armed_deg{0, 25, 45, 0, -70, 0};
   /// The camera on the flange (eye-in-hand) [m].
   Eigen::Isometry3d T_flange_camera = closed_loop_T_flange_camera();

@@ -41,7 +41,7 @@ struct PointFeatures {
 enum class DepthMode {
   board,       ///< the mean of the markers' depths from their sizes, for every point: the
                ///< sizes measure the distance well but their differences, which carry the
-               ///< tilt, are below their noise (see README, "Control laws")
+               ///< tilt, are below their noise (see docs/control-laws.md)
   per_marker,  ///< each marker's own depth from its size
   constant,    ///< one assumed depth for every point, the thesis's choice
 };

@@ -32,7 +32,7 @@ class ArmKinematics {
                          const Eigen::Isometry3d& T_flange_tool = Eigen::Isometry3d::Identity());
 
   /// The Mitsubishi RV-6S: standard DH after ARTE (robots/MITSUBISHI/rv-6s), Mitsubishi's
-  /// joint limits and speeds, J4 -160..160 deg (README.md, "Simulated arm"); optional tool.
+  /// joint limits and speeds, J4 -160..160 deg (docs/simulated-arm.md); optional tool.
   [[nodiscard]] static ArmKinematics rv6s(
       const Eigen::Isometry3d& T_flange_tool = Eigen::Isometry3d::Identity());
 

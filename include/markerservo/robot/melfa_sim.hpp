@@ -23,7 +23,7 @@ namespace detail {
 struct UdpAddress;
 }
 
-/// How the MELFA controller simulator behaves (README.md, "Mitsubishi MELFA (MXT)", where
+/// How the MELFA controller simulator behaves (docs/melfa.md, where
 /// every assumption about the real controller is listed).
 struct MelfaSimOptions {
   std::string host = "127.0.0.1";         ///< address to bind

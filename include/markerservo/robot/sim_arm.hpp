@@ -73,7 +73,7 @@ class SimArm {
   /// The RV-6S's default home [rad]: (0, 0, 45, 0, 45, 0) deg, upper arm upright, forearm
   /// 45 deg down, tool pointing straight down at (0.379, 0, 0.393) m; q5 = 45 deg is far
   /// from the wrist singularity (q5 = 0), the wrist centre far from the J1 axis and the
-  /// elbow bent (README.md, "Simulated arm").
+  /// elbow bent (docs/simulated-arm.md).
   [[nodiscard]] static Vector6d rv6s_home();
 
   /// Joint angles [rad] from degrees, J1..J6, e.g. robot.home_deg.

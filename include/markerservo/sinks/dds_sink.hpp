@@ -30,7 +30,7 @@ namespace markerservo {
 
 /// ROS 2 interoperability: publishes every command (or one per 1/rate_hz) as a
 /// geometry_msgs/msg/TwistStamped on a DDS topic, exactly as a ROS 2 node on Cyclone DDS
-/// would, so MoveIt Servo or any ROS 2 subscriber receives it (README.md, "ROS 2 (DDS)").
+/// would, so MoveIt Servo or any ROS 2 subscriber receives it (docs/sinks.md, "ROS 2 (DDS)").
 ///
 /// The message: header.stamp is the wall-clock (system_clock) time of the publication, like a
 /// ROS node's now(); header.frame_id is DdsSinkConfig::frame_id; twist.linear is vx vy vz

@@ -13,7 +13,7 @@
 namespace markerservo {
 
 /// Mitsubishi MELFA real-time external control (MXT): the MXTCMD packet, 196 bytes,
-/// little-endian, encoded and decoded field by field (README.md, "Mitsubishi MELFA (MXT)";
+/// little-endian, encoded and decoded field by field (docs/melfa.md, "The packet";
 /// /work/shared/reference/melfa-mxt.md is the source of every offset and code).
 namespace mxt {
 

@@ -61,7 +61,7 @@ struct MelfaStatus {
 [[nodiscard]] MelfaConfig melfa_config_from_spec(std::string_view spec, MelfaConfig base);
 
 /// A Mitsubishi MELFA controller (CR750/CR800) driven by real-time external control over UDP
-/// (README.md, "Mitsubishi MELFA (MXT)").
+/// (docs/melfa.md).
 ///
 /// Two rates meet here. send() runs on the control loop's thread at its rate (e.g. 100 Hz):
 /// it only stores the latest command under a mutex, never blocks on I/O. The sink's own

@@ -11,7 +11,7 @@
 
 namespace markerservo {
 
-/// The spacenavd socket protocol as libspnav 1.0 speaks it (README.md, "Space mouse"):
+/// The spacenavd socket protocol as libspnav 1.0 speaks it (docs/sinks.md, "Space mouse"):
 /// constants, the per-client state machine that parses what a client sends and answers it,
 /// and the encoding of events. Pure: no sockets, no clock, so it can be fuzzed.
 namespace spnav {

@@ -17,7 +17,7 @@ namespace markerservo {
 
 /// A space-mouse drop-in: a spacenavd-compatible server on an AF_UNIX stream socket, so
 /// unmodified libspnav programs started with `SPNAV_SOCKET=PATH` receive the motion as if
-/// from a space mouse (protocols 0 and 1; README.md, "Space mouse"). The socket file is the
+/// from a space mouse (protocols 0 and 1; docs/sinks.md, "Space mouse"). The socket file is the
 /// owner's only (0600). A thread of its own accepts clients and answers their requests at
 /// once; send() only queues events and writes what the sockets take without waiting. A client
 /// that does not read, breaks the protocol or hangs up is disconnected, never waited for.

@@ -13,7 +13,7 @@
 
 namespace markerservo {
 
-/// The binary twist datagram (README.md, "UDP twist stream"), all little-endian:
+/// The binary twist datagram (docs/sinks.md, "UDP twist stream"), all little-endian:
 /// offset 0 magic "MSTW", 4 uint16 version (1), 6 uint16 size (80), 8 uint64 sequence,
 /// 16 float64 time [s], 24 uint32 flags (bit 0 valid), 28 uint32 reserved (0),
 /// 32 six float64 vx vy vz [m/s] wx wy wz [rad/s] in the robot's base frame.

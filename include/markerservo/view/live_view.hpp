@@ -22,7 +22,7 @@ struct LiveStatus {
   std::string law_status;  ///< the control law's outcome: "ok", "not armed", ...
 };
 
-/// The image of `markerservo run`'s window (README.md, "Live view"): a copy of `frame`
+/// The image of `markerservo run`'s window (docs/running.md, "Live view"): a copy of `frame`
 /// (CV_8UC3) with the armed pose as red squares (draw_armed), the detection as green squares
 /// (draw_detection), the twist as bars scaled to `limits` (draw_twist_bars, robot axes [m/s,
 /// rad/s]), a status line at the top and an ENABLED (green) / disabled (grey) box in the top
