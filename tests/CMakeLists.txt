@@ -8,6 +8,11 @@ function(markerservo_test name)
   target_compile_definitions(${name} PRIVATE
     MARKERSERVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     MARKERSERVO_CLI="$<TARGET_FILE:markerservo_cli>")
+  if(MARKERSERVO_SANITIZE)
+    # The tests' own code is not worth optimising under the sanitizers: the work is in the
+    # library, which keeps its -O1.
+    target_compile_options(${name} PRIVATE -O0)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
 
@@ -36,7 +41,7 @@ add_dependencies(test_cli_view markerservo_cli)
 # The installed package works for a program outside the project.
 add_test(NAME package.install_and_consume
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/check_install.sh ${PROJECT_BINARY_DIR}
-                 ${PROJECT_SOURCE_DIR})
+                 ${PROJECT_SOURCE_DIR} ${MARKERSERVO_SANITIZE})
 set_tests_properties(package.install_and_consume PROPERTIES LABELS package TIMEOUT 300)
 markerservo_test(test_detect detect/test_detector.cpp)
 markerservo_test(test_classify classify/test_hsv.cpp classify/test_auto_range.cpp)
