@@ -7,6 +7,9 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+# libevdev (libevdev-dev): the enabling device (safety/enabling_device), key names and reading
+# a foot pedal or a gamepad button.
+pkg_check_modules(EVDEV REQUIRED IMPORTED_TARGET libevdev)
 find_package(PNG REQUIRED)
 find_package(Threads REQUIRED)
 # libspnav (libspnav-dev): the real client library of the space-mouse protocol, for the

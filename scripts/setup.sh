@@ -10,7 +10,7 @@ kind=${1:-release}
 packages=(
   g++ cmake ninja-build pkg-config
   libopencv-dev libeigen3-dev libyaml-cpp-dev libcli11-dev libfmt-dev nlohmann-json3-dev
-  libcairo2-dev libpng-dev libspnav-dev cyclonedds-dev cyclonedds-tools
+  libcairo2-dev libpng-dev libspnav-dev libevdev-dev cyclonedds-dev cyclonedds-tools
   libgtest-dev libgmock-dev libbenchmark-dev
   libopencv-contrib-dev libapriltag-dev
   xvfb xauth

@@ -39,6 +39,7 @@ add_library(markerservo
   source/frame_source.cpp
   safety/safety_filter.cpp
   safety/control_loop.cpp
+  safety/enabling_device.cpp
   robot/arm_kinematics.cpp
   robot/sim_arm.cpp
   robot/sim_arm_sink.cpp
@@ -68,7 +69,8 @@ target_include_directories(markerservo
   PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(markerservo
   PUBLIC Eigen3::Eigen ${OpenCV_LIBS} nlohmann_json::nlohmann_json
-  PRIVATE $<BUILD_INTERFACE:markerservo_warnings> yaml-cpp fmt::fmt PkgConfig::CAIRO PNG::PNG Threads::Threads)
+  PRIVATE $<BUILD_INTERFACE:markerservo_warnings> yaml-cpp fmt::fmt PkgConfig::CAIRO PkgConfig::EVDEV PNG::PNG
+          Threads::Threads)
 
 # geometry_msgs/msg/TwistStamped for the DDS sink: idlc writes geometry_msgs/TwistStamped.{c,h}
 # here. Plain CDR only (@final), no XTypes type information (as rmw_cyclonedds). The topic

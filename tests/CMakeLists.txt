@@ -43,7 +43,9 @@ markerservo_test(test_classify classify/test_hsv.cpp classify/test_auto_range.cp
 markerservo_test(test_view view/test_live_view.cpp)
 markerservo_test(test_servo servo/test_interaction.cpp servo/test_control_law.cpp
                             servo/test_twist_shaping.cpp servo/test_servo_controller.cpp)
-markerservo_test(test_safety safety/test_safety_filter.cpp safety/test_control_loop.cpp)
+markerservo_test(test_safety safety/test_safety_filter.cpp safety/test_control_loop.cpp
+                             safety/test_enabling_device.cpp)
+target_link_libraries(test_safety PRIVATE fmt::fmt PkgConfig::EVDEV)
 markerservo_test(test_robot robot/test_arm_kinematics.cpp robot/test_sim_arm.cpp)
 # The robot-side sinks, the space-mouse server against the real libspnav.
 markerservo_test(test_sinks sinks/test_spnav_protocol.cpp sinks/test_spnav_server.cpp

@@ -50,6 +50,11 @@ void ControlLoop::set_enabled(bool enabled) {
   filter_.set_enabled(enabled);
 }
 
+void ControlLoop::set_enabled_until(double until_s) {
+  const std::lock_guard lock(mutex_);
+  filter_.set_enabled_until(until_s);
+}
+
 TwistCommand ControlLoop::last_command() const {
   const std::lock_guard lock(mutex_);
   return last_;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "markerservo/core/error.hpp"
 
@@ -66,7 +67,12 @@ void SafetyFilter::submit(const std::optional<Vector6d>& twist, double frame_tim
                    frame_time_s > submit_time_s || (twist && !all_finite(*twist));
 }
 
-void SafetyFilter::set_enabled(bool enabled) { enabled_ = enabled; }
+void SafetyFilter::set_enabled(bool enabled) {
+  enabled_until_s_ =
+      enabled ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity();
+}
+
+void SafetyFilter::set_enabled_until(double until_s) { enabled_until_s_ = until_s; }
 
 HaltReason SafetyFilter::check(double now_s) const {
   if (!has_input_) return HaltReason::watchdog;
@@ -77,7 +83,8 @@ HaltReason SafetyFilter::check(double now_s) const {
     return HaltReason::watchdog;
   }
   if (!input_twist_) return HaltReason::not_seen;
-  if (!enabled_) return HaltReason::disabled;
+  // Written so that a NaN deadline halts.
+  if (!(now_s < enabled_until_s_)) return HaltReason::disabled;
   return HaltReason::none;
 }
 

@@ -49,6 +49,28 @@ TEST(SafetyFilter, StartsHaltedUntilInputAndDeadMan) {
   EXPECT_DOUBLE_EQ(c.time_s, 0.02);
 }
 
+// The window key's lease: motion until the deadline, judged at each step with the step's own
+// time, so nobody needs to call in to end it; a renewal extends it, set_enabled(false) and a
+// NaN deadline end it at once.
+TEST(SafetyFilter, AnEnableLeaseEndsAtItsDeadlineWithoutAnyCall) {
+  SafetyFilter f(LimitsConfig{}, kPeriod);
+  double now = 0;
+  f.set_enabled_until(0.495);
+  EXPECT_TRUE(run_constant(f, twist(0.1, 0, 0, 0, 0, 0), now, 49).valid);  // now = 0.49
+  EXPECT_FALSE(run_constant(f, twist(0.1, 0, 0, 0, 0, 0), now, 1).valid);  // now = 0.50
+  EXPECT_EQ(f.halt_reason(), HaltReason::disabled);
+  f.set_enabled_until(now + 0.3);  // renewed
+  EXPECT_TRUE(run_constant(f, twist(0.1, 0, 0, 0, 0, 0), now, 29).valid);
+  EXPECT_FALSE(run_constant(f, twist(0.1, 0, 0, 0, 0, 0), now, 2).valid);
+  f.set_enabled_until(now + 10);
+  EXPECT_TRUE(run_constant(f, twist(0.1, 0, 0, 0, 0, 0), now, 1).valid);
+  f.set_enabled(false);
+  EXPECT_FALSE(run_constant(f, twist(0.1, 0, 0, 0, 0, 0), now, 1).valid);
+  f.set_enabled_until(std::numeric_limits<double>::quiet_NaN());
+  EXPECT_FALSE(run_constant(f, twist(0.1, 0, 0, 0, 0, 0), now, 1).valid);
+  EXPECT_EQ(f.halt_reason(), HaltReason::disabled);
+}
+
 TEST(SafetyFilter, ReachesATargetWithinLimitsAndKeepsTheDirectionOfAnOverSpeedOne) {
   const LimitsConfig limits;  // 0.25 m/s, 0.5 rad/s, 1 m/s^2, 2 rad/s^2
   SafetyFilter f(limits, kPeriod);

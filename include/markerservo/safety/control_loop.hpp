@@ -48,6 +48,11 @@ class ControlLoop {
   /// The dead-man input: motion only while enabled. Starts disabled.
   void set_enabled(bool enabled);
 
+  /// The dead-man as a lease: motion only at ticks before `until_s` [s, on now_s()'s clock];
+  /// the loop's own thread judges it at every tick (SafetyFilter::set_enabled_until), so a
+  /// producer that hangs cannot extend it.
+  void set_enabled_until(double until_s);
+
   /// Seconds since the loop was constructed, on the steady clock: the clock of frame times
   /// and of TwistCommand::time_s [s].
   [[nodiscard]] double now_s() const;

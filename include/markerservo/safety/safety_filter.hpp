@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string_view>
 
@@ -48,8 +49,15 @@ class SafetyFilter {
   /// submission, marks the input invalid (not an exception: a bad frame is an expected event).
   void submit(const std::optional<Vector6d>& twist, double frame_time_s, double submit_time_s);
 
-  /// The dead-man: motion only while enabled. Starts disabled.
+  /// The dead-man: motion only while enabled. Starts disabled. set_enabled(true) is a lease
+  /// without end, set_enabled(false) revokes any lease.
   void set_enabled(bool enabled);
+
+  /// The dead-man as a lease: motion only at steps with now_s < until_s [s, the clock of
+  /// step()]; NaN never enables. Judged at every step, so an input that stops renewing its
+  /// lease (a released key, a hung thread) halts at the first step past the deadline.
+  /// Replaces the state set_enabled() left.
+  void set_enabled_until(double until_s);
 
   /// One control period at time `now_s` [s]: the command for every sink, numbered from 0,
   /// with time_s = now_s. Precondition: now_s finite and not before the previous step's;
@@ -69,7 +77,7 @@ class SafetyFilter {
   double period_s_;
   double watchdog_s_;
 
-  bool enabled_ = false;
+  double enabled_until_s_ = -std::numeric_limits<double>::infinity();
   bool has_input_ = false;
   bool input_invalid_ = false;
   std::optional<Vector6d> input_twist_;
