@@ -7,6 +7,7 @@ add_executable(markerservo_cli
   markerservo/cmd_detect.cpp
   markerservo/cmd_eval.cpp
   markerservo/cmd_run.cpp
+  markerservo/stop_signal.cpp
   markerservo/cmd_demo.cpp
   markerservo/cmd_melfa_sim.cpp
   markerservo/cmd_calibrate.cpp

@@ -52,9 +52,10 @@ cv::Mat compose_live_view(const cv::Mat& frame, const Detection& detection,
   draw_detection(image, detection);
   draw_twist_bars(image, twist, limits.linear_speed, limits.angular_speed,
                   "twist: " + status.law_status);
-  const std::string line = fmt::format(
-      "{} | {} | {}/4 markers | {:.1f} fps | {:.1f} ms", status.armed ? "ARMED" : "not armed",
-      status.enabled ? "ENABLED" : "disabled", status.found, status.fps, status.latency_ms);
+  const std::string line =
+      fmt::format("{} | {} ({}) | {}/4 markers | {:.1f} fps | {:.1f} ms",
+                  status.armed ? "ARMED" : "not armed", status.enabled ? "ENABLED" : "disabled",
+                  status.enable_source, status.found, status.fps, status.latency_ms);
   outlined_text(image, line, {8, 42}, 0.5, {255, 255, 255});
   // The dead-man indicator: a filled box that reads at a glance.
   const std::string label = status.enabled ? "ENABLED" : "disabled";
@@ -98,10 +99,16 @@ KeyScript parse_key_script(const std::string& text) {
     if (at == std::string::npos) throw bad("each item must be KEY@FRAME, e.g. a@10");
     const std::string raw_key = item.substr(0, at);
     const std::string key = trim(raw_key);
-    int frame = 0;
-    if (!parse_int(trim(item.substr(at + 1)), frame)) {
-      throw bad(fmt::format("\"{}\": FRAME must be a non-negative integer", trim(item)));
+    // FRAME, or FROM-TO for a key held down (the OS's auto-repeat sends it every frame).
+    const std::string frames = trim(item.substr(at + 1));
+    const std::size_t dash = frames.find('-');
+    int frame = 0, last = 0;
+    if (!parse_int(trim(frames.substr(0, dash)), frame) ||
+        (dash != std::string::npos && !parse_int(trim(frames.substr(dash + 1)), last))) {
+      throw bad(fmt::format("\"{}\": FRAME must be a non-negative integer or FROM-TO", trim(item)));
     }
+    if (dash == std::string::npos) last = frame;
+    if (last < frame) throw bad(fmt::format("\"{}\": TO must not be before FROM", trim(item)));
     int code = 0;
     if (key == "space" || (key.empty() && !raw_key.empty())) {
       code = ' ';
@@ -112,7 +119,9 @@ KeyScript parse_key_script(const std::string& text) {
     } else {
       throw bad(fmt::format("\"{}\": KEY must be one character, space or esc", trim(item)));
     }
-    if (!keys.emplace(frame, code).second) throw bad(fmt::format("two keys at frame {}", frame));
+    for (int f = frame; f <= last; ++f) {
+      if (!keys.emplace(f, code).second) throw bad(fmt::format("two keys at frame {}", f));
+    }
   }
   return keys;
 }

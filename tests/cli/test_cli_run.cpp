@@ -1,16 +1,23 @@
 // `markerservo run` through the real program: the twist CSV, the sinks, the errors.
 #include <arpa/inet.h>
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <sys/socket.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
+#include <csignal>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <span>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "markerservo/sinks/udp_sink.hpp"
@@ -136,6 +143,220 @@ TEST(CliRun, BadSinksAndWindowOptionsWithHeadlessAreUsageErrors) {
   r = run_cli("run --input synth:axes --headless --tool-plot x.png");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find("need the simulated arm, --sink sim"), std::string::npos) << r.output;
+}
+
+TEST(CliRun, EnablingOptionsAreCheckedAndAnUnknownKeyNameIsAnErrorNamingIt) {
+  auto r = run_cli(
+      "run --input synth:axes --headless --sink sim --enable-device /dev/null --enable-key "
+      "BTN_NOPE");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--enable-key = BTN_NOPE: not a key or button name"), std::string::npos)
+      << r.output;
+  r = run_cli("run --input synth:axes --headless --sink sim --enable-key KEY_B");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--enable-key = KEY_B: needs --enable-device"), std::string::npos)
+      << r.output;
+  r = run_cli("run --input synth:axes --headless --sink sim --enable-device /dev/null");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--enable-device = /dev/null: needs --enable-key"), std::string::npos)
+      << r.output;
+  r = run_cli(
+      "run --input synth:axes --headless --sink sim --enable --enable-device /dev/null "
+      "--enable-key KEY_B");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--enable and --enable-device: choose one"), std::string::npos)
+      << r.output;
+  r = run_cli(
+      "run --input synth:axes --headless --frames 3 --sink sim --enable-device /dev/null "
+      "--enable-key KEY_B");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--enable-device = /dev/null: not an evdev input device"),
+            std::string::npos)
+      << r.output;
+}
+
+TEST(CliRun, EnableWithARealSinkSaysOnceThatNothingHoldsTheDeadMan) {
+  const std::string warning = "motion is enabled for the whole run without an enabling device";
+  auto r = run_cli(
+      "run --input synth:axes:clean --frames 10 --headless --pace fast --enable --sink sim "
+      "--sink udp:127.0.0.1:9");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const std::size_t at = r.output.find(warning);
+  ASSERT_NE(at, std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find(warning, at + 1), std::string::npos) << "printed once: " << r.output;
+  EXPECT_NE(r.output.find("(udp:127.0.0.1:9)"), std::string::npos) << r.output;
+  r = run_cli(
+      "run --input synth:axes:clean --frames 10 --headless --pace fast --enable --sink sim");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(r.output.find(warning), std::string::npos) << "the simulator needs none: " << r.output;
+}
+
+/// A UDP socket on a free loopback port.
+struct UdpReceiver {
+  int fd = -1;
+  int port = 0;
+  UdpReceiver() {
+    fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    EXPECT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+    socklen_t len = sizeof addr;
+    EXPECT_EQ(::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len), 0);
+    int buffer = 1 << 22;
+    ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &buffer, sizeof buffer);
+    port = ntohs(addr.sin_port);
+  }
+  ~UdpReceiver() { ::close(fd); }
+  /// The next command, waiting at most `timeout_ms`.
+  std::optional<markerservo::TwistCommand> next(int timeout_ms) {
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, timeout_ms) <= 0) return std::nullopt;
+    std::vector<std::uint8_t> bytes(2048);
+    const ssize_t n = ::recv(fd, bytes.data(), bytes.size(), 0);
+    if (n <= 0) return std::nullopt;
+    return markerservo::decode_twist(
+        std::span<const std::uint8_t>(bytes.data(), static_cast<std::size_t>(n)));
+  }
+};
+
+/// The real program in a child process, its output into `log`.
+pid_t spawn_cli(const std::vector<std::string>& args, const fs::path& log) {
+  std::vector<std::string> all{MARKERSERVO_CLI};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const std::string log_path = log.string();
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(fd, 1);
+    ::dup2(fd, 2);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+/// The child's wait status, or nullopt when it did not end within `timeout_s`.
+std::optional<int> wait_for(pid_t pid, double timeout_s) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < until) {
+    int status = 0;
+    if (::waitpid(pid, &status, WNOHANG) == pid) return status;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return std::nullopt;
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+/// Runs the axes footage (long: it would run for many seconds) to a UDP receiver with the
+/// dead-man held, sends `sig` once the robot moves, and returns what followed.
+struct SignalRun {
+  std::optional<int> status;
+  std::string output;
+  std::vector<markerservo::TwistCommand> after;  // the commands received after the signal
+  double last_after_ms = -1;                     // signal -> last command received [ms]
+  bool moved_before = false;
+};
+
+SignalRun run_and_signal(int sig, const std::string& name, int second_sig = 0) {
+  UdpReceiver udp;
+  const fs::path log = temp_dir() / (name + ".log");
+  const pid_t pid =
+      spawn_cli({"run", "--input", "synth:axes:clean", "--headless", "--pace", "realtime",
+                 "--enable", "--sink", "udp:127.0.0.1:" + std::to_string(udp.port)},
+                log);
+  SignalRun out;
+  const auto start = std::chrono::steady_clock::now();
+  // Until the robot moves (the board moves right from the start), at most 20 s.
+  while (!out.moved_before && std::chrono::steady_clock::now() - start < std::chrono::seconds(20)) {
+    const auto c = udp.next(200);
+    if (c && c->valid && c->twist.norm() > 0) out.moved_before = true;
+  }
+  const auto signalled = std::chrono::steady_clock::now();
+  ::kill(pid, sig);
+  if (second_sig != 0) ::kill(pid, second_sig);
+  // Everything until 1 s of silence.
+  while (const auto c = udp.next(1000)) {
+    out.after.push_back(*c);
+    out.last_after_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - signalled)
+            .count();
+  }
+  out.status = wait_for(pid, 20);
+  out.output = read_file(log);
+  return out;
+}
+
+// Ctrl-C while the robot moves: the loop's last zero goes out at once, then the summary, exit
+// code 130 (128 + SIGINT).
+TEST(CliRunSignals, SigintStopsInOrderWithALastZeroAndExitCode130) {
+  const SignalRun r = run_and_signal(SIGINT, "sigint");
+  ASSERT_TRUE(r.moved_before) << r.output;
+  ASSERT_TRUE(r.status.has_value()) << "did not end: " << r.output;
+  ASSERT_TRUE(WIFEXITED(*r.status)) << "killed by the signal: " << r.output;
+  EXPECT_EQ(WEXITSTATUS(*r.status), 130) << r.output;
+  ASSERT_FALSE(r.after.empty()) << r.output;
+  EXPECT_FALSE(r.after.back().valid) << r.output;
+  EXPECT_EQ(r.after.back().twist, markerservo::Vector6d::Zero());
+  std::printf("SIGINT -> last datagram: %.1f ms, %zu datagrams after the signal\n", r.last_after_ms,
+              r.after.size());
+  EXPECT_LT(r.last_after_ms, 500.0) << r.output;  // the watcher stops the loop at once
+  EXPECT_NE(r.output.find("run: SIGINT: stopping"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("run: stopped by SIGINT"), std::string::npos) << r.output;
+}
+
+// SIGTERM (systemd, docker stop) the same, 143; the space-mouse socket file is removed.
+TEST(CliRunSignals, SigtermStopsInOrderRemovesTheSpnavSocketAndExits143) {
+  const fs::path socket = temp_dir() / "spnav_sigterm.sock";
+  fs::remove(socket);
+  UdpReceiver udp;
+  const fs::path log = temp_dir() / "sigterm.log";
+  const pid_t pid = spawn_cli(
+      {"run", "--input", "synth:axes:clean", "--headless", "--pace", "realtime", "--enable",
+       "--sink", "spnav:" + socket.string(), "--sink", "udp:127.0.0.1:" + std::to_string(udp.port)},
+      log);
+  bool moving = false;
+  const auto start = std::chrono::steady_clock::now();
+  while (!moving && std::chrono::steady_clock::now() - start < std::chrono::seconds(20)) {
+    const auto c = udp.next(200);
+    moving = c && c->valid && c->twist.norm() > 0;
+  }
+  ASSERT_TRUE(moving) << read_file(log);
+  EXPECT_TRUE(fs::exists(socket)) << read_file(log);
+  ::kill(pid, SIGTERM);
+  std::optional<markerservo::TwistCommand> last;
+  while (const auto c = udp.next(1000)) last = c;
+  const std::optional<int> status = wait_for(pid, 20);
+  const std::string output = read_file(log);
+  ASSERT_TRUE(status.has_value()) << output;
+  ASSERT_TRUE(WIFEXITED(*status)) << output;
+  EXPECT_EQ(WEXITSTATUS(*status), 143) << output;
+  ASSERT_TRUE(last.has_value()) << output;
+  EXPECT_FALSE(last->valid) << output;
+  EXPECT_FALSE(fs::exists(socket)) << "the socket file is left behind: " << output;
+}
+
+// A second signal does not wait for the orderly stop: it ends at once with its own code.
+TEST(CliRunSignals, ASecondSignalEndsAtOnce) {
+  const SignalRun r = run_and_signal(SIGINT, "second", SIGTERM);
+  ASSERT_TRUE(r.moved_before) << r.output;
+  ASSERT_TRUE(r.status.has_value()) << r.output;
+  ASSERT_TRUE(WIFEXITED(*r.status)) << r.output;
+  // Both arrive at once; the kernel may run either handler first, so either is "second".
+  EXPECT_TRUE(WEXITSTATUS(*r.status) == 143 || WEXITSTATUS(*r.status) == 130) << r.output;
+  EXPECT_NE(r.output.find("markerservo: second signal: ending at once"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("run: stopped by"), std::string::npos) << r.output;
 }
 
 }  // namespace

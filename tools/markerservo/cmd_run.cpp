@@ -4,6 +4,8 @@
 
 #include <atomic>
 #include <chrono>
+#include <csignal>
+#include <mutex>
 #include <opencv2/highgui.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <optional>
@@ -16,10 +18,12 @@
 #include "markerservo/eval/twist_csv.hpp"
 #include "markerservo/robot/sim_arm_sink.hpp"
 #include "markerservo/safety/control_loop.hpp"
+#include "markerservo/safety/enabling_device.hpp"
 #include "markerservo/servo_controller.hpp"
 #include "markerservo/sinks/melfa_sink.hpp"
 #include "markerservo/sinks/sink_factory.hpp"
 #include "markerservo/view/live_view.hpp"
+#include "stop_signal.hpp"
 
 namespace markerservo::cli {
 namespace {
@@ -31,6 +35,8 @@ struct RunArgs {
   int arm_frame = -1;
   std::vector<std::string> sinks;
   bool enable = false;
+  std::string enable_device;
+  std::string enable_key;
   std::string pace = "auto";
   std::string tool_csv;
   std::string tool_plot;
@@ -40,6 +46,13 @@ struct RunArgs {
 };
 
 constexpr const char* kWindow = "markerservo run";
+
+/// How long one space event of the live window enables the loop [s]. The OS repeats a held
+/// key after its repeat delay (X server default 660 ms, GNOME 500 ms, KDE 600 ms) every 25-40
+/// ms; cv::waitKey reports no release, so the key is held while its events keep coming. The
+/// lease bridges a repeat delay of up to 0.5 s (a longer one halts once, briefly, after the
+/// first press) and is what the robot may still move after the release, plus one frame.
+constexpr double kWindowKeyLease_s = 0.5;
 
 /// Hands out the frames of another source until stop() and notes when each was read, for
 /// the live view's quit key and its latency figure.
@@ -58,13 +71,13 @@ class StoppableSource final : public FrameSource {
   std::optional<int> frame_count() const override { return inner_->frame_count(); }
   std::optional<FrameTruth> truth() const override { return inner_->truth(); }
   bool live() const override { return inner_->live(); }
-  void stop() { stopped_ = true; }
-  [[nodiscard]] bool stopped() const { return stopped_; }
+  void stop() { stopped_.store(true); }
+  [[nodiscard]] bool stopped() const { return stopped_.load(); }
   [[nodiscard]] std::chrono::steady_clock::time_point read_at() const { return read_at_; }
 
  private:
   std::unique_ptr<FrameSource> inner_;
-  bool stopped_ = false;
+  std::atomic<bool> stopped_{false};  // set by the quit key or by a signal's watcher thread
   std::chrono::steady_clock::time_point read_at_;
 };
 
@@ -85,6 +98,28 @@ int run_run(const RunArgs& a) {
       std::find(a.sinks.begin(), a.sinks.end(), "sim") == a.sinks.end()) {
     throw Error("--tool-path/--tool-plot: need the simulated arm, --sink sim");
   }
+  if (!a.enable_key.empty() && a.enable_device.empty()) {
+    throw Error(fmt::format("--enable-key = {}: needs --enable-device", a.enable_key));
+  }
+  std::optional<unsigned> enable_code;
+  if (!a.enable_device.empty()) {
+    if (a.enable_key.empty()) {
+      throw Error(fmt::format(
+          "--enable-device = {}: needs --enable-key, the code name of its key (e.g. KEY_B for "
+          "a foot pedal, BTN_TRIGGER for a joystick; evtest shows them)",
+          a.enable_device));
+    }
+    if (a.enable) {
+      throw Error(
+          "--enable and --enable-device: choose one (--enable holds the dead-man for "
+          "the whole run)");
+    }
+    if (a.sinks.empty()) {
+      throw Error(fmt::format("--enable-device = {}: drives the sinks' dead-man; add a --sink",
+                              a.enable_device));
+    }
+    enable_code = enable_key_code(a.enable_key);
+  }
   DetectionSetup setup = open_detection(a.detector, "run");
   auto stoppable = std::make_unique<StoppableSource>(std::move(setup.source));
   StoppableSource* source = stoppable.get();
@@ -95,6 +130,18 @@ int run_run(const RunArgs& a) {
   std::optional<TwistCsvWriter> csv;
   if (!a.csv.empty()) csv.emplace(a.csv);
 
+  // From here on SIGINT and SIGTERM stop in order: the watcher stops the control loop at
+  // once (its last zero, the sinks' stop: MELFA's END, the spnav socket removed), whatever the
+  // frame loop is doing, and the frame loop ends at its next frame.
+  std::mutex loop_mutex;
+  ControlLoop* loop_to_stop = nullptr;
+  StopOnSignal stop_signal([&](int sig) {
+    fmt::print(stderr, "run: {}: stopping; the sinks get their last zero command\n",
+               sig == SIGINT ? "SIGINT" : "SIGTERM");
+    source->stop();
+    const std::lock_guard lock(loop_mutex);
+    if (loop_to_stop != nullptr) loop_to_stop->stop();
+  });
   std::vector<std::unique_ptr<Sink>> sinks;
   std::vector<std::reference_wrapper<Sink>> refs;
   SimArmSink* sim = nullptr;
@@ -104,15 +151,45 @@ int run_run(const RunArgs& a) {
     if (auto* s = dynamic_cast<SimArmSink*>(sinks.back().get())) sim = s;
   }
   std::optional<ControlLoop> loop;
+  std::optional<EnablingDevice> device;  // after the loop: ends before it
   if (!sinks.empty()) {
     loop.emplace(config.limits, refs, config.robot.rate_hz);
+    {
+      const std::lock_guard lock(loop_mutex);
+      loop_to_stop = &*loop;
+    }
+    if (stop_signal.signal() != 0) loop->stop();  // a signal came before the loop was there
     loop->set_enabled(a.enable);
-    if (!a.enable) {
+    if (enable_code) {
+      device.emplace(a.enable_device, *enable_code, *loop);
+      fmt::print(stderr, "run: enabling device: {}: motion only while it is held\n",
+                 device->description());
+      if (device->status().down_at_start) {
+        fmt::print(stderr, "run: {} is down at the start: release it and press it again\n",
+                   a.enable_key);
+      }
+    } else if (a.enable) {
+      std::vector<std::string> real;
+      for (const std::string& spec : a.sinks) {
+        if (spec != "sim") real.push_back(spec);
+      }
+      if (!real.empty()) {
+        fmt::print(stderr,
+                   "run: --enable: motion is enabled for the whole run without an enabling "
+                   "device ({}); use --enable-device to hold it\n",
+                   fmt::join(real, ", "));
+      }
+    } else {
       fmt::print(stderr, "run: the dead-man is released ({}): the sinks get zero commands\n",
-                 window ? "space in the window holds it" : "no --enable");
+                 window ? "hold space in the window to move" : "no --enable, no --enable-device");
     }
   }
+  // The live window's space key: each of its events enables until this time (steady clock);
+  // the loop holds the same deadline and judges it itself.
+  const bool window_key = window && !a.enable && !enable_code;
+  std::chrono::steady_clock::time_point key_until{};
   bool enabled = a.enable;
+  std::optional<EnableKeyState> device_state;
   const bool realtime = a.pace == "realtime" || (a.pace == "auto" && (loop.has_value() || window));
   const double fps = setup.source->fps() > 0 ? setup.source->fps() : 30.0;
   const auto start = std::chrono::steady_clock::now();
@@ -121,7 +198,7 @@ int run_run(const RunArgs& a) {
   std::array<int, 4> statuses{};
   double shown_fps = 0;
   auto last_shown = std::chrono::steady_clock::now();
-  // The live view's keys: a arms on this frame's detection, space toggles the dead-man, q or
+  // The live view's keys: a arms on this frame's detection, space held enables, q or
   // Esc (or closing the window) quits.
   const auto handle_key = [&](int i, int key, const Detection& d) {
     if (key == 'a') {
@@ -133,15 +210,50 @@ int run_run(const RunArgs& a) {
                    d.found());
       }
     } else if (key == ' ') {
-      enabled = !enabled;
-      if (loop) loop->set_enabled(enabled);
-      fmt::print("run: frame {}: {} (space)\n", i, enabled ? "ENABLED" : "disabled");
+      if (!window_key) {
+        fmt::print("run: frame {}: space does nothing: {} enables\n", i,
+                   a.enable ? "--enable" : a.enable_key);
+        return;
+      }
+      key_until = std::chrono::steady_clock::now() +
+                  std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                      std::chrono::duration<double>(kWindowKeyLease_s));
+      if (loop) loop->set_enabled_until(loop->now_s() + kWindowKeyLease_s);
+      if (!enabled) fmt::print("run: frame {}: ENABLED (space held)\n", i);
+      enabled = true;
     } else if (key == 'q' || key == 27) {
       fmt::print("run: frame {}: quit (key {})\n", i, key == 27 ? "Esc" : "q");
       source->stop();
     }
   };
+  // What enables now, for the status line and the messages on a change.
+  const auto update_enabled = [&](int i) {
+    if (window_key && enabled && std::chrono::steady_clock::now() >= key_until) {
+      enabled = false;
+      fmt::print("run: frame {}: disabled (space released)\n", i);
+    }
+    if (!device) return;
+    const EnablingDeviceStatus st = device->status();
+    if (device_state != st.state) {
+      if (st.state == EnableKeyState::failed) {
+        fmt::print(stderr, "run: frame {}: halted: the enabling device failed ({}); retrying\n", i,
+                   st.last_error);
+      } else {
+        fmt::print("run: frame {}: {} ({} {})\n", i,
+                   st.state == EnableKeyState::held ? "ENABLED" : "disabled", a.enable_key,
+                   to_string(st.state));
+      }
+      device_state = st.state;
+    }
+    enabled = st.state == EnableKeyState::held;
+  };
+  const auto enable_source = [&] {
+    if (device) return enabled ? a.enable_key : "hold " + a.enable_key;
+    if (a.enable) return std::string("--enable");
+    return std::string(enabled ? "space" : "hold space");
+  };
   const auto on_frame = [&](int i, const cv::Mat& frame, const Detection& d) {
+    update_enabled(i);
     // Arm at the first frame (from --arm-frame on) that shows the whole board.
     if (!a.no_auto_arm && armed_at < 0 && i >= std::max(0, a.arm_frame) && controller.arm(d)) {
       armed_at = i;
@@ -163,6 +275,7 @@ int run_run(const RunArgs& a) {
       LiveStatus status;
       status.armed = controller.armed();
       status.enabled = enabled;
+      status.enable_source = enable_source();
       status.found = d.found();
       status.fps = shown_fps;
       status.latency_ms =
@@ -193,7 +306,13 @@ int run_run(const RunArgs& a) {
     }
   };
   (void)run_with_progress(setup, a.detector, "run", on_frame);
+  stop_signal.frames_done();
+  device.reset();
   if (loop) loop->stop();
+  {
+    const std::lock_guard lock(loop_mutex);
+    loop_to_stop = nullptr;  // a late signal must not reach the loop while it is destroyed
+  }
   if (window) cv::destroyAllWindows();
   if (source->live() && !source->stopped() &&
       (a.detector.frames == 0 || frames < a.detector.frames)) {
@@ -245,7 +364,11 @@ int run_run(const RunArgs& a) {
       fmt::print("run: tool plot {}\n", a.tool_plot);
     }
   }
-  return 0;
+  if (stop_signal.signal() != 0) {
+    fmt::print(stderr, "run: stopped by {}\n",
+               stop_signal.signal() == SIGINT ? "SIGINT" : "SIGTERM");
+  }
+  return stop_signal.exit_code();
 }
 
 }  // namespace
@@ -279,8 +402,16 @@ Action add_run(CLI::App& app) {
   sub->add_option("--sink", args->sinks,
                   "send the safety-filtered twist here; repeat for several: " + sink_forms());
   sub->add_flag("--enable", args->enable,
-                "start with the dead-man held (headless: for the whole run; in the window "
-                "space toggles it); without it the sinks get zero commands");
+                "hold the dead-man for the whole run, without an enabling device (for "
+                "simulations and tests); without it, or --enable-device, or space held in the "
+                "window, the sinks get zero commands");
+  sub->add_option("--enable-device", args->enable_device,
+                  "hold-to-run enabling device, an evdev device such as a USB foot pedal or a "
+                  "gamepad (e.g. /dev/input/by-id/...-event-kbd): motion only while its "
+                  "--enable-key is held; grabbed for the run");
+  sub->add_option("--enable-key", args->enable_key,
+                  "the enabling device's key or button, its code name: KEY_B, BTN_TRIGGER, "
+                  "BTN_SOUTH ... (evtest shows them)");
   sub->add_option("--pace", args->pace,
                   "realtime: frames at the source's rate; fast: as fast as possible; auto: "
                   "realtime with a sink, else fast")

@@ -14,12 +14,13 @@ namespace markerservo {
 
 /// What the status line of the live view says.
 struct LiveStatus {
-  bool armed = false;      ///< the controller has an armed pose
-  bool enabled = false;    ///< the dead-man is held (space toggles it)
-  int found = 0;           ///< markers found in this frame [0..4]
-  double fps = 0;          ///< frames shown per second, measured [1/s]
-  double latency_ms = 0;   ///< detection plus control law of this frame [ms]
-  std::string law_status;  ///< the control law's outcome: "ok", "not armed", ...
+  bool armed = false;    ///< the controller has an armed pose
+  bool enabled = false;  ///< the dead-man is held (space held, the enabling device, --enable)
+  std::string enable_source = "hold space";  ///< what enables, or what would: "space", "KEY_B"
+  int found = 0;                             ///< markers found in this frame [0..4]
+  double fps = 0;                            ///< frames shown per second, measured [1/s]
+  double latency_ms = 0;                     ///< detection plus control law of this frame [ms]
+  std::string law_status;                    ///< the control law's outcome: "ok", "not armed", ...
 };
 
 /// The image of `markerservo run`'s window (README.md, "Live view"): a copy of `frame`
@@ -43,8 +44,9 @@ struct LiveStatus {
 /// cv::waitKey returns it (' ' for space, 27 for Esc).
 using KeyScript = std::map<int, int>;
 
-/// Parses "a@10, space@20, q@50": comma-separated KEY@FRAME, KEY one printable character,
-/// `space` (or a blank) or `esc`, FRAME a non-negative integer. Throws Error
+/// Parses "a@10, space@20-45, q@50": comma-separated KEY@FRAME, KEY one printable character,
+/// `space` (or a blank) or `esc`, FRAME a non-negative integer or FROM-TO, the key at every
+/// frame from FROM to TO (a key held down, as the OS's auto-repeat sends it). Throws Error
 /// ("--keys = TEXT: ...") on anything else or on two keys at one frame.
 [[nodiscard]] KeyScript parse_key_script(const std::string& text);
 
