@@ -1,6 +1,9 @@
 // The windows of `markerservo run` and `markerservo calibrate` (under Xvfb) and the headless
 // calibration, through the real program.
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -8,13 +11,16 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <regex>
+#include <span>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "markerservo/config/config.hpp"
 #include "markerservo/config/config_edit.hpp"
+#include "markerservo/sinks/udp_sink.hpp"
 #include "run_cli.hpp"
 
 namespace {
@@ -183,18 +189,20 @@ TEST(RunWindow, KeysArmEnableAndQuitAndTheScreenshotShowsIt) {
   const fs::path shot = temp_dir() / "run.png";
   const auto r = run_in_xvfb(
       "run --input synth:axes:clean --frames 60 --sink sim --no-auto-arm "
-      "--keys 'a@10, @20,q@50' --screenshot " +
+      "--keys 'a@10, @20-45,q@50' --screenshot " +
       shot.string() + "@40");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("run: frame 10: armed (key a)"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("run: frame 20: ENABLED (space)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("run: frame 20: ENABLED (space held)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("run: frame 50: quit (key q)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("run: 51 frames"), std::string::npos) << "q ends the run: " << r.output;
   EXPECT_NE(r.output.find("armed at frame 10"), std::string::npos) << r.output;
-  // Enabled from frame 20 while the board moves right: the simulated tool moved.
+  // Enabled from frame 20 (space held to frame 45) while the board moves right: the simulated
+  // tool moved.
   // (The distance is parsed: "40.0 mm travelled" holds "0.0 mm travelled".)
   std::smatch travelled;
-  ASSERT_TRUE(std::regex_search(r.output, travelled, std::regex(R"(([0-9.]+) mm travelled)"))) << r.output;
+  ASSERT_TRUE(std::regex_search(r.output, travelled, std::regex(R"(([0-9.]+) mm travelled)")))
+      << r.output;
   EXPECT_GT(std::stod(travelled[1].str()), 1.0) << r.output;
   const cv::Mat image = cv::imread(shot.string());
   ASSERT_FALSE(image.empty()) << r.output;
@@ -209,6 +217,55 @@ TEST(RunWindow, KeysArmEnableAndQuitAndTheScreenshotShowsIt) {
   cv::inRange(image, cv::Scalar(20, 20, 200), cv::Scalar(70, 70, 255), red);
   EXPECT_GT(cv::countNonZero(green), 100);
   EXPECT_GT(cv::countNonZero(red), 40);
+}
+
+/// The span of the valid commands a windowed run sends to a UDP receiver with `keys` [s];
+/// nullopt when none was valid.
+std::optional<double> valid_span_s(const std::string& keys, std::string& output) {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  EXPECT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  socklen_t len = sizeof addr;
+  EXPECT_EQ(::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len), 0);
+  int buffer = 1 << 22;
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &buffer, sizeof buffer);
+  const auto r = run_in_xvfb("run --input synth:axes:clean --frames 75 --keys '" + keys +
+                             "' --sink udp:127.0.0.1:" + std::to_string(ntohs(addr.sin_port)));
+  output = r.output;
+  EXPECT_EQ(r.code, 0) << r.output;
+  std::optional<double> first, last;
+  std::vector<std::uint8_t> bytes(2048);
+  for (;;) {
+    const ssize_t n = ::recv(fd, bytes.data(), bytes.size(), MSG_DONTWAIT);
+    if (n <= 0) break;
+    const auto c = markerservo::decode_twist(
+        std::span<const std::uint8_t>(bytes.data(), static_cast<std::size_t>(n)));
+    if (!c || !c->valid) continue;
+    if (!first) first = c->time_s;
+    last = c->time_s;
+  }
+  ::close(fd);
+  if (!first) return std::nullopt;
+  return *last - *first;
+}
+
+// Space is hold-to-run: one key event enables for the 0.5 s lease and no longer (the robot
+// halts by itself when the key's events stop); events every frame keep it enabled.
+TEST(RunWindow, SpaceEnablesOnlyWhileItsEventsKeepComing) {
+  if (!have_xvfb()) GTEST_SKIP() << "xvfb-run is not installed (Debian packages xvfb, xauth)";
+  std::string output;
+  const std::optional<double> tap = valid_span_s(" @20", output);
+  ASSERT_TRUE(tap.has_value()) << output;
+  std::printf("one space event: valid commands for %.3f s\n", *tap);
+  EXPECT_GT(*tap, 0.3) << output;
+  EXPECT_LT(*tap, 0.5 + 0.1) << output;  // the lease, one period and the loop's jitter
+  EXPECT_NE(output.find("run: frame 20: ENABLED (space held)"), std::string::npos) << output;
+  EXPECT_NE(output.find("disabled (space released)"), std::string::npos) << output;
+  const std::optional<double> held = valid_span_s(" @20-50", output);
+  ASSERT_TRUE(held.has_value()) << output;
+  EXPECT_GT(*held, 1.2) << output;  // 31 frames at 30 fps, then the lease
 }
 
 TEST(CalibrateWindow, TheRectanglesRangeIsAcceptedWithNAndWritten) {
