@@ -5,6 +5,7 @@
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -344,6 +345,60 @@ TEST(CliRunSignals, SigtermStopsInOrderRemovesTheSpnavSocketAndExits143) {
   ASSERT_TRUE(last.has_value()) << output;
   EXPECT_FALSE(last->valid) << output;
   EXPECT_FALSE(fs::exists(socket)) << "the socket file is left behind: " << output;
+}
+
+// A frame source blocked in a read (here an image that is a FIFO nobody writes) does not keep
+// the stop from the sinks: the signal's watcher stops the loop at once (last zero, socket
+// removed) and, when the frames do not end, the program after its grace period.
+TEST(CliRunSignals, ABlockedFrameSourceDoesNotDelayTheStopOfTheSinks) {
+  const fs::path dir = temp_dir() / "blocked";
+  fs::remove_all(dir);
+  auto r = run_cli("synth --scenario axes --lighting clean --frames 10 -o '' --images " +
+                   (dir / "f").string() + " --truth " + (dir / "t.csv").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  ASSERT_EQ(::mkfifo((dir / "f" / "frame_000010.png").c_str(), 0600), 0);
+  const fs::path socket = dir / "spnav.sock";
+  UdpReceiver udp;
+  const fs::path log = dir / "run.log";
+  const pid_t pid = spawn_cli(
+      {"run", "--input", (dir / "f" / "frame_%06d.png").string(), "--headless", "--enable",
+       "--sink", "spnav:" + socket.string(), "--sink", "udp:127.0.0.1:" + std::to_string(udp.port)},
+      log);
+  // The ten frames take a third of a second; then the frame loop hangs in the eleventh.
+  const auto start = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - start < std::chrono::milliseconds(1500)) {
+    (void)udp.next(50);
+  }
+  ASSERT_TRUE(fs::exists(socket)) << read_file(log);
+  ASSERT_TRUE(udp.next(500).has_value()) << "the loop ticks while the frames hang";
+  const auto signalled = std::chrono::steady_clock::now();
+  ::kill(pid, SIGINT);
+  std::optional<markerservo::TwistCommand> last;
+  double last_ms = 0;
+  while (const auto c = udp.next(500)) {
+    last = c;
+    last_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - signalled)
+            .count();
+  }
+  const bool socket_gone = !fs::exists(socket);
+  const double gone_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - signalled)
+          .count();
+  const std::optional<int> status = wait_for(pid, 20);
+  const std::string output = read_file(log);
+  std::printf("blocked source: SIGINT -> last datagram %.1f ms, socket gone by %.0f ms\n", last_ms,
+              gone_ms);
+  EXPECT_TRUE(socket_gone) << "within " << gone_ms << " ms: " << output;
+  ASSERT_TRUE(last.has_value()) << output;
+  EXPECT_FALSE(last->valid);
+  EXPECT_LT(last_ms, 500.0) << output;
+  ASSERT_TRUE(status.has_value()) << output;
+  ASSERT_TRUE(WIFEXITED(*status)) << output;
+  EXPECT_EQ(WEXITSTATUS(*status), 130) << output;
+  EXPECT_NE(output.find("the frame source did not return within 3 s of the signal"),
+            std::string::npos)
+      << output;
 }
 
 // A second signal does not wait for the orderly stop: it ends at once with its own code.
