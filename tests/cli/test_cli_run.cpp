@@ -364,9 +364,16 @@ TEST(CliRunSignals, ABlockedFrameSourceDoesNotDelayTheStopOfTheSinks) {
       {"run", "--input", (dir / "f" / "frame_%06d.png").string(), "--headless", "--enable",
        "--sink", "spnav:" + socket.string(), "--sink", "udp:127.0.0.1:" + std::to_string(udp.port)},
       log);
-  // The ten frames take a third of a second; then the frame loop hangs in the eleventh.
+  // The ten frames take a third of a second (longer on a loaded machine); then the frame
+  // loop hangs in the eleventh. Its progress line for the tenth says when.
   const auto start = std::chrono::steady_clock::now();
-  while (std::chrono::steady_clock::now() - start < std::chrono::milliseconds(1500)) {
+  while (read_file(log).find("run: 10/11 frames") == std::string::npos &&
+         std::chrono::steady_clock::now() - start < std::chrono::seconds(30)) {
+    (void)udp.next(50);
+  }
+  ASSERT_NE(read_file(log).find("run: 10/11 frames"), std::string::npos) << read_file(log);
+  const auto settle = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - settle < std::chrono::milliseconds(300)) {
     (void)udp.next(50);
   }
   ASSERT_TRUE(fs::exists(socket)) << read_file(log);
