@@ -97,4 +97,31 @@ bool ArmKinematics::within_limits(const Vector6d& q) const {
   return true;
 }
 
+double ArmKinematics::reach() const {
+  // Group the DH chain into vectors rigid in one frame each: a_i x_i + d_(i+1) z_i lies in
+  // frame i (x_i and z_i are perpendicular), and the last one, a_6 x_6 plus the tool offset,
+  // in frame 6. From the shoulder (frame 1's origin moved by d2 z1) to the TCP that is frames
+  // 2 to 6; the triangle inequality bounds their sum by the sum of their lengths.
+  double r = 0;
+  for (std::size_t i = 1; i < 5; ++i) r += std::hypot(joints_[i].a, joints_[i + 1].d);
+  r += (Eigen::Vector3d(joints_[5].a, 0, 0) + T_flange_tool_.translation()).norm();
+  return r;
+}
+
+double ArmKinematics::shoulder_height() const {
+  return joints_[0].d + joints_[1].d * std::cos(joints_[0].alpha);
+}
+
+double ArmKinematics::shoulder_radius() const {
+  return std::hypot(joints_[0].a, joints_[1].d * std::sin(joints_[0].alpha));
+}
+
+bool ArmKinematics::within_reach(const Eigen::Vector3d& p_base_tool, double margin_m) const {
+  if (!p_base_tool.allFinite()) return false;
+  // The nearest point of the shoulder circle lies in the TCP's own vertical half-plane.
+  const double rho = std::hypot(p_base_tool.x(), p_base_tool.y());
+  const double distance = std::hypot(rho - shoulder_radius(), p_base_tool.z() - shoulder_height());
+  return distance <= reach() + margin_m;
+}
+
 }  // namespace markerservo

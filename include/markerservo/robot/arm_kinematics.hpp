@@ -55,6 +55,23 @@ class ArmKinematics {
   /// True when every q_i lies within [q_min, q_max].
   [[nodiscard]] bool within_limits(const Vector6d& q) const;
 
+  /// An upper bound on the TCP's distance from the shoulder circle [m]: the circle that the
+  /// origin of joint 2 sweeps about the base z axis, at height shoulder_height() and radius
+  /// shoulder_radius(). The sum of the rigid lengths from there to the TCP, whatever the joint
+  /// angles (0.6955 m for the bare RV-6S: a2 + sqrt(a3^2 + d4^2) + d6).
+  [[nodiscard]] double reach() const;
+
+  /// Height of the shoulder circle above the base [m] (d1 + d2 cos(alpha1)).
+  [[nodiscard]] double shoulder_height() const;
+
+  /// Radius of the shoulder circle [m] (sqrt(a1^2 + (d2 sin(alpha1))^2)).
+  [[nodiscard]] double shoulder_radius() const;
+
+  /// True when `p_base_tool` [m] is finite and no further than reach() + margin_m from the
+  /// shoulder circle: a necessary condition for a pose the arm can take (the joint limits may
+  /// still exclude it). margin_m [m] >= 0 allows for a tool the controller adds.
+  [[nodiscard]] bool within_reach(const Eigen::Vector3d& p_base_tool, double margin_m = 0) const;
+
  private:
   std::array<DhJoint, 6> joints_;
   Eigen::Isometry3d T_flange_tool_;
