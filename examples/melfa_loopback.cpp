@@ -20,8 +20,9 @@ int main(int argc, char** argv) {
   MelfaSim sim(sim_options);
   MelfaConfig config;  // the defaults of sinks.melfa
   config.port = sim.port();
-  MelfaSink sink(config);
-  ControlLoop loop(LimitsConfig{}, {std::ref<Sink>(sink)}, 100.0);
+  const LimitsConfig limits;  // the defaults of limits
+  MelfaSink sink(config, limits);
+  ControlLoop loop(limits, {std::ref<Sink>(sink)}, 100.0);
   loop.set_enabled(true);
 
   const auto drive = [&](double vx, double vy, double wz, double seconds) {

@@ -91,6 +91,18 @@ bool UdpSocket::send_to(std::span<const std::uint8_t> bytes, const UdpAddress& t
   return n == static_cast<ssize_t>(bytes.size());
 }
 
+void UdpSocket::connect(const UdpAddress& peer, const std::string& key) {
+  if (::connect(fd_, reinterpret_cast<const sockaddr*>(&peer.addr), sizeof peer.addr) != 0) {
+    throw Error(fmt::format("{} = {}: cannot connect a UDP socket to it ({})", key, peer.text(),
+                            std::strerror(errno)));
+  }
+}
+
+bool UdpSocket::send(std::span<const std::uint8_t> bytes) {
+  const ssize_t n = ::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL);
+  return n == static_cast<ssize_t>(bytes.size());
+}
+
 bool UdpSocket::wait_readable(std::chrono::nanoseconds timeout) {
   if (timeout < std::chrono::nanoseconds::zero()) timeout = std::chrono::nanoseconds::zero();
   pollfd p{fd_, POLLIN, 0};

@@ -46,6 +46,13 @@ class UdpSocket {
   /// Sends one datagram; false when the kernel refused it (never blocks, never throws).
   bool send_to(std::span<const std::uint8_t> bytes, const UdpAddress& to);
 
+  /// Fixes the only peer (connect(2)): send() goes to it and the kernel drops datagrams
+  /// from any other address. Throws Error naming `key` when the kernel refuses.
+  void connect(const UdpAddress& peer, const std::string& key);
+
+  /// Sends one datagram to the connected peer; false when the kernel refused it.
+  bool send(std::span<const std::uint8_t> bytes);
+
   /// Waits at most `timeout` for the socket to become readable; true when it is.
   bool wait_readable(std::chrono::nanoseconds timeout);
 

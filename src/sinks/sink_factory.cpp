@@ -2,7 +2,6 @@
 
 #include <fmt/format.h>
 
-
 #include "markerservo/core/error.hpp"
 #include "markerservo/robot/sim_arm.hpp"
 #include "markerservo/robot/sim_arm_sink.hpp"
@@ -23,7 +22,7 @@ std::string sink_forms() {
 std::unique_ptr<Sink> make_sink(const std::string& spec, const Config& config) {
   if (spec == "sim") {
     const Vector6d q_home = SimArm::joints_from_degrees(config.robot.home_deg);
-    return std::make_unique<SimArmSink>(SimArm(ArmKinematics::rv6s(), q_home));
+    return std::make_unique<SimArmSink>(SimArm(ArmKinematics::rv6s(), q_home), config.limits);
   }
   if (spec == "spnav" || spec.rfind("spnav:", 0) == 0) {
     SpnavSinkConfig c = config.sinks.spnav;
@@ -72,7 +71,8 @@ std::unique_ptr<Sink> make_sink(const std::string& spec, const Config& config) {
     return std::make_unique<DdsSink>(c);
   }
   if (spec == "melfa" || spec.rfind("melfa:", 0) == 0) {
-    return std::make_unique<MelfaSink>(melfa_config_from_spec(spec, config.sinks.melfa));
+    return std::make_unique<MelfaSink>(melfa_config_from_spec(spec, config.sinks.melfa),
+                                       config.limits);
   }
   throw Error(fmt::format("--sink = {}: unknown sink; use {}", spec, sink_forms()));
 }

@@ -83,7 +83,7 @@ bool streaming(const MelfaSink& s) { return s.status().state == MelfaLinkState::
 TEST(MelfaSink, SendsOnlyNullBeforeAValidReply) {
   test::RawPeer controller;  // listens, never answers
   ASSERT_TRUE(controller.ok());
-  MelfaSink sink(sink_config(controller.port()));
+  MelfaSink sink(sink_config(controller.port()), LimitsConfig{});
   Feeder feeder(sink);
   feeder.set(twist(0.1, 0, 0, 0, 0, 0));
   int seen = 0;
@@ -117,7 +117,7 @@ TEST(MelfaSink, SendsOnlyNullBeforeAValidReply) {
 TEST(MelfaSink, SeedsFromFeedbackAndHoldsWithoutCommand) {
   MelfaSim sim(sim_options());
   const Eigen::Isometry3d home = sim.tool_pose();
-  MelfaSink sink(sink_config(sim.port()));
+  MelfaSink sink(sink_config(sim.port()), LimitsConfig{});
   ASSERT_TRUE(wait_for([&] { return streaming(sink); }));
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const MelfaStatus s = sink.status();
@@ -134,7 +134,7 @@ TEST(MelfaSink, SeedsFromFeedbackAndHoldsWithoutCommand) {
 
 TEST(MelfaSink, ToolFollowsTheTwistOfTheControlLoop) {
   MelfaSim sim(sim_options());
-  MelfaSink sink(sink_config(sim.port()));
+  MelfaSink sink(sink_config(sim.port()), LimitsConfig{});
   ASSERT_TRUE(wait_for([&] { return streaming(sink); }));
   const Eigen::Isometry3d start = sim.tool_pose();
   const Vector6d v = twist(0.04, -0.03, 0.02, 0, 0, 0.2);
@@ -181,7 +181,7 @@ TEST(MelfaSink, ToolFollowsTheTwistOfTheControlLoop) {
 
 TEST(MelfaSink, EndStopsTheRobotAndLaterCommandsDoNothing) {
   MelfaSim sim(sim_options());
-  MelfaSink sink(sink_config(sim.port()));
+  MelfaSink sink(sink_config(sim.port()), LimitsConfig{});
   ASSERT_TRUE(wait_for([&] { return streaming(sink); }));
   {
     Feeder feeder(sink);
@@ -204,7 +204,7 @@ TEST(MelfaSink, EndStopsTheRobotAndLaterCommandsDoNothing) {
 
 TEST(MelfaSink, LostRepliesHoldThenReseedWithoutAJump) {
   MelfaSim sim(sim_options());
-  MelfaSink sink(sink_config(sim.port()));
+  MelfaSink sink(sink_config(sim.port()), LimitsConfig{});
   ASSERT_TRUE(wait_for([&] { return streaming(sink); }));
   Feeder feeder(sink);
   feeder.set(twist(0.05, 0, 0, 0, 0, 0));
@@ -235,7 +235,7 @@ TEST(MelfaSink, SingleMissesHoldOneCycleAndKeepStreaming) {
   MelfaSimOptions o = sim_options();
   o.drop_every = 4;
   MelfaSim sim(o);
-  MelfaSink sink(sink_config(sim.port()));
+  MelfaSink sink(sink_config(sim.port()), LimitsConfig{});
   ASSERT_TRUE(wait_for([&] { return streaming(sink); }));
   Feeder feeder(sink);
   feeder.set(twist(0, 0, 0.05, 0, 0, 0));
@@ -253,7 +253,7 @@ TEST(MelfaSink, LateRepliesAreNeverUsed) {
   MelfaSimOptions o = sim_options();
   o.reply_delay_ms = 25;  // beyond two cycles (14.2 ms)
   MelfaSim sim(o);
-  MelfaSink sink(sink_config(sim.port()));
+  MelfaSink sink(sink_config(sim.port()), LimitsConfig{});
   Feeder feeder(sink);
   feeder.set(twist(0.05, 0, 0, 0, 0, 0));
   ASSERT_TRUE(wait_for([&] { return sink.status().late > 10; }));
@@ -273,7 +273,7 @@ TEST(MelfaSink, RestartedSimulatorIsFollowedFromItsOwnPose) {
   MelfaSimOptions o = sim_options();
   auto sim = std::make_unique<MelfaSim>(o);
   const int port = sim->port();
-  MelfaSink sink(sink_config(port));
+  MelfaSink sink(sink_config(port), LimitsConfig{});
   ASSERT_TRUE(wait_for([&] { return streaming(sink); }));
   Feeder feeder(sink);
   feeder.set(twist(0, 0.05, 0, 0, 0, 0));
@@ -299,7 +299,7 @@ TEST(MelfaSink, GarbageRepliesAreCountedAndIgnored) {
   MelfaSimOptions o = sim_options();
   o.garbage_every = 3;
   MelfaSim sim(o);
-  MelfaSink sink(sink_config(sim.port()));
+  MelfaSink sink(sink_config(sim.port()), LimitsConfig{});
   Feeder feeder(sink);
   feeder.set(twist(0.05, 0, 0, 0, 0, 0));
   ASSERT_TRUE(wait_for([&] { return sink.status().moves > 60; }));
@@ -312,7 +312,7 @@ TEST(MelfaSink, GarbageRepliesAreCountedAndIgnored) {
 
 TEST(MelfaSink, UnreachableTargetsDoNotWindUp) {
   MelfaSim sim(sim_options());
-  MelfaSink sink(sink_config(sim.port()));
+  MelfaSink sink(sink_config(sim.port()), LimitsConfig{});
   ASSERT_TRUE(wait_for([&] { return streaming(sink); }));
   Feeder feeder(sink);
   feeder.set(twist(0.25, 0, 0, 0, 0, 0));  // out of the RV-6S's reach within ~2 s
@@ -362,12 +362,12 @@ TEST(MelfaSink, SpecAndConfigErrors) {
   MelfaConfig bad;
   bad.cycle_ms = 0.5;
   try {
-    MelfaSink sink(bad);
+    MelfaSink sink(bad, LimitsConfig{});
     FAIL() << "no Error";
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(), "sinks.melfa.cycle_ms = 0.5: must be a number in [1, 50]");
   }
-  MelfaSink sink(base);
+  MelfaSink sink(base, LimitsConfig{});
   EXPECT_EQ(sink.name(), "melfa:127.0.0.1:10000");
   EXPECT_DOUBLE_EQ(sink.cycle_s(), 0.00711);
 }

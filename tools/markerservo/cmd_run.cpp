@@ -218,7 +218,9 @@ int run_run(const RunArgs& a) {
   if (csv) fmt::print("run: csv {}\n", a.csv);
   for (const auto& s : sinks) {
     if (const auto* melfa = dynamic_cast<const MelfaSink*>(s.get())) {
-      fmt::print("run: sink {}\n", describe(melfa->status(), s->name()));
+      const MelfaStatus status = melfa->status();
+      fmt::print("run: sink {}\n", describe(status, s->name()));
+      if (status.cycle_mismatch) fmt::print(stderr, "run: warning: {}\n", status.cycle_message);
     } else {
       fmt::print("run: sink {}\n", s->name());
     }
@@ -233,8 +235,8 @@ int run_run(const RunArgs& a) {
       fmt::print(
           "run: simulated arm: {} commands, tool moved ({:+.1f}, {:+.1f}, {:+.1f}) mm, "
           "{:.1f} mm travelled\n",
-          path.size(), 1000 * t.moved.x(), 1000 * t.moved.y(), 1000 * t.moved.z(),
-          1000 * t.travelled);
+          sim->commands(), 1000 * t.moved.x(), 1000 * t.moved.y(), 1000 * t.moved.z(),
+          1000 * sim->travelled_m());
     }
     if (!a.tool_csv.empty()) {
       write_tool_path_csv(path, a.tool_csv);
