@@ -28,6 +28,7 @@ struct MelfaSim::Io {
   detail::UdpSocket socket;
   // Owned by the thread: the latest valid packet of this cycle and its sender.
   std::optional<mxt::Packet> inbox;
+  double inbox_time_s = 0;  // when it arrived [s]
   detail::UdpAddress inbox_from;
   std::optional<detail::UdpAddress> peer;
   std::deque<Pending> pending;
@@ -108,6 +109,7 @@ MelfaSim::MelfaSim(const MelfaSimOptions& options)
   io_.reset(
       new Io{detail::UdpSocket(detail::resolve_ipv4(options.host, options.port, "melfa-sim host")),
              std::nullopt,
+             0.0,
              {},
              std::nullopt,
              {}});
@@ -132,6 +134,7 @@ void MelfaSim::restart() {
   error_ = MelfaSimError::none;
   stats_.consecutive_missed = 0;
   q_cmd_ = q_filtered_ = q_;  // the program restarts where the arm stands
+  io_->peer.reset();          // and serves the first PC that speaks
   target_ = kinematics_.T_base_tool(q_);
   target_abc_ = mxt::xyz_from_rotation(target_.linear(), fb_abc_);
 }
@@ -186,6 +189,11 @@ std::vector<MelfaSimSample> MelfaSim::path() const {
   return path_;
 }
 
+std::vector<MelfaSimMove> MelfaSim::moves() const {
+  const std::lock_guard lock(mutex_);
+  return moves_;
+}
+
 std::vector<std::string> MelfaSim::warnings() const {
   const std::lock_guard lock(mutex_);
   return warnings_;
@@ -196,9 +204,18 @@ void MelfaSim::warn(std::string message) {
   if (warnings_.size() < 50) warnings_.push_back(std::move(message));
 }
 
-void MelfaSim::take(const std::vector<std::uint8_t>& bytes, const detail::UdpAddress& from) {
+void MelfaSim::take(const std::vector<std::uint8_t>& bytes, const detail::UdpAddress& from,
+                    double time_s) {
   const mxt::Decoded d = mxt::decode(bytes, mxt::Direction::to_controller);
   const std::lock_guard lock(mutex_);
+  if (io_->peer && !(from == *io_->peer)) {
+    // The controller program opened one PC address; anyone else is not heard.
+    if (stats_.foreign++ == 0 && warnings_.size() < 50) {
+      warnings_.push_back(fmt::format("ignoring {}: serving only {}, the first peer", from.text(),
+                                      io_->peer->text()));
+    }
+    return;
+  }
   if (d.status != mxt::DecodeStatus::ok) {
     warn(fmt::format("ignored {} bytes from {}: {}", bytes.size(), from.text(),
                      to_string(d.status)));
@@ -215,9 +232,31 @@ void MelfaSim::take(const std::vector<std::uint8_t>& bytes, const detail::UdpAdd
     ++stats_.ignored;
     return;
   }
+  if (!io_->peer) io_->peer = from;
+  io_->inbox_from = from;
+  if (options_.reply_immediately) {
+    handle(p, time_s);
+    answered_this_cycle_ = true;
+    if (state_ != MelfaSimState::error) reply(p);
+    return;
+  }
   if (io_->inbox) ++stats_.superseded;
   io_->inbox = p;
-  io_->inbox_from = from;
+  io_->inbox_time_s = time_s;
+}
+
+void MelfaSim::handle(const mxt::Packet& p, double time_s) {
+  ++stats_.packets;
+  stats_.consecutive_missed = 0;
+  if (state_ == MelfaSimState::waiting) state_ = MelfaSimState::streaming;
+  if (p.command == mxt::Command::move) {
+    const std::uint64_t before = stats_.moves;
+    apply_move(p);
+    if (stats_.moves > before && moves_.size() < options_.max_path_samples) {
+      moves_.push_back({time_s, target_.translation()});
+    }
+  }
+  if (p.command == mxt::Command::end) state_ = MelfaSimState::ended;
 }
 
 void MelfaSim::apply_move(const mxt::Packet& p) {
@@ -375,12 +414,8 @@ void MelfaSim::tick(double time_s) {
   std::optional<mxt::Packet> packet = std::move(io_->inbox);
   io_->inbox.reset();
   if (packet) {
-    ++stats_.packets;
-    stats_.consecutive_missed = 0;
-    if (state_ == MelfaSimState::waiting) state_ = MelfaSimState::streaming;
-    if (packet->command == mxt::Command::move) apply_move(*packet);
-    if (packet->command == mxt::Command::end) state_ = MelfaSimState::ended;
-  } else if (state_ == MelfaSimState::streaming) {
+    handle(*packet, io_->inbox_time_s);
+  } else if (state_ == MelfaSimState::streaming && !answered_this_cycle_) {
     // Hold the last target; a controller that hears nothing for long stops with an error.
     ++stats_.missed;
     ++stats_.consecutive_missed;
@@ -390,6 +425,7 @@ void MelfaSim::tick(double time_s) {
       error_ = MelfaSimError::timeout;
     }
   }
+  answered_this_cycle_ = false;
   step_dynamics();
   // A packet that put the controller in error gets no reply; END gets its last one.
   if (packet && state_ != MelfaSimState::error) reply(*packet);
@@ -427,9 +463,24 @@ void MelfaSim::run() {
     Clock::time_point wake = next_tick;
     if (!io_->pending.empty()) wake = std::min(wake, io_->pending.front().due);
     if (io_->socket.wait_readable(wake - Clock::now())) {
-      while (auto d = io_->socket.receive()) take(d->bytes, d->from);
+      while (auto d = io_->socket.receive()) {
+        take(d->bytes, d->from, std::chrono::duration<double>(Clock::now() - start).count());
+      }
     }
   }
+}
+
+double peak_speed(const std::vector<MelfaSimMove>& moves, double window_s) {
+  double peak = 0;
+  std::size_t j = 0;
+  for (std::size_t i = 0; i < moves.size(); ++i) {
+    j = std::max(j, i + 1);
+    while (j < moves.size() && moves[j].time_s - moves[i].time_s < window_s) ++j;
+    if (j >= moves.size()) break;
+    const double dt = moves[j].time_s - moves[i].time_s;
+    peak = std::max(peak, (moves[j].p_target - moves[i].p_target).norm() / dt);
+  }
+  return peak;
 }
 
 void write_melfa_path_csv(const std::vector<MelfaSimSample>& path,
@@ -447,6 +498,18 @@ void write_melfa_path_csv(const std::vector<MelfaSimSample>& path,
     out << '\n';
   }
   if (!out) throw Error(fmt::format("--csv = {}: cannot write this file", csv.string()));
+}
+
+void write_melfa_moves_csv(const std::vector<MelfaSimMove>& moves,
+                           const std::filesystem::path& csv) {
+  std::ofstream out(csv);
+  if (!out) throw Error(fmt::format("--moves-csv = {}: cannot write this file", csv.string()));
+  out << "time_s,x_mm,y_mm,z_mm\n";
+  for (const MelfaSimMove& m : moves) {
+    out << fmt::format("{:.6f},{:.5f},{:.5f},{:.5f}\n", m.time_s, 1000 * m.p_target.x(),
+                       1000 * m.p_target.y(), 1000 * m.p_target.z());
+  }
+  if (!out) throw Error(fmt::format("--moves-csv = {}: cannot write this file", csv.string()));
 }
 
 void write_melfa_path_plot(const std::vector<MelfaSimSample>& path,

@@ -32,7 +32,9 @@ struct MelfaSimArgs {
   int error_after = 20;
   double delay_ms = 0;
   int drop_every = 0;
+  bool immediate = false;
   std::string csv;
+  std::string moves_csv;
   std::string path_png;
 };
 
@@ -47,9 +49,10 @@ int run_melfa_sim(const MelfaSimArgs& a) {
   o.error_after_missed = a.error_after;
   o.reply_delay_ms = a.delay_ms;
   o.drop_every = a.drop_every;
+  o.reply_immediately = a.immediate;
   MelfaSim sim(o);
-  fmt::print("melfa-sim: RV-6S on udp {}:{}, cycle {} ms, filter {} ms; Ctrl-C ends\n", o.host,
-             sim.port(), o.cycle_ms, o.filter_ms);
+  fmt::print("melfa-sim: RV-6S on udp {}:{}, cycle {} ms{}, filter {} ms; Ctrl-C ends\n", o.host,
+             sim.port(), o.cycle_ms, o.reply_immediately ? " (replies at once)" : "", o.filter_ms);
   std::signal(SIGINT, on_interrupt);
   std::signal(SIGTERM, on_interrupt);
   const auto start = std::chrono::steady_clock::now();
@@ -89,6 +92,14 @@ int run_melfa_sim(const MelfaSimArgs& a) {
       to_string(sim.state()), to_string(sim.error()), s.cycles, s.packets, s.moves, s.missed,
       s.garbage, s.ignored, s.replies, s.dropped, s.limit_hits, s.speed_limited);
   if (s.garbage > 50) fmt::print("melfa-sim: (warnings shown for the first 50 of {})\n", s.garbage);
+  if (s.foreign > 0) fmt::print("melfa-sim: {} datagrams from other peers ignored\n", s.foreign);
+  const std::vector<MelfaSimMove> moves = sim.moves();
+  fmt::print("melfa-sim: {} MOVE targets received, peak commanded speed {:.1f} mm/s over 100 ms\n",
+             moves.size(), 1000 * peak_speed(moves, 0.1));
+  if (!a.moves_csv.empty()) {
+    write_melfa_moves_csv(moves, a.moves_csv);
+    fmt::print("melfa-sim: moves csv {}\n", a.moves_csv);
+  }
   const std::vector<MelfaSimSample> path = sim.path();
   if (!a.csv.empty()) {
     write_melfa_path_csv(path, a.csv);
@@ -132,6 +143,11 @@ Action add_melfa_sim(CLI::App& app) {
       ->check(CLI::Range(0.0, 10000.0));
   sub->add_option("--drop-every", args->drop_every, "drop every n-th reply (fault injection)")
       ->check(CLI::NonNegativeNumber);
+  sub->add_flag("--immediate", args->immediate,
+                "answer every packet the moment it arrives, not at the cycle's end (a controller "
+                "without pacing: the runaway case); the arm still moves once per cycle");
+  sub->add_option("--moves-csv", args->moves_csv,
+                  "write every MOVE target received: time_s (receive time), x y z [mm]");
   sub->add_option("--csv", args->csv,
                   "write the tool path per cycle: time_s, state, target and tool x y z [mm], "
                   "tool a b c [rad], q1..q6 [rad]");

@@ -39,6 +39,10 @@ struct MelfaSimOptions {
   double reply_delay_ms = 0;  ///< every reply sent this much later (fault injection) [ms]
   int drop_every = 0;         ///< drop every n-th reply (fault injection; 0: none)
   int garbage_every = 0;      ///< before every n-th reply send two garbage datagrams (0: none)
+  /// Answer each packet the moment it arrives instead of at the cycle's end, however many
+  /// come in a cycle (a stand-in for a controller without pacing: the runaway case). The
+  /// arm still moves once per cycle, toward the latest accepted target.
+  bool reply_immediately = false;
   std::size_t max_path_samples = 2'000'000;  ///< the path log stops growing here (~14 s/1e5)
 };
 
@@ -76,6 +80,7 @@ struct MelfaSimStats {
   std::uint64_t limit_hits = 0;     ///< cycles where IK met a joint position limit (clamped)
   std::uint64_t speed_limited = 0;  ///< cycles where a joint speed limit slowed the arm
   std::uint64_t overruns = 0;       ///< times the simulator's own thread fell a cycle behind
+  std::uint64_t foreign = 0;        ///< datagrams from another address than the first peer's
   double ik_residual_max_mm = 0;    ///< largest position error IK left (unreachable) [mm]
 };
 
@@ -89,15 +94,29 @@ struct MelfaSimSample {
   MelfaSimState state = MelfaSimState::waiting;
 };
 
+/// One MOVE target as the simulator received it, for measuring the commanded speed.
+struct MelfaSimMove {
+  double time_s = 0;                                   ///< receive time since the start [s]
+  Eigen::Vector3d p_target = Eigen::Vector3d::Zero();  ///< the accepted TCP target [m]
+};
+
+/// The highest average speed of the targets over any window of at least `window_s` [s]:
+/// for each target i, |p_j - p_i| / (t_j - t_i) with j the first target received
+/// window_s or more after it [m/s]. 0 when the targets span less than window_s.
+/// Precondition: targets in receive order, window_s > 0.
+[[nodiscard]] double peak_speed(const std::vector<MelfaSimMove>& moves, double window_s = 0.1);
+
 /// A stand-in for a MELFA controller running `Mxt 1,0,<filter>`: binds UDP, takes at most one
 /// packet per cycle (the latest), validates each (garbage is counted, warned about and
 /// ignored), follows MOVE targets (POSE or JOINT) through the RV-6S kinematics (numeric IK
 /// by damped least squares, joint position limits, the Mxt filter as a first-order lag,
 /// joint speed limits), and answers each packet at the cycle's end with the feedback types it
-/// asks for and its CCount. A streaming cycle without a packet holds the last target; after
-/// error_after_missed such cycles in a row it stops in an error state that needs restart().
-/// Runs its own thread from the constructor to stop() or the destructor; every accessor is
-/// thread-safe.
+/// asks for and its CCount (or at once with reply_immediately). It serves only its first
+/// peer, as the controller program opens one PC address: datagrams from any other address
+/// are counted in stats().foreign and ignored until restart(). A streaming cycle without a packet
+/// holds the last target; after error_after_missed such cycles in a row it stops in an error state
+/// that needs restart(). Runs its own thread from the constructor to stop() or the destructor;
+/// every accessor is thread-safe.
 class MelfaSim {
  public:
   /// Binds options.host:port and starts; throws Error for bad options or a port in use.
@@ -139,6 +158,9 @@ class MelfaSim {
   /// One sample per cycle since the start (up to options.max_path_samples).
   [[nodiscard]] std::vector<MelfaSimSample> path() const;
 
+  /// Every accepted MOVE target with its receive time (up to options.max_path_samples).
+  [[nodiscard]] std::vector<MelfaSimMove> moves() const;
+
   /// The first 50 warnings about garbage, e.g. "ignored 100 bytes from 127.0.0.1:4000:
   /// wrong_size"; stats().garbage counts them all.
   [[nodiscard]] std::vector<std::string> warnings() const;
@@ -151,7 +173,8 @@ class MelfaSim {
   struct Pending;
   void run();
   void tick(double time_s);
-  void take(const std::vector<std::uint8_t>& bytes, const detail::UdpAddress& from);
+  void take(const std::vector<std::uint8_t>& bytes, const detail::UdpAddress& from, double time_s);
+  void handle(const mxt::Packet& p, double time_s);
   void apply_move(const mxt::Packet& p);
   void step_dynamics();
   void reply(const mxt::Packet& request);
@@ -174,6 +197,8 @@ class MelfaSim {
   Eigen::Vector3d fb_abc_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d f_abc_ = Eigen::Vector3d::Zero();
   std::vector<MelfaSimSample> path_;
+  std::vector<MelfaSimMove> moves_;
+  bool answered_this_cycle_ = false;  // reply_immediately: a packet was served this cycle
   std::vector<std::string> warnings_;
   std::uint16_t tcount_ = 0;
   double delay_ms_ = 0;
@@ -190,6 +215,11 @@ class MelfaSim {
 /// tool a b c [rad], q1..q6 [rad]. Throws Error when the file cannot be written.
 void write_melfa_path_csv(const std::vector<MelfaSimSample>& path,
                           const std::filesystem::path& csv);
+
+/// Writes the MOVE targets as CSV: time_s (receive time), x y z [mm]. Throws Error when the
+/// file cannot be written.
+void write_melfa_moves_csv(const std::vector<MelfaSimMove>& moves,
+                           const std::filesystem::path& csv);
 
 /// Plots a simulator path into a PNG: the tool's x, y, z [mm] over time [s] (solid) with the
 /// commanded target (thin), relative to the first sample. Throws Error for an empty path or a
