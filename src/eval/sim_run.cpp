@@ -10,7 +10,7 @@ namespace markerservo {
 
 SimRobotChain::SimRobotChain(const Config& config, SimArm arm, bool enabled)
     : safety_(config.limits, 1.0 / config.robot.rate_hz),
-      arm_(std::move(arm)),
+      arm_(std::move(arm), config.limits),
       period_s_(1.0 / config.robot.rate_hz) {
   safety_.set_enabled(enabled);
 }

@@ -46,7 +46,7 @@ void drive(SimArmSink& sink, const Vector6d& t, double seconds, double t0 = 0) {
 TEST(SimArm, FollowsAConstantLinearTwistWithOrientationUnchanged) {
   for (const Vector6d& v : {twist(0.05, 0, 0, 0, 0, 0), twist(0, -0.05, 0, 0, 0, 0),
                             twist(0, 0, 0.05, 0, 0, 0), twist(-0.03, 0.02, -0.04, 0, 0, 0)}) {
-    SimArmSink sink(home_arm());
+    SimArmSink sink(home_arm(), LimitsConfig{});
     const Eigen::Isometry3d start = sink.tool_pose();
     drive(sink, v, 1.0);
     const Eigen::Isometry3d end = sink.tool_pose();
@@ -62,7 +62,7 @@ TEST(SimArm, FollowsAConstantLinearTwistWithOrientationUnchanged) {
 TEST(SimArm, ARotationTwistTurnsTheToolAboutItsCentre) {
   for (const Vector6d& w :
        {twist(0, 0, 0, 0, 0, 0.3), twist(0, 0, 0, 0.3, 0, 0), twist(0, 0, 0, 0, -0.2, 0.1)}) {
-    SimArmSink sink(home_arm());
+    SimArmSink sink(home_arm(), LimitsConfig{});
     const Eigen::Isometry3d start = sink.tool_pose();
     drive(sink, w, 1.0);
     const Eigen::Isometry3d end = sink.tool_pose();
@@ -303,7 +303,7 @@ TEST(SimArm, StopsAtTheWristSingularityInsteadOfFlippingTheWrist) {
 }
 
 TEST(SimArmSink, HaltsOnInvalidCommandsAndHoldsACommandAtMostMaxHold) {
-  SimArmSink sink(home_arm(), 0.1);
+  SimArmSink sink(home_arm(), LimitsConfig{}, 0.1);
   const double x0 = sink.tool_pose().translation().x();
   TwistCommand c;
   c.valid = true;
@@ -346,7 +346,8 @@ TEST(SimArmSink, CameraPoseIsTheFlangeTimesTheMountTransform) {
   Eigen::Isometry3d T_flange_camera = Eigen::Isometry3d::Identity();
   T_flange_camera.translation() = Eigen::Vector3d(0.05, 0, 0.02);
   T_flange_camera.linear() = exp_so3(Eigen::Vector3d(0, 0, std::numbers::pi / 2));
-  SimArmSink sink(SimArm(ArmKinematics::rv6s(), SimArm::rv6s_home(), {}, T_flange_camera));
+  SimArmSink sink(SimArm(ArmKinematics::rv6s(), SimArm::rv6s_home(), {}, T_flange_camera),
+                  LimitsConfig{});
   const SimArm arm = sink.arm();
   EXPECT_TRUE(sink.camera_pose().isApprox(arm.kinematics().T_base_flange(arm.q()) * T_flange_camera,
                                           1e-12));

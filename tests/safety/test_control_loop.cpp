@@ -147,7 +147,7 @@ TEST(ControlLoop, AThrowingSinkDoesNotStopTheOthers) {
 }
 
 TEST(ControlLoop, DrivesTheSimulatedArmWithinTheSpeedLimit) {
-  SimArmSink arm(SimArm(ArmKinematics::rv6s(), SimArm::rv6s_home()));
+  SimArmSink arm(SimArm(ArmKinematics::rv6s(), SimArm::rv6s_home()), LimitsConfig{});
   const Eigen::Vector3d start = arm.tool_pose().translation();
   double started_s = 0, ended_s = 0;
   {
