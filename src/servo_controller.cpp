@@ -1,5 +1,10 @@
 #include "markerservo/servo_controller.hpp"
 
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
 #include "markerservo/core/error.hpp"
 #include "markerservo/shaping/twist_shaping.hpp"
 
@@ -11,7 +16,9 @@ ServoController::ServoController(const Config& config)
 ServoController::ServoController(const Config& config, std::unique_ptr<Detector> detector)
     : config_(config),
       detector_(std::move(detector)),
-      law_(make_control_law(config.servo, config.camera, config.board)) {}
+      law_(make_control_law(config.servo, config.camera, config.board)),
+      // The acceleration limit's dt is capped at the watchdog: a longer gap halts anyway.
+      target_filter_(config.limits, config.limits.watchdog_ms / 1000.0) {}
 
 ServoOutput ServoController::update(const cv::Mat& frame) {
   if (!detector_) throw Error("ServoController: made without a detector; give it detections");
@@ -56,18 +63,47 @@ Vector6d ServoController::to_robot(const Vector6d& twist_camera) const {
 
 Eigen::Isometry3d ServoController::new_position(const cv::Mat& frame,
                                                 const Eigen::Isometry3d& current, double period_s) {
-  const ServoOutput out = update(frame);
-  if (!out.valid() || !(period_s > 0)) {
-    do_set_target_ = false;
-    return current;
+  if (!detector_) throw Error("ServoController: made without a detector; give it detections");
+  const double now_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_).count();
+  return new_position(detector_->detect(frame), current, period_s, now_s, now_s);
+}
+
+Eigen::Isometry3d ServoController::new_position(const Detection& detection,
+                                                const Eigen::Isometry3d& current, double period_s,
+                                                double frame_time_s, double now_s) {
+  if (!std::isfinite(period_s) || period_s <= 0) {
+    throw Error(fmt::format("period_s = {}: must be a finite number > 0", period_s));
   }
-  Vector6d t = to_robot(out.twist);
-  const double v = t.head<3>().norm(), w = t.tail<3>().norm();
-  if (v > config_.limits.linear_speed) t.head<3>() *= config_.limits.linear_speed / v;
-  if (w > config_.limits.angular_speed) t.tail<3>() *= config_.limits.angular_speed / w;
+  if (!current.matrix().allFinite()) {
+    throw Error("new_position: current must be a finite pose");
+  }
+  if (!std::isfinite(now_s) || (target_stepped_ && now_s < target_last_s_)) {
+    throw Error(fmt::format("now_s = {}: must be finite and not before the previous call ({})",
+                            now_s, target_last_s_));
+  }
+  // The time the returned target covers: what really passed since the previous call, at most
+  // the period the caller claims (the first call covers none).
+  const double dt = target_stepped_ ? std::min(period_s, now_s - target_last_s_) : 0.0;
+  if (target_stepped_ && now_s - target_last_s_ >= config_.limits.watchdog_ms / 1000.0) {
+    // A caller silent for a watchdog period: the robot has stood still on its target since,
+    // so the previous motion must not resume at speed. The filter halts on the stale input.
+    (void)target_filter_.step(now_s);
+  }
+  target_stepped_ = true;
+  target_last_s_ = now_s;
+
+  const ServoOutput out = update(detection);
+  target_filter_.submit(out.valid() ? std::optional<Vector6d>(to_robot(out.twist)) : std::nullopt,
+                        frame_time_s, now_s);
+  const TwistCommand command = target_filter_.step(now_s);
+  // The filter's output twist was rate-limited over its own dt; the target integrates it
+  // over the time this call covers. Both are capped by the speed limits.
+  do_set_target_ = command.valid;
+  if (!command.valid) return current;
   Eigen::Isometry3d target = current;
-  target.translation() += t.head<3>() * period_s;
-  target.linear() = exp_so3(t.tail<3>() * period_s) * current.linear();
+  target.translation() += command.twist.head<3>() * dt;
+  target.linear() = exp_so3(command.twist.tail<3>() * dt) * current.linear();
   return target;
 }
 

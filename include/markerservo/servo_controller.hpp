@@ -1,12 +1,14 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <chrono>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <optional>
 
 #include "markerservo/config/config.hpp"
 #include "markerservo/detector.hpp"
+#include "markerservo/safety/safety_filter.hpp"
 #include "markerservo/servo/control_law.hpp"
 
 namespace markerservo {
@@ -61,12 +63,33 @@ class ServoController {
   [[nodiscard]] Vector6d to_robot(const Vector6d& twist_camera) const;
 
   /// The thesis's target mode (newPosition): detects the board in `frame` and returns the
-  /// robot target `current` moved by the robot-axis twist for `period_s` [s] (translation
-  /// in the base frame, rotation about the tool point in base axes), the twist first capped
-  /// at limits.linear_speed and limits.angular_speed. Returns `current` when the board is
-  /// not seen; do_set_target() tells which.
+  /// robot target `current` moved by the robot-axis twist (translation in the base frame,
+  /// rotation about the tool point in base axes) through the same safety filter as every
+  /// sink (SafetyFilter: speed and acceleration limits, watchdog, dead-man). The twist acts
+  /// for min(period_s, the steady-clock time since the previous call) [s], so the target never
+  /// moves faster than limits.linear_speed and limits.angular_speed in real time, whatever
+  /// period_s claims. Returns `current` when the board is not seen, the dead-man is released
+  /// (set_enabled; it starts released), or the previous call is limits.watchdog_ms or more
+  /// ago (motion then restarts from zero under the acceleration limit); do_set_target() tells.
+  /// Throws Error for a period that is not finite and > 0 ("period_s = inf: must be a finite
+  /// number > 0") or a non-finite `current`.
   Eigen::Isometry3d new_position(const cv::Mat& frame, const Eigen::Isometry3d& current,
                                  double period_s);
+
+  /// As above for a detection made elsewhere, on the caller's clock: `frame_time_s` is the
+  /// frame's capture time and `now_s` the time of this call [s] (both on one clock, now_s
+  /// never before the previous call's). A frame limits.watchdog_ms or more older than now_s
+  /// holds the target (watchdog). Throws Error as above, and for a now_s that is not finite
+  /// or goes back.
+  Eigen::Isometry3d new_position(const Detection& detection, const Eigen::Isometry3d& current,
+                                 double period_s, double frame_time_s, double now_s);
+
+  /// The dead-man of target mode: new_position() moves the target only while enabled.
+  /// Starts disabled. (The control loop has its own, ControlLoop::set_enabled.)
+  void set_enabled(bool enabled) { target_filter_.set_enabled(enabled); }
+
+  /// Why the last new_position() held the target (HaltReason::none when it moved it).
+  [[nodiscard]] HaltReason target_halt_reason() const { return target_filter_.halt_reason(); }
 
   /// Whether the last new_position() (or update()) saw the controller and commanded motion
   /// (the thesis's doSetTarget).
@@ -82,6 +105,10 @@ class ServoController {
   std::optional<Detection> armed_detection_;
   ServoOutput last_;
   bool do_set_target_ = false;
+  SafetyFilter target_filter_;  // target mode's limits, watchdog and dead-man
+  bool target_stepped_ = false;
+  double target_last_s_ = 0;  // now_s of the previous new_position() [s]
+  std::chrono::steady_clock::time_point epoch_ = std::chrono::steady_clock::now();
 };
 
 }  // namespace markerservo

@@ -1,8 +1,12 @@
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <cmath>
 #include <limits>
+#include <thread>
 
 #include "board_view.hpp"
+#include "markerservo/core/error.hpp"
 #include "markerservo/servo_controller.hpp"
 #include "markerservo/synth/lighting.hpp"
 #include "markerservo/synth/renderer.hpp"
@@ -85,18 +89,160 @@ TEST(ServoController, NewPositionMovesTheTargetOnRenderedFrames) {
   EXPECT_FALSE(controller.do_set_target());  // not armed yet
   controller.update(armed);
   ASSERT_TRUE(controller.arm());
-  const Eigen::Isometry3d target = controller.new_position(moved, start, 0.01);
-  ASSERT_TRUE(controller.do_set_target());
-  // 0.04 m at 1/s for 10 ms: 0.4 mm along robot -x.
-  EXPECT_NEAR(target.translation().x(), -0.0004, 0.00005);
-  EXPECT_NEAR(target.translation().y(), 0.0, 0.00003);
-  EXPECT_NEAR(target.translation().z(), 0.0, 0.00003);
-  EXPECT_LT(Eigen::AngleAxisd(target.linear()).angle(), 0.0005);
+  // The dead-man starts released: the board is seen, the target holds.
+  EXPECT_TRUE(controller.new_position(moved, start, 0.01).isApprox(start));
+  EXPECT_FALSE(controller.do_set_target());
+  EXPECT_EQ(controller.target_halt_reason(), HaltReason::disabled);
+  controller.set_enabled(true);
+  // 0.04 m at 1/s, 0.04 m/s after the 40 ms ramp: called every ~10 ms on the steady clock
+  // (a loaded machine may take longer, which the 10 ms period then caps).
+  Eigen::Isometry3d target = start;
+  for (int k = 0; k < 15; ++k) {
+    const Eigen::Isometry3d next = controller.new_position(moved, target, 0.01);
+    ASSERT_TRUE(controller.do_set_target()) << k;
+    const Eigen::Vector3d step = next.translation() - target.translation();
+    EXPECT_LE(step.norm(), 0.04 * 0.01 + 1e-5) << k;  // never more than 10 ms of the twist
+    EXPECT_LE(step.x(), 1e-9);                        // along robot -x
+    target = next;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_LT(target.translation().x(), -0.001);
+  EXPECT_LT(std::hypot(target.translation().y(), target.translation().z()),
+            0.05 * -target.translation().x());
+  EXPECT_LT(Eigen::AngleAxisd(target.linear()).angle(), 0.005);
 
   // A blank frame: no target change.
   const cv::Mat blank(config.camera.height, config.camera.width, CV_8UC3, cv::Scalar(90, 90, 90));
   EXPECT_TRUE(controller.new_position(blank, target, 0.01).isApprox(target));
   EXPECT_FALSE(controller.do_set_target());
+  EXPECT_EQ(controller.target_halt_reason(), HaltReason::not_seen);
+}
+
+Config fast(double gain) {
+  Config c = quiet_config();
+  c.servo.gain_linear = c.servo.gain_angular = gain;
+  return c;
+}
+
+/// A controller armed at the home pose, enabled, seeing the board displaced by `d`.
+struct TargetMode {
+  explicit TargetMode(const Vector6d& d, double gain = 1.0) : controller(fast(gain)) {
+    EXPECT_TRUE(controller.arm(perfect_detection(quiet_config(), home_pose())));
+    controller.set_enabled(true);
+    seen = perfect_detection(quiet_config(), apply_displacement(home_pose(), d));
+  }
+  ServoController controller;
+  Detection seen;
+};
+
+Vector6d displacement(double x, double wz = 0) {
+  Vector6d d = Vector6d::Zero();
+  d[0] = x;
+  d[5] = wz;
+  return d;
+}
+
+TEST(ServoController, NewPositionRejectsAPeriodThatIsNotFiniteAndPositive) {
+  TargetMode m(displacement(0.05));
+  const Eigen::Isometry3d start = Eigen::Isometry3d::Identity();
+  const auto error_of = [&](double period_s) {
+    try {
+      (void)m.controller.new_position(m.seen, start, period_s, 0.0, 0.0);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no Error");
+  };
+  EXPECT_EQ(error_of(std::numeric_limits<double>::infinity()),
+            "period_s = inf: must be a finite number > 0");
+  EXPECT_EQ(error_of(std::numeric_limits<double>::quiet_NaN()),
+            "period_s = nan: must be a finite number > 0");
+  EXPECT_EQ(error_of(0.0), "period_s = 0: must be a finite number > 0");
+  EXPECT_EQ(error_of(-0.01), "period_s = -0.01: must be a finite number > 0");
+  EXPECT_EQ(error_of(0.01), "no Error");
+}
+
+// A caller that calls every 10 ms but claims a period of a second (or infinitely fast):
+// the target still moves at most the limits times the time that really passed, and starts
+// under the acceleration limit.
+TEST(ServoController, NewPositionHoldsTheLimitsInTheCallersRealTime) {
+  const LimitsConfig limits;                     // 0.25 m/s, 0.5 rad/s, 1 m/s^2, 2 rad/s^2
+  TargetMode m(displacement(0.06, 0.08), 10.0);  // at gain 10/s: 0.6 m/s, 0.8 rad/s wanted
+  Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
+  const double dt = 0.01;
+  double last_v = 0, last_w = 0, peak_v = 0;
+  for (int k = 0; k <= 100; ++k) {
+    const double t = k * dt;
+    const Eigen::Isometry3d next = m.controller.new_position(m.seen, target, 1.0, t, t);
+    ASSERT_TRUE(m.controller.do_set_target()) << k;
+    const double v = (next.translation() - target.translation()).norm() / dt;
+    const double w = Eigen::AngleAxisd(next.linear() * target.linear().transpose()).angle() / dt;
+    EXPECT_LE(v, limits.linear_speed + 1e-9) << k;
+    EXPECT_LE(w, limits.angular_speed + 1e-9) << k;
+    EXPECT_LE(v - last_v, limits.linear_accel * dt + 1e-9) << k;
+    EXPECT_LE(w - last_w, limits.angular_accel * dt + 1e-9) << k;
+    last_v = v;
+    last_w = w;
+    peak_v = std::max(peak_v, v);
+    target = next;
+  }
+  EXPECT_NEAR(peak_v, limits.linear_speed, 1e-6);  // reached: the limit is what binds
+  EXPECT_NEAR(target.translation().x(), 0.25 * 1.0 - 0.5 * 0.25 * 0.25, 0.003);
+}
+
+TEST(ServoController, NewPositionWatchdogHoldsOnAStaleFrameAndRestartsFromZeroAfterAGap) {
+  TargetMode m(displacement(0.1));
+  Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
+  double t = 0;
+  for (int k = 0; k < 50; ++k, t += 0.01)
+    target = m.controller.new_position(m.seen, target, 0.01, t, t);
+  // Cruising at 0.1 m/s: 1 mm per call.
+  Eigen::Isometry3d next = m.controller.new_position(m.seen, target, 0.01, t, t);
+  EXPECT_NEAR((next.translation() - target.translation()).norm(), 0.001, 1e-6);
+  target = next;
+  // A frame captured more than 100 ms (limits.watchdog_ms) before the call: held.
+  t += 0.01;
+  next = m.controller.new_position(m.seen, target, 0.01, t - 0.11, t);
+  EXPECT_FALSE(m.controller.do_set_target());
+  EXPECT_EQ(m.controller.target_halt_reason(), HaltReason::watchdog);
+  EXPECT_TRUE(next.isApprox(target));
+  // Cruise again, then the caller is silent for 0.3 s: the robot stood on its target, so
+  // the next call does not resume at 0.1 m/s but ramps from zero.
+  for (int k = 0; k < 30; ++k) {
+    t += 0.01;
+    target = m.controller.new_position(m.seen, target, 0.01, t, t);
+  }
+  t += 0.3;
+  next = m.controller.new_position(m.seen, target, 0.01, t, t);
+  EXPECT_LT((next.translation() - target.translation()).norm(), 1e-12);
+  target = next;
+  t += 0.01;
+  next = m.controller.new_position(m.seen, target, 0.01, t, t);
+  EXPECT_NEAR((next.translation() - target.translation()).norm(), 1.0 * 0.01 * 0.01, 1e-9);
+}
+
+TEST(ServoController, NewPositionMovesOnlyWhileEnabled) {
+  TargetMode m(displacement(0.1));
+  Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
+  double t = 0;
+  for (int k = 0; k < 20; ++k, t += 0.01)
+    target = m.controller.new_position(m.seen, target, 0.01, t, t);
+  EXPECT_GT(target.translation().x(), 0.0005);
+  m.controller.set_enabled(false);
+  const Eigen::Isometry3d held = target;
+  for (int k = 0; k < 20; ++k, t += 0.01) {
+    target = m.controller.new_position(m.seen, target, 0.01, t, t);
+    EXPECT_FALSE(m.controller.do_set_target());
+    EXPECT_EQ(m.controller.target_halt_reason(), HaltReason::disabled);
+  }
+  EXPECT_TRUE(target.isApprox(held));
+  // A released dead-man starts released: a new controller holds too.
+  ServoController fresh(quiet_config());
+  ASSERT_TRUE(fresh.arm(perfect_detection(quiet_config(), home_pose())));
+  const Eigen::Isometry3d start = Eigen::Isometry3d::Identity();
+  for (int k = 0; k < 5; ++k) {
+    EXPECT_TRUE(fresh.new_position(m.seen, start, 0.01, 0.01 * k, 0.01 * k).isApprox(start));
+  }
 }
 
 }  // namespace
