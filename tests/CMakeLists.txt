@@ -70,5 +70,6 @@ target_compile_definitions(test_dds_sink PRIVATE
   MARKERSERVO_DDS_LISTENER="$<TARGET_FILE:dds_twist_listener>")
 add_dependencies(test_dds_sink dds_twist_listener)
 markerservo_test(test_melfa sinks/test_melfa_packet.cpp sinks/test_melfa_sink.cpp
+                            sinks/test_melfa_speed.cpp
                             robot/test_melfa_sim.cpp)
 add_dependencies(test_melfa markerservo_cli)

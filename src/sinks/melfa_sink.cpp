@@ -329,6 +329,7 @@ void MelfaSink::on_reply(const mxt::Packet& reply, Clock::time_point now) {
   }
   status_.seeds += reseeded ? 1 : 0;
   status_.out_of_reach += out_of_reach ? 1 : 0;
+  status_.target = target_;
 }
 
 void MelfaSink::on_miss() {

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <functional>
 #include <mutex>
 #include <numbers>
 #include <thread>
@@ -160,13 +161,11 @@ TEST(MelfaSink, ToolFollowsTheTwistOfTheControlLoop) {
   const Eigen::Vector3d v_lin = v.head<3>();
   // Direction: as commanded, in the base frame.
   EXPECT_GT(d.normalized().dot(v_lin.normalized()), 0.999) << d.transpose();
-  // Magnitude: one cycle of twist per reply; replies lost to a busy machine shorten it.
+  // Magnitude: the twist over the time that passed (1 s, less the ramp and any watchdog
+  // halt of a busy machine), never more.
   const double expected = v_lin.norm() * 1.0;
   EXPECT_GT(d.norm(), 0.6 * expected);
-  EXPECT_LT(d.norm(), 1.1 * expected);
-  // The sink's own bookkeeping: every step it made is in the simulator.
-  EXPECT_NEAR(d.norm(), v_lin.norm() * static_cast<double>(s.moves) * sink.cycle_s(),
-              0.05 * d.norm());
+  EXPECT_LT(d.norm(), 1.03 * expected);
   EXPECT_LT((end.translation() - s.target.translation()).norm(), 1e-4);
   // Rotation: about the base z, 0.2 rad/s.
   const Eigen::AngleAxisd turn(end.linear() * start.linear().transpose());
@@ -339,6 +338,171 @@ TEST(MelfaSink, UnreachableTargetsDoNotWindUp) {
   }
 }
 
+mxt::Packet feedback_reply(std::uint32_t ccount, const Eigen::Vector3d& p_mm) {
+  mxt::Packet r;
+  r.recv_type = mxt::DataType::fb_pose;
+  mxt::Pose pose;
+  pose.x = static_cast<float>(p_mm.x());
+  pose.y = static_cast<float>(p_mm.y());
+  pose.z = static_cast<float>(p_mm.z());
+  pose.a = static_cast<float>(std::numbers::pi);
+  r.dat = pose;
+  r.extra[0].type = mxt::DataType::fb_joint;
+  r.extra[0].dat = mxt::Joint{};
+  r.ccount = ccount;
+  return r;
+}
+
+/// The next packet the sink sends to `controller`, decoded, and the sink's port.
+std::optional<mxt::Packet> next_from_sink(test::RawPeer& controller, int* sink_port = nullptr) {
+  const auto bytes = controller.receive(5.0, sink_port);
+  if (!bytes) return std::nullopt;
+  return mxt::decode(*bytes, mxt::Direction::to_controller).packet;
+}
+
+/// Answers the sink's packets with FB_POSE at `p_mm` until `done` holds (at most 100 packets:
+/// a busy machine may time a packet out before its reply comes).
+bool answer_until(test::RawPeer& controller, const Eigen::Vector3d& p_mm,
+                  const std::function<bool()>& done) {
+  for (int i = 0; i < 100 && !done(); ++i) {
+    int sink_port = 0;
+    const std::optional<mxt::Packet> p = next_from_sink(controller, &sink_port);
+    if (!p) return false;
+    controller.send_to(sink_port,
+                       mxt::encode(feedback_reply(p->ccount, p_mm), mxt::Direction::to_pc));
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return done();
+}
+
+// Steps follow the time that passed, cut to the limits: a controller answering twice as fast
+// as cycle_ms, or at once, does not make the tool faster, and a twist above the limits is
+// cut to them. Measured on the simulator's side from the MOVE targets it received.
+TEST(MelfaSink, SpeedFollowsTimeNotRepliesAndIsCutToTheLimits) {
+  const LimitsConfig limits;  // 0.25 m/s
+  for (const bool immediate : {false, true}) {
+    MelfaSimOptions o = sim_options();
+    o.cycle_ms = 3.5;  // the sink keeps cycle_ms 7.11
+    o.reply_immediately = immediate;
+    MelfaSim sim(o);
+    MelfaSink sink(sink_config(sim.port()), limits);
+    ASSERT_TRUE(wait_for([&] { return streaming(sink); }));
+    Feeder feeder(sink);
+    feeder.set(twist(0.1, 0, 0, 0, 0, 0));
+    std::this_thread::sleep_for(std::chrono::milliseconds(600));
+    feeder.set(twist(0, 1.0, 0, 0, 0, 0));  // four times the limit
+    std::this_thread::sleep_for(std::chrono::milliseconds(400));
+    feeder.set(twist(0, 0, 0, 0, 0, 0));
+    const std::vector<MelfaSimMove> moves = sim.moves();
+    ASSERT_GT(moves.size(), 100u);
+    std::vector<MelfaSimMove> slow, fast;
+    for (const MelfaSimMove& m : moves) {
+      (m.time_s < moves.front().time_s + 0.55 ? slow : fast).push_back(m);
+    }
+    const double v_slow = peak_speed(slow, 0.1), v_fast = peak_speed(fast, 0.1);
+    RecordProperty(immediate ? "immediate_mm_s" : "every_3_5_ms_mm_s",
+                   std::to_string(1000 * v_slow) + " / " + std::to_string(1000 * v_fast));
+    // Receive times jitter with the simulator thread's scheduling on a busy machine: 10 %.
+    EXPECT_LT(v_slow, 0.1 * 1.1) << immediate;
+    EXPECT_GT(v_slow, 0.1 * 0.7) << immediate;
+    EXPECT_LT(v_fast, limits.linear_speed * 1.1) << immediate;
+    EXPECT_GT(sink.status().speed_capped, 10u);
+    const MelfaStatus s = sink.status();
+    EXPECT_TRUE(s.cycle_mismatch) << s.measured_cycle_ms;
+    EXPECT_EQ(sim.error(), MelfaSimError::none);
+  }
+}
+
+TEST(MelfaSink, AMatchingControllerIsNotReported) {
+  MelfaSim sim(sim_options());  // 7.11 ms, as the sink
+  MelfaSink sink(sink_config(sim.port()), LimitsConfig{});
+  ASSERT_TRUE(wait_for([&] { return sink.status().replies > 80; }));
+  const MelfaStatus s = sink.status();
+  EXPECT_NEAR(s.measured_cycle_ms, 7.11, 0.7);
+  EXPECT_FALSE(s.cycle_mismatch);
+  EXPECT_TRUE(s.cycle_message.empty());
+  EXPECT_NE(describe(s).find("measured cycle"), std::string::npos);
+}
+
+// A third party that knows the sink's port and even the CCount of its packet cannot feed it
+// a pose: the socket is connected to the controller, the kernel drops the rest.
+TEST(MelfaSink, OnlyTheControllerIsHeard) {
+  test::RawPeer controller, intruder;
+  ASSERT_TRUE(controller.ok() && intruder.ok());
+  MelfaSink sink(sink_config(controller.port()), LimitsConfig{});
+  int sink_port = 0;
+  std::optional<mxt::Packet> p = next_from_sink(controller, &sink_port);
+  ASSERT_TRUE(p.has_value());
+  const Eigen::Vector3d elsewhere(300, 100, 500);  // reachable, but not the controller's
+  for (int i = 0; i < 30; ++i) {
+    intruder.send_to(sink_port,
+                     mxt::encode(feedback_reply(p->ccount, elsewhere), mxt::Direction::to_pc));
+    intruder.send_to(sink_port,
+                     mxt::encode(feedback_reply(p->ccount + 1, elsewhere), mxt::Direction::to_pc));
+    p = next_from_sink(controller);
+    ASSERT_TRUE(p.has_value());
+  }
+  MelfaStatus s = sink.status();
+  EXPECT_EQ(s.replies, 0u);
+  EXPECT_EQ(s.seeds, 0u);
+  EXPECT_EQ(s.late + s.garbage, 0u);  // never even seen
+  EXPECT_EQ(s.state, MelfaLinkState::connecting);
+  // The controller's own reply is taken.
+  const Eigen::Vector3d home(400, 0, 600);
+  ASSERT_TRUE(answer_until(controller, home, [&] { return sink.status().seeds == 1; }));
+  s = sink.status();
+  EXPECT_LT((s.target.translation() - home / 1000.0).norm(), 1e-6);
+}
+
+TEST(MelfaSink, CCountStartsAtARandomValue) {
+  std::vector<std::uint32_t> first;
+  for (int i = 0; i < 3; ++i) {
+    test::RawPeer controller;
+    MelfaSink sink(sink_config(controller.port()), LimitsConfig{});
+    const std::optional<mxt::Packet> p = next_from_sink(controller);
+    ASSERT_TRUE(p.has_value());
+    first.push_back(p->ccount);
+  }
+  // Three 32-bit draws: equal ones (or the old fixed start 1) fail with odds of about 1e-9.
+  EXPECT_NE(first[0], first[1]);
+  EXPECT_NE(first[1], first[2]);
+  EXPECT_NE(first[0], 1u);
+}
+
+// A first feedback pose no RV-6S can take (a controller with another arm, a corrupt reply)
+// seeds nothing and moves nothing; a reachable one afterwards is taken.
+TEST(MelfaSink, FeedbackBeyondTheArmsReachIsRefused) {
+  test::RawPeer controller;
+  MelfaSink sink(sink_config(controller.port()), LimitsConfig{});
+  Feeder feeder(sink);
+  feeder.set(twist(0.1, 0, 0, 0, 0, 0));
+  int sink_port = 0;
+  std::optional<mxt::Packet> p = next_from_sink(controller, &sink_port);
+  ASSERT_TRUE(p.has_value());
+  // 1.5 m from the base, beyond 0.6955 m + the 0.3 m tool allowance; and a huge finite one.
+  for (const Eigen::Vector3d& far : {Eigen::Vector3d(1500, 0, 350), Eigen::Vector3d(3e7, 0, 0)}) {
+    for (int i = 0; i < 10; ++i) {
+      controller.send_to(sink_port,
+                         mxt::encode(feedback_reply(p->ccount, far), mxt::Direction::to_pc));
+      p = next_from_sink(controller);
+      ASSERT_TRUE(p.has_value());
+      EXPECT_EQ(p->command, mxt::Command::null) << i;  // never a MOVE
+    }
+  }
+  MelfaStatus s = sink.status();
+  EXPECT_GE(s.out_of_reach, 5u);
+  EXPECT_EQ(s.seeds, 0u);
+  EXPECT_EQ(s.moves, 0u);
+  EXPECT_FALSE(s.has_feedback);
+  EXPECT_EQ(s.state, MelfaLinkState::connecting);
+  EXPECT_NE(describe(s).find("out of reach"), std::string::npos);
+  const Eigen::Vector3d home(400, 0, 600);
+  ASSERT_TRUE(answer_until(controller, home, [&] { return sink.status().seeds == 1; }));
+  p = next_from_sink(controller);
+  ASSERT_TRUE(p.has_value());
+  EXPECT_EQ(p->command, mxt::Command::move);
+}
+
 TEST(MelfaSink, SpecAndConfigErrors) {
   const MelfaConfig base;
   EXPECT_EQ(melfa_config_from_spec("melfa", base), base);
@@ -366,6 +530,14 @@ TEST(MelfaSink, SpecAndConfigErrors) {
     FAIL() << "no Error";
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(), "sinks.melfa.cycle_ms = 0.5: must be a number in [1, 50]");
+  }
+  LimitsConfig no_speed;
+  no_speed.linear_speed = 0;
+  try {
+    MelfaSink sink(base, no_speed);
+    FAIL() << "no Error";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "limits.linear_speed = 0: must be a finite number > 0");
   }
   MelfaSink sink(base, LimitsConfig{});
   EXPECT_EQ(sink.name(), "melfa:127.0.0.1:10000");

@@ -1,0 +1,111 @@
+// Issue 12's measurement: synthetic footage through the controller, the control loop and
+// the MELFA sink to a stand-in controller that answers every 3.5 ms, every 7.11 ms or at
+// once, with the default config (cycle_ms 7.11): the commanded tool, measured from the
+// controller's side, never moves faster than limits.linear_speed over any 100 ms window.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <thread>
+
+#include "markerservo/robot/arm_kinematics.hpp"
+#include "markerservo/robot/sim_arm.hpp"
+#include "markerservo/safety/control_loop.hpp"
+#include "markerservo/servo_controller.hpp"
+#include "markerservo/sinks/melfa_sink.hpp"
+#include "markerservo/synth/lighting.hpp"
+#include "markerservo/synth/renderer.hpp"
+#include "markerservo/synth/scenario.hpp"
+#include "melfa_test_util.hpp"
+
+namespace markerservo {
+namespace {
+
+constexpr double kFps = 30.0;
+// The axes scenario's fastest stretch (frames 210 to 299, up to about 0.235 m/s).
+constexpr int kFirst = 210, kLast = 299;
+
+/// The robot-axis twist of each frame of the stretch (nullopt: not seen), from rendered
+/// frames through the fast detector and the configured law; armed on frame 0.
+const std::vector<std::optional<Vector6d>>& footage_twists() {
+  static const std::vector<std::optional<Vector6d>> twists = [] {
+    const Config config = default_config();
+    const Scenario scenario("axes", 1);
+    const SceneRenderer renderer(config.camera, config.board, lighting_preset("afternoon"),
+                                 RenderOptions{}, 1);
+    ServoController controller(config);
+    controller.update(renderer.render({scenario.at(0.0)}, 0));
+    EXPECT_TRUE(controller.arm());
+    std::vector<std::optional<Vector6d>> out;
+    for (int i = kFirst; i <= kLast; ++i) {
+      const ServoOutput o = controller.update(renderer.render({scenario.at(i / kFps)}, i));
+      out.push_back(o.valid() ? std::optional<Vector6d>(controller.to_robot(o.twist))
+                              : std::nullopt);
+    }
+    return out;
+  }();
+  return twists;
+}
+
+mxt::Pose home_pose_mxt() {
+  const Eigen::Isometry3d T = ArmKinematics::rv6s().T_base_tool(SimArm::rv6s_home());
+  return mxt::to_mxt_pose(T, Eigen::Vector3d::Zero());
+}
+
+class MelfaSpeed : public ::testing::TestWithParam<double> {};
+
+TEST_P(MelfaSpeed, CommandedToolNeverExceedsTheLimitOverAny100msWindow) {
+  const double cycle_ms = GetParam();  // of the stand-in; 0 answers at once
+  const auto& twists = footage_twists();
+  double wanted = 0;
+  for (const auto& t : twists) wanted = std::max(wanted, t ? t->head<3>().norm() : 0.0);
+  ASSERT_GT(wanted, 0.15);  // the stretch moves: a window can show a runaway
+
+  const Config config = default_config();
+  test::StandInController controller(cycle_ms, home_pose_mxt());
+  MelfaConfig melfa = config.sinks.melfa;  // cycle_ms 7.11, whatever the stand-in does
+  melfa.port = controller.port();
+  MelfaSink sink(melfa, config.limits);
+  ASSERT_TRUE(test::wait_for([&] { return sink.status().state == MelfaLinkState::streaming; }));
+  {
+    ControlLoop loop(config.limits, {std::ref<Sink>(sink)}, config.robot.rate_hz);
+    loop.set_enabled(true);
+    const auto start = std::chrono::steady_clock::now();
+    for (std::size_t i = 0; i < twists.size(); ++i) {
+      loop.submit(twists[i], loop.now_s());
+      std::this_thread::sleep_until(
+          start + std::chrono::duration<double>(static_cast<double>(i + 1) / kFps));
+    }
+    loop.stop();
+  }
+  const std::vector<test::ReceivedMove> moves = controller.moves();
+  ASSERT_GT(moves.size(), 100u);
+  const double peak = test::peak_speed(moves, 0.1);
+  const MelfaStatus s = sink.status();
+  std::printf(
+      "stand-in cycle %s: %zu MOVEs, peak %.1f mm/s over 100 ms (wanted up to %.1f), "
+      "measured cycle %.2f ms%s\n",
+      cycle_ms > 0 ? std::to_string(cycle_ms).c_str() : "immediate", moves.size(), 1000 * peak,
+      1000 * wanted, s.measured_cycle_ms, s.cycle_mismatch ? " (mismatch reported)" : "");
+  RecordProperty("peak_mm_s", std::to_string(1000 * peak));
+  EXPECT_LE(peak, config.limits.linear_speed);
+  // It followed the footage: not held still by some fault.
+  EXPECT_GT(peak, 0.6 * std::min(wanted, config.limits.linear_speed));
+  // The cycle the sink measured, reported when 20 % off its cycle_ms.
+  EXPECT_EQ(s.cycle_mismatch, cycle_ms != 7.11) << s.measured_cycle_ms;
+  if (s.cycle_mismatch) {
+    EXPECT_NE(s.cycle_message.find("sinks.melfa.cycle_ms is 7.11 ms"), std::string::npos)
+        << s.cycle_message;
+  }
+  if (cycle_ms > 0) {
+    EXPECT_NEAR(s.measured_cycle_ms, cycle_ms, 0.1 * cycle_ms);
+  }
+}
+
+std::string case_name(const ::testing::TestParamInfo<double>& p) {
+  return p.param == 3.5 ? "Every3_5ms" : p.param == 7.11 ? "Every7_11ms" : "Immediately";
+}
+
+INSTANTIATE_TEST_SUITE_P(StandIn, MelfaSpeed, ::testing::Values(3.5, 7.11, 0.0), case_name);
+
+}  // namespace
+}  // namespace markerservo
