@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 
@@ -80,6 +82,43 @@ TEST(ArmKinematics, JacobianMatchesFiniteDifferencesOverSeededRandomPoses) {
     }
     EXPECT_LT((J - J_fd).cwiseAbs().maxCoeff(), 1e-7) << q.transpose();
   }
+}
+
+// The reach bound holds for every pose the arm takes, with or without a tool, and is tight:
+// random joint angles come within 2 % of it; a point 1 cm beyond it is refused, as are
+// non-finite points.
+TEST(ArmKinematics, ReachBoundsEveryPoseAndIsTight) {
+  EXPECT_NEAR(ArmKinematics::rv6s().reach(), 0.280 + std::hypot(0.100, 0.315) + 0.085, 1e-12);
+  EXPECT_NEAR(ArmKinematics::rv6s().shoulder_height(), 0.350, 1e-12);
+  EXPECT_NEAR(ArmKinematics::rv6s().shoulder_radius(), 0.085, 1e-12);
+  for (const ArmKinematics& arm : {ArmKinematics::rv6s(), ArmKinematics::rv6s(some_tool())}) {
+    std::mt19937_64 rng{42};
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    double farthest = 0;
+    for (int n = 0; n < 20000; ++n) {
+      Vector6d q;
+      for (std::size_t i = 0; i < 6; ++i) {
+        const DhJoint& j = arm.joints()[i];
+        q[static_cast<Eigen::Index>(i)] = j.q_min + (j.q_max - j.q_min) * u(rng);
+      }
+      const Eigen::Vector3d p = arm.T_base_tool(q).translation();
+      ASSERT_TRUE(arm.within_reach(p)) << q.transpose();
+      const double rho = std::hypot(p.x(), p.y());
+      farthest = std::max(farthest,
+                          std::hypot(rho - arm.shoulder_radius(), p.z() - arm.shoulder_height()));
+    }
+    EXPECT_LE(farthest, arm.reach());
+    EXPECT_GT(farthest, 0.98 * arm.reach());
+    // Straight out from the shoulder in x, 1 cm beyond the bound; and up.
+    const double r = arm.reach();
+    EXPECT_FALSE(arm.within_reach({arm.shoulder_radius() + r + 0.01, 0, arm.shoulder_height()}));
+    EXPECT_TRUE(arm.within_reach({arm.shoulder_radius() + r - 0.01, 0, arm.shoulder_height()}));
+    EXPECT_FALSE(arm.within_reach({0, arm.shoulder_radius(), arm.shoulder_height() + r + 0.01}));
+    EXPECT_TRUE(arm.within_reach({0, 0, arm.shoulder_height() + r + 0.01}, 0.02));  // margin
+  }
+  const ArmKinematics arm = ArmKinematics::rv6s();
+  EXPECT_FALSE(arm.within_reach({std::numeric_limits<double>::quiet_NaN(), 0, 0.5}));
+  EXPECT_FALSE(arm.within_reach({std::numeric_limits<double>::infinity(), 0, 0.5}));
 }
 
 TEST(ArmKinematics, WristSingularityMakesJacobianRankDeficient) {

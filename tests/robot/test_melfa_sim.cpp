@@ -62,6 +62,64 @@ std::optional<mxt::Packet> exchange(RawPeer& peer, int port, const mxt::Packet& 
   return std::nullopt;
 }
 
+// The controller program opens one PC address: a second sender is neither answered nor
+// obeyed, until restart().
+TEST(MelfaSim, ServesOnlyItsFirstPeer) {
+  MelfaSimOptions o = options();
+  o.error_after_missed = 100000;  // the pauses of this test are no timeout
+  MelfaSim sim(o);
+  RawPeer pc, other;
+  ASSERT_TRUE(exchange(pc, sim.port(), null_packet(1)).has_value());
+  const Vector6d q = sim.q();
+  Vector6d turned = q;
+  turned[0] += 1 * kDeg;
+  EXPECT_FALSE(exchange(other, sim.port(), joint_move(2, turned), 0.3).has_value());
+  EXPECT_GE(sim.stats().foreign, 1u);
+  EXPECT_EQ(sim.stats().moves, 0u);
+  ASSERT_FALSE(sim.warnings().empty());
+  EXPECT_NE(sim.warnings().back().find("serving only"), std::string::npos);
+  ASSERT_TRUE(exchange(pc, sim.port(), null_packet(3)).has_value());  // the first still is
+  sim.restart();
+  EXPECT_TRUE(exchange(other, sim.port(), null_packet(4)).has_value());
+}
+
+// reply_immediately answers every packet at once, many per cycle, and logs each MOVE target
+// with its receive time.
+TEST(MelfaSim, RepliesImmediatelyWhenAsked) {
+  MelfaSimOptions o = options();
+  o.cycle_ms = 50;
+  o.reply_immediately = true;
+  MelfaSim sim(o);
+  RawPeer pc;
+  Vector6d q = sim.q();
+  const auto begin = std::chrono::steady_clock::now();
+  for (std::uint32_t n = 1; n <= 20; ++n) {
+    q[0] += 0.05 * kDeg;
+    ASSERT_TRUE(exchange(pc, sim.port(), joint_move(n, q)).has_value()) << n;
+  }
+  const double took_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+  EXPECT_LT(took_s, 0.5);  // at the cycle's end it would take 20 cycles, 1 s
+  EXPECT_EQ(sim.stats().moves, 20u);
+  const std::vector<MelfaSimMove> moves = sim.moves();
+  ASSERT_EQ(moves.size(), 20u);
+  for (std::size_t i = 1; i < moves.size(); ++i) EXPECT_GE(moves[i].time_s, moves[i - 1].time_s);
+  EXPECT_EQ(sim.error(), MelfaSimError::none);
+}
+
+TEST(MelfaSim, PeakSpeedIsTheFastestWindowOfTargets) {
+  std::vector<MelfaSimMove> m;
+  // 0.1 m/s for 1 s, then 0.3 m/s for 0.2 s, sampled every 5 ms.
+  double x = 0;
+  for (int k = 0; k <= 240; ++k) {
+    m.push_back({k * 0.005, Eigen::Vector3d(x, 0, 0)});
+    x += (k < 200 ? 0.1 : 0.3) * 0.005;
+  }
+  EXPECT_NEAR(peak_speed(m, 0.1), 0.3, 1e-9);
+  EXPECT_NEAR(peak_speed(std::vector<MelfaSimMove>(m.begin(), m.begin() + 150), 0.1), 0.1, 1e-9);
+  EXPECT_EQ(peak_speed(std::vector<MelfaSimMove>(m.begin(), m.begin() + 10), 0.1), 0.0);
+}
+
 TEST(MelfaSim, AnswersTheRequestedFeedbackAndCCount) {
   MelfaSim sim(options());
   RawPeer peer;

@@ -342,6 +342,61 @@ TEST(SimArmSink, HaltsOnInvalidCommandsAndHoldsACommandAtMostMaxHold) {
   EXPECT_EQ(sink.name(), "sim");
 }
 
+// A sender that asks for four times the limits gets the limits, in the commands' own time.
+TEST(SimArmSink, CutsEveryTwistToTheLimits) {
+  const LimitsConfig limits;  // 0.25 m/s, 0.5 rad/s
+  SimArmSink sink(home_arm(), limits);
+  const Eigen::Isometry3d start = sink.tool_pose();
+  drive(sink, twist(0.6, 0.8, 0, 0, 0, 2.0), 0.2);
+  const Eigen::Isometry3d end = sink.tool_pose();
+  const Eigen::Vector3d d = end.translation() - start.translation();
+  EXPECT_NEAR(d.norm(), limits.linear_speed * 0.2, 2e-4);
+  EXPECT_GT(d.normalized().dot(Eigen::Vector3d(0.6, 0.8, 0)), 0.999);  // direction kept
+  EXPECT_NEAR(log_so3(end.linear() * start.linear().transpose()).norm(), limits.angular_speed * 0.2,
+              2e-3);
+  const std::vector<ToolPoseSample> log = sink.pose_log();
+  for (std::size_t k = 1; k < log.size(); ++k) {
+    const double dt = log[k].time_s - log[k - 1].time_s;
+    EXPECT_LE((log[k].p_base_tool - log[k - 1].p_base_tool).norm(), limits.linear_speed * dt + 1e-9)
+        << k;
+  }
+  LimitsConfig bad;
+  bad.angular_speed = std::numeric_limits<double>::infinity();
+  try {
+    SimArmSink s(home_arm(), bad);
+    FAIL() << "no Error";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "limits.angular_speed = inf: must be a finite number > 0");
+  }
+}
+
+// 10 000 commands into a log of at most 64: the whole span is kept (first and last command,
+// evenly spaced between), the memory is bounded, and the travelled length counts every step.
+TEST(SimArmSink, PoseLogIsBoundedAndKeepsTheWholeRun) {
+  SimArmSink sink(home_arm(), LimitsConfig{}, 0.1, 64);
+  const Eigen::Vector3d start = sink.tool_pose().translation();
+  drive(sink, twist(0.001, 0, 0, 0, 0, 0), 99.99);  // 10 000 commands, 0.1 m
+  const std::vector<ToolPoseSample> log = sink.pose_log();
+  EXPECT_EQ(sink.commands(), 10000u);
+  EXPECT_LE(log.size(), 65u);  // 64 and the last command
+  EXPECT_GE(log.size(), 32u);
+  EXPECT_NEAR(log.front().time_s, 0.0, 1e-12);
+  EXPECT_NEAR(log.back().time_s, 99.99, 1e-9);
+  EXPECT_LT((log.back().p_base_tool - sink.tool_pose().translation()).norm(), 1e-12);
+  const double spacing = log[1].time_s - log[0].time_s;
+  for (std::size_t k = 1; k + 1 < log.size(); ++k) {
+    EXPECT_NEAR(log[k].time_s - log[k - 1].time_s, spacing, 1e-9) << k;
+  }
+  EXPECT_NEAR(sink.travelled_m(), (sink.tool_pose().translation() - start).norm(), 1e-6);
+  EXPECT_NEAR(sink.travelled_m(), 0.001 * 99.99, 1e-5);
+  try {
+    SimArmSink s(home_arm(), LimitsConfig{}, 0.1, 1);
+    FAIL() << "no Error";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "max_log_samples = 1: must be >= 2");
+  }
+}
+
 TEST(SimArmSink, CameraPoseIsTheFlangeTimesTheMountTransform) {
   Eigen::Isometry3d T_flange_camera = Eigen::Isometry3d::Identity();
   T_flange_camera.translation() = Eigen::Vector3d(0.05, 0, 0.02);

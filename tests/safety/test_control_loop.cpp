@@ -146,30 +146,45 @@ TEST(ControlLoop, AThrowingSinkDoesNotStopTheOthers) {
   EXPECT_EQ(good.stop_calls(), 1);
 }
 
+// The producer asks for four times the speed limit: every command the loop sends is within
+// the speed and acceleration limits, and the arm moves no faster than the limit.
 TEST(ControlLoop, DrivesTheSimulatedArmWithinTheSpeedLimit) {
-  SimArmSink arm(SimArm(ArmKinematics::rv6s(), SimArm::rv6s_home()), LimitsConfig{});
+  const LimitsConfig limits;  // 0.25 m/s, 1 m/s^2
+  SimArmSink arm(SimArm(ArmKinematics::rv6s(), SimArm::rv6s_home()), limits);
+  RecordingSink commands;
   const Eigen::Vector3d start = arm.tool_pose().translation();
-  double started_s = 0, ended_s = 0;
+  double started_s = 0, ended_s = 0, period_s = 0;
   {
-    ControlLoop loop(LimitsConfig{}, {arm}, 100.0);
+    ControlLoop loop(limits, {arm, commands}, 100.0);
+    period_s = loop.period_s();
     loop.set_enabled(true);
     started_s = loop.now_s();
     const auto until = ControlLoop::Clock::now() + 400ms;
     while (ControlLoop::Clock::now() < until) {
-      loop.submit(vx(0.05), loop.now_s());
+      loop.submit(vx(1.0), loop.now_s());
       std::this_thread::sleep_for(10ms);
     }
     ended_s = loop.now_s();
     loop.stop();
   }
+  const auto sent = commands.entries();
+  double last_v = 0, peak_v = 0;
+  for (const auto& e : sent) {
+    const double v = e.command.twist.head<3>().norm();
+    EXPECT_LE(v, limits.linear_speed + 1e-12) << e.command.sequence;
+    EXPECT_LE(v - last_v, limits.linear_accel * period_s + 1e-12) << e.command.sequence;
+    last_v = v;
+    peak_v = std::max(peak_v, v);
+  }
+  EXPECT_GT(peak_v, 0.1);  // it did move, toward the limit
   const Eigen::Vector3d moved = arm.tool_pose().translation() - start;
-  // 0.05 m/s for about 0.4 s along +x, less the ramp and any watchdog halt of a busy machine.
+  // At most the limit for the time it ran; less the ramp and any watchdog halt of a busy machine.
   EXPECT_GT(moved.x(), 0.005);
-  EXPECT_LE(moved.x(), 0.05 * (ended_s - started_s + 0.1) + 1e-6);
+  EXPECT_LE(moved.x(), limits.linear_speed * (ended_s - started_s + 0.1) + 1e-6);
   EXPECT_LT(std::hypot(moved.y(), moved.z()), 1e-3);
-  const std::size_t commands = arm.commands();
+  const std::size_t taken = arm.commands();
   std::this_thread::sleep_for(30ms);
-  EXPECT_EQ(arm.commands(), commands);  // stopped: nothing more arrives
+  EXPECT_EQ(arm.commands(), taken);  // stopped: nothing more arrives
 }
 
 TEST(ControlLoop, RejectsABadRate) {

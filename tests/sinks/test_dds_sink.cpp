@@ -462,7 +462,7 @@ TEST(DdsSink, LatencyOnLoopback) {
 /// the safety filter's ramp, a last zero from ControlLoop::stop().
 TEST(DdsSink, DrivenByTheControlLoop) {
   DdsSink sink(test_config());
-  const int n = 30;
+  const int n = 40;  // the ramp reaches the limit at the 25th
   Listener listener(sink, n, 60, "normal");
   connect(sink, listener);
   const LimitsConfig limits;
@@ -470,7 +470,7 @@ TEST(DdsSink, DrivenByTheControlLoop) {
     ControlLoop loop(limits, {sink}, 100.0);
     loop.set_enabled(true);
     Vector6d twist = Vector6d::Zero();
-    twist[0] = 0.1;  // [m/s]
+    twist[0] = 1.0;  // [m/s], four times limits.linear_speed
     // Until the listener has its n samples (or the deadline), feeding fresh frames.
     const bool got_all = wait_for([&] {
       loop.submit(twist, loop.now_s());
@@ -487,8 +487,11 @@ TEST(DdsSink, DrivenByTheControlLoop) {
   double last_vx = 0;
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const double vx = std::stod(samples[i][3]);
-    EXPECT_GE(vx, last_vx);  // the acceleration ramp towards 0.1 m/s, within the limit
-    EXPECT_LE(vx, 0.1 + 1e-12);
+    // The acceleration ramp toward the speed limit: never faster than the limits, never a
+    // step of more than one period's acceleration.
+    EXPECT_GE(vx, last_vx);
+    EXPECT_LE(vx, limits.linear_speed + 1e-12);
+    EXPECT_LE(vx - last_vx, limits.linear_accel * 0.01 + 1e-12);
     last_vx = vx;
     for (std::size_t k = 4; k < 9; ++k) EXPECT_EQ(std::stod(samples[i][k]), 0.0);
     if (i > 0) {
@@ -497,7 +500,7 @@ TEST(DdsSink, DrivenByTheControlLoop) {
       gaps_ms.push_back((t1 - t0) * 1e3);
     }
   }
-  EXPECT_GT(last_vx, 0.0);
+  EXPECT_DOUBLE_EQ(last_vx, limits.linear_speed);  // the limit is what binds
   // One per 10 ms tick (the median, so that a descheduled tick does not fail the test).
   EXPECT_NEAR(percentile(gaps_ms, 0.5), 10.0, 3.0);
 }
