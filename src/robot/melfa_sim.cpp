@@ -114,6 +114,7 @@ MelfaSim::MelfaSim(const MelfaSimOptions& options)
              std::nullopt,
              {}});
   port_ = io_->socket.local().port();
+  io_->socket.enable_timestamps();  // receive times of the MOVE log, free of this thread's lag
   thread_ = std::thread([this] { run(); });
 }
 
@@ -464,7 +465,15 @@ void MelfaSim::run() {
     if (!io_->pending.empty()) wake = std::min(wake, io_->pending.front().due);
     if (io_->socket.wait_readable(wake - Clock::now())) {
       while (auto d = io_->socket.receive()) {
-        take(d->bytes, d->from, std::chrono::duration<double>(Clock::now() - start).count());
+        // The kernel's stamp moved onto the steady clock (both clocks tick at one rate).
+        double late_s = 0;
+        if (d->kernel_time) {
+          late_s = std::max(
+              0.0, std::chrono::duration<double>(std::chrono::system_clock::now() - *d->kernel_time)
+                       .count());
+        }
+        take(d->bytes, d->from,
+             std::chrono::duration<double>(Clock::now() - start).count() - late_s);
       }
     }
   }

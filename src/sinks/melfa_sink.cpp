@@ -174,6 +174,13 @@ Vector6d MelfaSink::current_twist() {
 bool MelfaSink::transmit(const mxt::Packet& p) {
   const auto bytes = mxt::encode(p, mxt::Direction::to_controller);
   const bool ok = io_->socket.send(bytes);
+  if (p.command == mxt::Command::move) {
+    // Every MOVE, stepped or held, starts the time of the next step: time spent holding
+    // (after a seed or a miss) is never made up by a longer step. Read after the send, so a
+    // step never covers the time this one spent before reaching the wire (a thread preempted
+    // here would otherwise make the next step longer than the gap the controller sees).
+    last_move_at_ = Clock::now();
+  }
   const std::lock_guard lock(status_mutex_);
   ++status_.sent;
   return ok;
@@ -240,9 +247,6 @@ mxt::Packet MelfaSink::next_packet(Clock::time_point now) {
   p.extra[0].dat = mxt::Joint{};
   if (state_ == MelfaLinkState::streaming) {
     if (step_next_) step_target(now);
-    // Every MOVE, stepped or held, starts the time of the next step: time spent holding
-    // (after a seed or a miss) is never made up by a longer step.
-    last_move_at_ = now;
     p.command = mxt::Command::move;
     p.send_type = mxt::DataType::pose;
     p.dat = mxt::to_mxt_pose(target_, target_abc_, target_flags_);

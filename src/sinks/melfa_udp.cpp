@@ -113,15 +113,36 @@ bool UdpSocket::wait_readable(std::chrono::nanoseconds timeout) {
   return rc > 0 && (p.revents & POLLIN) != 0;
 }
 
+void UdpSocket::enable_timestamps() {
+  const int one = 1;
+  ::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &one, sizeof one);
+}
+
 std::optional<Datagram> UdpSocket::receive(std::size_t max_size) {
   Datagram d;
   d.bytes.resize(max_size + 1);
-  socklen_t len = sizeof d.from.addr;
   for (;;) {
-    const ssize_t n = ::recvfrom(fd_, d.bytes.data(), d.bytes.size(), MSG_TRUNC,
-                                 reinterpret_cast<sockaddr*>(&d.from.addr), &len);
+    iovec iov{d.bytes.data(), d.bytes.size()};
+    alignas(cmsghdr) char control[128];
+    msghdr m{};
+    m.msg_name = &d.from.addr;
+    m.msg_namelen = sizeof d.from.addr;
+    m.msg_iov = &iov;
+    m.msg_iovlen = 1;
+    m.msg_control = control;
+    m.msg_controllen = sizeof control;
+    const ssize_t n = ::recvmsg(fd_, &m, MSG_TRUNC);
     if (n >= 0) {
       d.bytes.resize(std::min(static_cast<std::size_t>(n), max_size + 1));
+      for (cmsghdr* c = CMSG_FIRSTHDR(&m); c != nullptr; c = CMSG_NXTHDR(&m, c)) {
+        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+          timespec ts{};
+          std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
+          d.kernel_time = std::chrono::system_clock::time_point(
+              std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                  std::chrono::seconds(ts.tv_sec) + std::chrono::nanoseconds(ts.tv_nsec)));
+        }
+      }
       return d;
     }
     // ICMP errors from an earlier send (port unreachable) surface here: skip them.

@@ -27,6 +27,8 @@ struct UdpAddress {
 struct Datagram {
   std::vector<std::uint8_t> bytes;
   UdpAddress from;
+  /// When the kernel received it (with enable_timestamps(); CLOCK_REALTIME).
+  std::optional<std::chrono::system_clock::time_point> kernel_time;
 };
 
 /// A non-blocking UDP socket; closes in the destructor.
@@ -52,6 +54,10 @@ class UdpSocket {
 
   /// Sends one datagram to the connected peer; false when the kernel refused it.
   bool send(std::span<const std::uint8_t> bytes);
+
+  /// Asks the kernel to stamp each received datagram (SO_TIMESTAMPNS): a receive time free
+  /// of the reader's scheduling, for measurements.
+  void enable_timestamps();
 
   /// Waits at most `timeout` for the socket to become readable; true when it is.
   bool wait_readable(std::chrono::nanoseconds timeout);

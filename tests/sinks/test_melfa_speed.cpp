@@ -4,8 +4,10 @@
 // controller's side, never moves faster than limits.linear_speed over any 100 ms window.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cstdio>
 #include <thread>
+#include <tuple>
 
 #include "markerservo/robot/arm_kinematics.hpp"
 #include "markerservo/robot/sim_arm.hpp"
@@ -24,25 +26,33 @@ constexpr double kFps = 30.0;
 // The axes scenario's fastest stretch (frames 210 to 299, up to about 0.235 m/s).
 constexpr int kFirst = 210, kLast = 299;
 
+/// The default config, or with the linear gain doubled: then the footage asks for up to
+/// 0.47 m/s and the limit binds.
+Config test_config(bool saturated) {
+  Config c = default_config();
+  if (saturated) c.servo.gain_linear *= 2;
+  return c;
+}
+
 /// The robot-axis twist of each frame of the stretch (nullopt: not seen), from rendered
 /// frames through the fast detector and the configured law; armed on frame 0.
-const std::vector<std::optional<Vector6d>>& footage_twists() {
-  static const std::vector<std::optional<Vector6d>> twists = [] {
-    const Config config = default_config();
+const std::vector<std::optional<Vector6d>>& footage_twists(bool saturated) {
+  static std::array<std::vector<std::optional<Vector6d>>, 2> cache;
+  auto& twists = cache[saturated ? 1 : 0];
+  if (twists.empty()) {
+    const Config config = test_config(saturated);
     const Scenario scenario("axes", 1);
     const SceneRenderer renderer(config.camera, config.board, lighting_preset("afternoon"),
                                  RenderOptions{}, 1);
     ServoController controller(config);
     controller.update(renderer.render({scenario.at(0.0)}, 0));
     EXPECT_TRUE(controller.arm());
-    std::vector<std::optional<Vector6d>> out;
     for (int i = kFirst; i <= kLast; ++i) {
       const ServoOutput o = controller.update(renderer.render({scenario.at(i / kFps)}, i));
-      out.push_back(o.valid() ? std::optional<Vector6d>(controller.to_robot(o.twist))
-                              : std::nullopt);
+      twists.push_back(o.valid() ? std::optional<Vector6d>(controller.to_robot(o.twist))
+                                 : std::nullopt);
     }
-    return out;
-  }();
+  }
   return twists;
 }
 
@@ -51,16 +61,18 @@ mxt::Pose home_pose_mxt() {
   return mxt::to_mxt_pose(T, Eigen::Vector3d::Zero());
 }
 
-class MelfaSpeed : public ::testing::TestWithParam<double> {};
+/// The stand-in's cycle [ms] (0 answers at once) and whether the footage saturates the limit.
+using SpeedCase = std::tuple<double, bool>;
+class MelfaSpeed : public ::testing::TestWithParam<SpeedCase> {};
 
 TEST_P(MelfaSpeed, CommandedToolNeverExceedsTheLimitOverAny100msWindow) {
-  const double cycle_ms = GetParam();  // of the stand-in; 0 answers at once
-  const auto& twists = footage_twists();
+  const auto [cycle_ms, saturated] = GetParam();
+  const auto& twists = footage_twists(saturated);
   double wanted = 0;
   for (const auto& t : twists) wanted = std::max(wanted, t ? t->head<3>().norm() : 0.0);
-  ASSERT_GT(wanted, 0.15);  // the stretch moves: a window can show a runaway
+  ASSERT_GT(wanted, saturated ? 0.4 : 0.15);  // the stretch moves: a window can show a runaway
 
-  const Config config = default_config();
+  const Config config = test_config(saturated);
   test::StandInController controller(cycle_ms, home_pose_mxt());
   MelfaConfig melfa = config.sinks.melfa;  // cycle_ms 7.11, whatever the stand-in does
   melfa.port = controller.port();
@@ -87,7 +99,10 @@ TEST_P(MelfaSpeed, CommandedToolNeverExceedsTheLimitOverAny100msWindow) {
       cycle_ms > 0 ? std::to_string(cycle_ms).c_str() : "immediate", moves.size(), 1000 * peak,
       1000 * wanted, s.measured_cycle_ms, s.cycle_mismatch ? " (mismatch reported)" : "");
   RecordProperty("peak_mm_s", std::to_string(1000 * peak));
-  EXPECT_LE(peak, config.limits.linear_speed);
+  // With the default config the footage stays below the limit: the figure must too. At the
+  // limit, the kernel's receive stamps of loopback can come after the sink's send returned
+  // (softirq deferred on a busy machine): 1 % for that.
+  EXPECT_LE(peak, config.limits.linear_speed * (saturated ? 1.01 : 1.0));
   // It followed the footage: not held still by some fault.
   EXPECT_GT(peak, 0.6 * std::min(wanted, config.limits.linear_speed));
   // The cycle the sink measured, reported when 20 % off its cycle_ms.
@@ -101,11 +116,17 @@ TEST_P(MelfaSpeed, CommandedToolNeverExceedsTheLimitOverAny100msWindow) {
   }
 }
 
-std::string case_name(const ::testing::TestParamInfo<double>& p) {
-  return p.param == 3.5 ? "Every3_5ms" : p.param == 7.11 ? "Every7_11ms" : "Immediately";
+std::string case_name(const ::testing::TestParamInfo<SpeedCase>& p) {
+  const auto [cycle_ms, saturated] = p.param;
+  return std::string(cycle_ms == 3.5    ? "Every3_5ms"
+                     : cycle_ms == 7.11 ? "Every7_11ms"
+                                        : "Immediately") +
+         (saturated ? "AtTheLimit" : "");
 }
 
-INSTANTIATE_TEST_SUITE_P(StandIn, MelfaSpeed, ::testing::Values(3.5, 7.11, 0.0), case_name);
+INSTANTIATE_TEST_SUITE_P(StandIn, MelfaSpeed,
+                         ::testing::Combine(::testing::Values(3.5, 7.11, 0.0), ::testing::Bool()),
+                         case_name);
 
 }  // namespace
 }  // namespace markerservo
