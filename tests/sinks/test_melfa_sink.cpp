@@ -418,7 +418,7 @@ TEST(MelfaSink, AMatchingControllerIsNotReported) {
   MelfaSink sink(sink_config(sim.port()), LimitsConfig{});
   ASSERT_TRUE(wait_for([&] { return sink.status().replies > 80; }));
   const MelfaStatus s = sink.status();
-  EXPECT_NEAR(s.measured_cycle_ms, 7.11, 0.7);
+  EXPECT_NEAR(s.measured_cycle_ms, 7.11, 1.4);  // within the 20 %
   EXPECT_FALSE(s.cycle_mismatch);
   EXPECT_TRUE(s.cycle_message.empty());
   EXPECT_NE(describe(s).find("measured cycle"), std::string::npos);
