@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <bit>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <nlohmann/json.hpp>
 
@@ -26,6 +27,10 @@ std::uint64_t get_le(std::span<const std::uint8_t> in, std::size_t at, std::size
   return v;
 }
 
+/// A receiver that moves a robot must not be handed NaN or infinity, whatever `valid` says.
+/// JSON has no NaN, but a number such as 1e999 parses to infinity.
+bool finite(const TwistCommand& c) { return std::isfinite(c.time_s) && c.twist.allFinite(); }
+
 std::optional<TwistCommand> decode_binary(std::span<const std::uint8_t> d) {
   if (d.size() != kTwistBinarySize ||
       !std::equal(kTwistMagic.begin(), kTwistMagic.end(), d.begin()) ||
@@ -39,7 +44,7 @@ std::optional<TwistCommand> decode_binary(std::span<const std::uint8_t> d) {
   for (int i = 0; i < 6; ++i) {
     c.twist[i] = std::bit_cast<double>(get_le(d, 32 + 8 * static_cast<std::size_t>(i), 8));
   }
-  return c;
+  return finite(c) ? std::optional(c) : std::nullopt;
 }
 
 std::optional<TwistCommand> decode_json(std::span<const std::uint8_t> d) {
@@ -63,7 +68,7 @@ std::optional<TwistCommand> decode_json(std::span<const std::uint8_t> d) {
     c.twist[static_cast<int>(i)] = j["linear"][i].get<double>();
     c.twist[static_cast<int>(i) + 3] = j["angular"][i].get<double>();
   }
-  return c;
+  return finite(c) ? std::optional(c) : std::nullopt;
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 
 #include <bit>
 #include <cstring>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <random>
 
@@ -236,6 +237,44 @@ TEST(UdpDatagram, DecodeRejectsWhatIsNotADatagram) {
               R"({"version":1,"seq":-1,"time":0,"valid":true,"linear":[0,0,0],"angular":[0,0,0]})"))
           .has_value());
   EXPECT_FALSE(decode_twist({}).has_value());
+}
+
+// NaN or infinity in a datagram marked valid would reach a robot driver as a speed: both
+// forms refuse a non-finite time or twist component, valid or not.
+TEST(UdpDatagram, DecodeRejectsNonFiniteTimesAndTwists) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  TwistCommand good;
+  good.sequence = 7;
+  good.time_s = 0.25;
+  good.valid = true;
+  good.twist << 0.1, 0, 0, 0, 0, 0.2;
+  ASSERT_TRUE(decode_twist(encode_twist_binary(good)).has_value());
+  for (const bool valid : {true, false}) {
+    for (int field = -1; field < 6; ++field) {
+      for (const double bad : {nan, inf, -inf}) {
+        TwistCommand c = good;
+        c.valid = valid;
+        (field < 0 ? c.time_s : c.twist[field]) = bad;
+        EXPECT_FALSE(decode_twist(encode_twist_binary(c)).has_value())
+            << "binary, valid " << valid << ", field " << field << " = " << bad;
+      }
+    }
+  }
+  // JSON has no NaN or infinity literal, but numbers beyond the double range parse to
+  // infinity.
+  auto text = [](const std::string& s) { return std::vector<std::uint8_t>(s.begin(), s.end()); };
+  ASSERT_TRUE(decode_twist(text(R"({"version":1,"seq":1,"time":0,"valid":true,)"
+                                R"("linear":[1e300,0,0],"angular":[0,0,0]})"))
+                  .has_value());
+  for (const char* json :
+       {R"({"version":1,"seq":1,"time":0,"valid":true,"linear":[1e999,0,0],"angular":[0,0,0]})",
+        R"({"version":1,"seq":1,"time":0,"valid":true,"linear":[0,0,0],"angular":[0,-1e999,0]})",
+        R"({"version":1,"seq":1,"time":1e999,"valid":true,"linear":[0,0,0],"angular":[0,0,0]})",
+        R"({"version":1,"seq":1,"time":0,"valid":false,"linear":[0,0,0],"angular":[0,0,1e999]})",
+        R"({"version":1,"seq":1,"time":0,"valid":true,"linear":[NaN,0,0],"angular":[0,0,0]})"}) {
+    EXPECT_FALSE(decode_twist(text(json)).has_value()) << json;
+  }
 }
 
 }  // namespace

@@ -29,7 +29,8 @@ inline constexpr std::size_t kTwistBinarySize = 80;
 [[nodiscard]] std::vector<std::uint8_t> encode_twist_binary(const TwistCommand& command);
 
 /// Reads either form back; std::nullopt for anything that is not a well-formed datagram of
-/// version 1 (wrong magic, size or version, bad JSON, missing or mistyped fields).
+/// version 1 (wrong magic, size or version, bad JSON, missing or mistyped fields) and for a
+/// time or twist component that is NaN or infinite, valid or not.
 [[nodiscard]] std::optional<TwistCommand> decode_twist(std::span<const std::uint8_t> datagram);
 
 /// A UDP twist stream: one datagram per command to a host and port (loopback by default),
