@@ -66,7 +66,7 @@ robot:
 sinks:
   # Settings of the robot-side sinks; `markerservo run --sink ...` chooses which run.
   spnav:                  # space-mouse drop-in: libspnav programs with SPNAV_SOCKET=PATH
-    socket: auto          # auto: $XDG_RUNTIME_DIR/markerservo-spnav.sock (else /tmp/markerservo-spnav-UID.sock)
+    socket: auto          # auto: $XDG_RUNTIME_DIR/markerservo-spnav.sock (else ${TMPDIR:-/tmp}/markerservo-UID/spnav.sock, a 0700 directory)
     full_scale: 350       # counts at limits.linear_speed / limits.angular_speed
   udp:                    # UDP twist stream
     host: 127.0.0.1

@@ -49,13 +49,52 @@ sockaddr_un address_of(const std::string& path) {
 
 }  // namespace
 
+namespace {
+
+/// XDG_RUNTIME_DIR when it is set to an absolute path, else nullptr.
+const char* runtime_dir() {
+  const char* runtime = std::getenv("XDG_RUNTIME_DIR");
+  return runtime != nullptr && runtime[0] == '/' ? runtime : nullptr;
+}
+
+/// The private directory of `auto` without XDG_RUNTIME_DIR: ${TMPDIR:-/tmp}/markerservo-UID.
+std::string fallback_dir() {
+  const char* tmp = std::getenv("TMPDIR");
+  std::string base = tmp != nullptr && tmp[0] == '/' ? tmp : "/tmp";
+  while (base.size() > 1 && base.back() == '/') base.pop_back();
+  return fmt::format("{}/markerservo-{}", base, ::getuid());
+}
+
+}  // namespace
+
 std::string resolve_spnav_socket(const std::string& socket) {
   if (socket != "auto") return socket;
-  const char* runtime = std::getenv("XDG_RUNTIME_DIR");
-  if (runtime != nullptr && runtime[0] == '/') {
-    return std::string(runtime) + "/markerservo-spnav.sock";
+  if (const char* runtime = runtime_dir()) return std::string(runtime) + "/markerservo-spnav.sock";
+  return fallback_dir() + "/spnav.sock";
+}
+
+void ensure_private_directory(const std::string& dir, const std::string& key) {
+  const auto refuse = [&](const std::string& what) {
+    throw Error(fmt::format(
+        "{}: {} {}; it must be a directory (not a symbolic link) owned by uid {} with mode "
+        "0700, so that no other user can reach or replace the socket: remove it, or set "
+        "XDG_RUNTIME_DIR or sinks.spnav.socket",
+        key, dir, what, ::getuid()));
+  };
+  if (::mkdir(dir.c_str(), S_IRWXU) == 0) {
+    // Ours and new: the umask may have taken bits away, never added any.
+    if (::chmod(dir.c_str(), S_IRWXU) != 0) refuse("cannot be set to mode 0700: " + errno_text());
+  } else if (errno != EEXIST) {
+    refuse("cannot be created: " + errno_text());
   }
-  return fmt::format("/tmp/markerservo-spnav-{}.sock", ::getuid());
+  // lstat, not stat: a symbolic link planted by another user must not lead elsewhere.
+  struct stat st {};
+  if (::lstat(dir.c_str(), &st) != 0) refuse("cannot be examined: " + errno_text());
+  if (S_ISLNK(st.st_mode)) refuse("is a symbolic link");
+  if (!S_ISDIR(st.st_mode)) refuse("is not a directory");
+  if (st.st_uid != ::getuid()) refuse(fmt::format("is owned by uid {}", st.st_uid));
+  const unsigned mode = st.st_mode & 07777;
+  if (mode != S_IRWXU) refuse(fmt::format("has mode {:04o}", mode));
 }
 
 struct SpnavServer::Impl {
@@ -221,6 +260,9 @@ SpnavServer::SpnavServer(const SpnavSinkConfig& config, const LimitsConfig& limi
   if (config.full_scale <= 0 || !(limits.linear_speed > 0) || !(limits.angular_speed > 0)) {
     throw Error(fmt::format("sinks.spnav.full_scale = {}: full scale and limits must be > 0",
                             config.full_scale));
+  }
+  if (config.socket == "auto" && runtime_dir() == nullptr) {
+    ensure_private_directory(fallback_dir(), "sinks.spnav.socket = auto");
   }
   const sockaddr_un addr = address_of(s.path);
   struct stat st {};

@@ -426,13 +426,147 @@ TEST_F(SpnavServerTest, ButtonNumbersAreChecked) {
   EXPECT_THROW(server.send_button(-1, false), Error);
 }
 
-TEST(SpnavSocketPath, AutoIsInTheRuntimeDirectory) {
+/// Restores an environment variable at the end of the scope.
+class EnvGuard {
+ public:
+  explicit EnvGuard(const char* name) : name_(name) {
+    if (const char* v = std::getenv(name)) old_ = v;
+  }
+  ~EnvGuard() {
+    if (old_) {
+      ::setenv(name_, old_->c_str(), 1);
+    } else {
+      ::unsetenv(name_);
+    }
+  }
+  EnvGuard(const EnvGuard&) = delete;
+  EnvGuard& operator=(const EnvGuard&) = delete;
+
+ private:
+  const char* name_;
+  std::optional<std::string> old_;
+};
+
+unsigned mode_of(const std::string& path) {
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) != 0) return 0;
+  return st.st_mode & 07777;
+}
+
+std::string private_dir_error(const std::string& dir) {
+  try {
+    ensure_private_directory(dir, "sinks.spnav.socket = auto");
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+std::string refusal(const std::string& dir, const std::string& what) {
+  return "sinks.spnav.socket = auto: " + dir + " " + what +
+         "; it must be a directory (not a symbolic link) owned by uid " +
+         std::to_string(::getuid()) +
+         " with mode 0700, so that no other user can reach or replace the socket: remove it, "
+         "or set XDG_RUNTIME_DIR or sinks.spnav.socket";
+}
+
+TEST(SpnavSocketPath, AutoIsInTheRuntimeDirectoryElseInAPrivateDirectory) {
+  const EnvGuard xdg("XDG_RUNTIME_DIR"), tmp("TMPDIR");
   ::setenv("XDG_RUNTIME_DIR", "/run/user/4242", 1);
   EXPECT_EQ(resolve_spnav_socket("auto"), "/run/user/4242/markerservo-spnav.sock");
   ::unsetenv("XDG_RUNTIME_DIR");
-  EXPECT_EQ(resolve_spnav_socket("auto"),
-            "/tmp/markerservo-spnav-" + std::to_string(::getuid()) + ".sock");
+  ::unsetenv("TMPDIR");
+  const std::string uid = std::to_string(::getuid());
+  EXPECT_EQ(resolve_spnav_socket("auto"), "/tmp/markerservo-" + uid + "/spnav.sock");
+  ::setenv("TMPDIR", "/var/tmp/", 1);
+  EXPECT_EQ(resolve_spnav_socket("auto"), "/var/tmp/markerservo-" + uid + "/spnav.sock");
   EXPECT_EQ(resolve_spnav_socket("/var/run/x.sock"), "/var/run/x.sock");
+}
+
+// Without XDG_RUNTIME_DIR the socket lives in a directory only its owner can enter; the
+// server creates it 0700 whatever the umask, and the socket file goes at stop.
+TEST(SpnavSocketPath, AutoWithoutRuntimeDirectoryCreatesAPrivateDirectoryAndCleansUp) {
+  const EnvGuard xdg("XDG_RUNTIME_DIR"), tmp("TMPDIR");
+  const test::TempDir base;
+  ::unsetenv("XDG_RUNTIME_DIR");
+  ::setenv("TMPDIR", base.file("").c_str(), 1);
+  const std::string dir = base.file("markerservo-" + std::to_string(::getuid()));
+  const mode_t umask = ::umask(0);  // the most permissive umask must not leak into the mode
+  std::optional<SpnavServer> server;
+  server.emplace(SpnavSinkConfig{"auto", 350}, LimitsConfig{});
+  ::umask(umask);
+  EXPECT_EQ(server->path(), dir + "/spnav.sock");
+  EXPECT_EQ(server->name(), "spnav:" + dir + "/spnav.sock");
+  EXPECT_EQ(mode_of(dir), 0700u);
+  struct stat st {};
+  ASSERT_EQ(::lstat(dir.c_str(), &st), 0);
+  EXPECT_TRUE(S_ISDIR(st.st_mode));
+  EXPECT_EQ(st.st_uid, ::getuid());
+  ASSERT_EQ(::lstat(server->path().c_str(), &st), 0);
+  EXPECT_TRUE(S_ISSOCK(st.st_mode));
+  const int fd = connect_raw(server->path());
+  EXPECT_GE(fd, 0);
+  if (fd >= 0) ::close(fd);
+  server->stop();
+  EXPECT_FALSE(std::filesystem::exists(dir + "/spnav.sock"));
+  EXPECT_TRUE(std::filesystem::is_directory(dir));  // kept, and reused by the next run
+  server.reset();
+  server.emplace(SpnavSinkConfig{"auto", 350}, LimitsConfig{});
+  EXPECT_TRUE(std::filesystem::exists(dir + "/spnav.sock"));
+}
+
+TEST(SpnavSocketPath, APrivateDirectoryThatIsNotPrivateIsRefused) {
+  const test::TempDir base;
+  // Fresh: created 0700.
+  const std::string fresh = base.file("fresh");
+  EXPECT_EQ(private_dir_error(fresh), "no error");
+  EXPECT_EQ(mode_of(fresh), 0700u);
+  EXPECT_EQ(private_dir_error(fresh), "no error");  // and accepted again as it is
+  // Readable by others.
+  const std::string open_dir = base.file("open");
+  ASSERT_EQ(::mkdir(open_dir.c_str(), 0700), 0);
+  ASSERT_EQ(::chmod(open_dir.c_str(), 0755), 0);
+  EXPECT_EQ(private_dir_error(open_dir), refusal(open_dir, "has mode 0755"));
+  EXPECT_EQ(mode_of(open_dir), 0755u);  // refused, not repaired
+  // A symbolic link to a private directory, as another user would plant one to a directory
+  // of theirs.
+  const std::string link = base.file("link");
+  ASSERT_EQ(::symlink(fresh.c_str(), link.c_str()), 0);
+  EXPECT_EQ(private_dir_error(link), refusal(link, "is a symbolic link"));
+  // A file.
+  const std::string file = base.file("file");
+  std::ofstream(file) << "x";
+  EXPECT_EQ(private_dir_error(file), refusal(file, "is not a directory"));
+  // Owned by someone else (only root can make one).
+  if (::getuid() == 0) {
+    const std::string foreign = base.file("foreign");
+    ASSERT_EQ(::mkdir(foreign.c_str(), 0700), 0);
+    ASSERT_EQ(::chown(foreign.c_str(), 65534, 65534), 0);
+    EXPECT_EQ(private_dir_error(foreign), refusal(foreign, "is owned by uid 65534"));
+  }
+  // A missing parent is not created.
+  const std::string orphan = base.file("no/such");
+  EXPECT_EQ(private_dir_error(orphan).rfind(
+                "sinks.spnav.socket = auto: " + orphan + " cannot be created: ", 0),
+            0u)
+      << private_dir_error(orphan);
+}
+
+// The server refuses to bind where the private directory is not private.
+TEST(SpnavSocketPath, TheServerRefusesAnUnsafeDirectory) {
+  const EnvGuard xdg("XDG_RUNTIME_DIR"), tmp("TMPDIR");
+  const test::TempDir base, elsewhere;
+  ::unsetenv("XDG_RUNTIME_DIR");
+  ::setenv("TMPDIR", base.file("").c_str(), 1);
+  const std::string dir = base.file("markerservo-" + std::to_string(::getuid()));
+  ASSERT_EQ(::symlink(elsewhere.file("").c_str(), dir.c_str()), 0);
+  try {
+    SpnavServer server(SpnavSinkConfig{"auto", 350}, LimitsConfig{});
+    FAIL() << "bound at " << server.path();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), refusal(dir, "is a symbolic link"));
+  }
+  EXPECT_FALSE(std::filesystem::exists(elsewhere.file("spnav.sock")));
 }
 
 }  // namespace

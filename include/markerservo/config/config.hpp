@@ -52,8 +52,9 @@ struct RobotConfig {
 
 /// The space-mouse drop-in (SpnavServer): where its socket is and what full deflection reads.
 struct SpnavSinkConfig {
-  /// Socket path; `auto` is $XDG_RUNTIME_DIR/markerservo-spnav.sock, or
-  /// /tmp/markerservo-spnav-UID.sock without XDG_RUNTIME_DIR (see resolve_spnav_socket).
+  /// Socket path; `auto` is $XDG_RUNTIME_DIR/markerservo-spnav.sock, or without
+  /// XDG_RUNTIME_DIR ${TMPDIR:-/tmp}/markerservo-UID/spnav.sock in a directory of mode 0700
+  /// that the server creates and checks (see resolve_spnav_socket).
   std::string socket = "auto";
   int full_scale = 350;  ///< counts sent at limits.linear_speed / limits.angular_speed [counts]
   bool operator==(const SpnavSinkConfig&) const = default;

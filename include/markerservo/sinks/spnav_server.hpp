@@ -11,9 +11,18 @@
 namespace markerservo {
 
 /// The socket path that `sinks.spnav.socket` names: `auto` is
-/// `$XDG_RUNTIME_DIR/markerservo-spnav.sock`, or `/tmp/markerservo-spnav-UID.sock` when
-/// XDG_RUNTIME_DIR is not set; any other value is returned unchanged.
+/// `$XDG_RUNTIME_DIR/markerservo-spnav.sock` (the user's own runtime directory), or, when
+/// XDG_RUNTIME_DIR is not set, `spnav.sock` in the private directory
+/// `${TMPDIR:-/tmp}/markerservo-UID`, which SpnavServer creates and checks with
+/// ensure_private_directory (a file of a guessable name in /tmp itself could be squatted by
+/// another local user). Any other value is returned unchanged.
 [[nodiscard]] std::string resolve_spnav_socket(const std::string& socket);
+
+/// Creates `dir` with mode 0700 when it does not exist, then checks with lstat that it is a
+/// directory, not a symbolic link, owned by the current uid, with mode 0700 exactly.
+/// Throws Error starting with `key` and naming the directory and what was wrong
+/// ("... /tmp/markerservo-1000 has mode 0755; it must be ..."); creates no parents.
+void ensure_private_directory(const std::string& dir, const std::string& key);
 
 /// A space-mouse drop-in: a spacenavd-compatible server on an AF_UNIX stream socket, so
 /// unmodified libspnav programs started with `SPNAV_SOCKET=PATH` receive the motion as if
@@ -23,7 +32,8 @@ namespace markerservo {
 /// that does not read, breaks the protocol or hangs up is disconnected, never waited for.
 class SpnavServer final : public Sink {
  public:
-  /// Creates the socket at `config.socket` (resolved with resolve_spnav_socket) and starts
+  /// Creates the socket at `config.socket` (resolved with resolve_spnav_socket; for `auto`
+  /// without XDG_RUNTIME_DIR the private directory is created or refused first) and starts
   /// serving. `limits.linear_speed` [m/s] and `limits.angular_speed` [rad/s] read
   /// `config.full_scale` counts. A stale socket file at the path is replaced; throws Error
   /// when the path is too long, is not a socket, another server listens there, or the
