@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <exception>
 
@@ -21,12 +22,30 @@ constexpr std::size_t kMaxSinkErrors = 100;
 
 }  // namespace
 
+struct ControlLoop::Lane {
+  explicit Lane(Sink& s) : sink(s) {}
+  Sink& sink;
+  std::mutex mutex;  // guards everything below
+  std::condition_variable wake;
+  std::optional<TwistCommand> pending;
+  bool closing = false;
+  std::uint64_t slow = 0;
+  double worst_s = 0;
+  std::uint64_t superseded = 0;
+  std::thread thread;
+};
+
 ControlLoop::ControlLoop(const LimitsConfig& limits,
                          std::vector<std::reference_wrapper<Sink>> sinks, double rate_hz)
     : sinks_(std::move(sinks)),
       period_s_(checked_period(rate_hz)),
       epoch_(Clock::now()),
       filter_(limits, period_s_) {
+  for (Sink& sink : sinks_) {
+    lanes_.push_back(std::make_unique<Lane>(sink));
+    Lane& lane = *lanes_.back();
+    lane.thread = std::thread([this, &lane] { serve(lane); });
+  }
   thread_ = std::thread([this] { run(); });
 }
 
@@ -37,6 +56,10 @@ double ControlLoop::to_loop_time(Clock::time_point t) const {
 }
 
 double ControlLoop::now_s() const { return to_loop_time(Clock::now()); }
+
+void ControlLoop::submit(const std::optional<Vector6d>& twist, Clock::time_point captured) {
+  submit(twist, to_loop_time(captured));
+}
 
 void ControlLoop::submit(const std::optional<Vector6d>& twist, double frame_time_s) {
   const std::lock_guard lock(mutex_);
@@ -65,17 +88,50 @@ std::vector<std::string> ControlLoop::sink_errors() const {
   return sink_errors_;
 }
 
+std::vector<SlowSends> ControlLoop::slow_sends() const {
+  std::vector<SlowSends> slow;
+  for (const auto& lane : lanes_) {
+    const std::lock_guard lock(lane->mutex);
+    if (lane->slow == 0) continue;
+    slow.push_back({lane->sink.name(), lane->slow, lane->worst_s, lane->superseded});
+  }
+  return slow;
+}
+
 void ControlLoop::send_to_all(const TwistCommand& command) {
-  for (Sink& sink : sinks_) {
+  for (const auto& lane : lanes_) {
+    {
+      const std::lock_guard lock(lane->mutex);
+      // Latest wins: a velocity command that waited behind a newer one is stale.
+      if (lane->pending) ++lane->superseded;
+      lane->pending = command;
+    }
+    lane->wake.notify_one();
+  }
+}
+
+void ControlLoop::serve(Lane& lane) {
+  std::unique_lock lock(lane.mutex);
+  while (true) {
+    lane.wake.wait(lock, [&] { return lane.pending.has_value() || lane.closing; });
+    if (!lane.pending) return;  // closing, and the last command was delivered
+    const TwistCommand command = *lane.pending;
+    lane.pending.reset();
+    lock.unlock();
+    const auto start = Clock::now();
     try {
-      sink.send(command);
+      lane.sink.send(command);
     } catch (const std::exception& e) {
-      const std::lock_guard lock(mutex_);
+      const std::lock_guard errors_lock(mutex_);
       // A sink that fails every period must not fill the memory.
       if (sink_errors_.size() < kMaxSinkErrors) {
-        sink_errors_.push_back(fmt::format("{}: {}", sink.name(), e.what()));
+        sink_errors_.push_back(fmt::format("{}: {}", lane.sink.name(), e.what()));
       }
     }
+    const double took_s = std::chrono::duration<double>(Clock::now() - start).count();
+    lock.lock();
+    if (took_s > kSlowSendFraction * period_s_) ++lane.slow;
+    lane.worst_s = std::max(lane.worst_s, took_s);
   }
 }
 
@@ -116,6 +172,14 @@ void ControlLoop::stop() {
     last_ = last;
   }
   send_to_all(last);
+  for (const auto& lane : lanes_) {
+    {
+      const std::lock_guard lock(lane->mutex);
+      lane->closing = true;
+    }
+    lane->wake.notify_one();
+    if (lane->thread.joinable()) lane->thread.join();
+  }
   for (Sink& sink : sinks_) {
     try {
       sink.stop();

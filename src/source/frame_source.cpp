@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -33,18 +35,50 @@ bool is_image_file(const fs::path& path) {
   return std::find(kImageExtensions.begin(), kImageExtensions.end(), ext) != kImageExtensions.end();
 }
 
+using Clock = std::chrono::steady_clock;
+
+/// Capture times of a recorded source played at its frame rate: frame i is due at
+/// start + i / fps, the start being the first hand-out. A frame handed out after it is due
+/// is as old as a camera's frame would be by then; one handed out earlier is fresh.
+class PlaybackClock {
+ public:
+  [[nodiscard]] Clock::time_point capture_time(int index, double fps) {
+    const Clock::time_point now = Clock::now();
+    if (!start_) start_ = now;
+    const auto due = *start_ + std::chrono::duration_cast<Clock::duration>(
+                                   std::chrono::duration<double>(index / fps));
+    return std::min(due, now);
+  }
+
+ private:
+  std::optional<Clock::time_point> start_;
+};
+
+/// A frame as read, with the capture time its source knows (a camera's), else nullopt.
+struct ReadFrame {
+  cv::Mat image;
+  std::optional<Clock::time_point> captured;
+};
+
 /// A source that decodes its first frame up front, so that opening fails with a clear
-/// message instead of the first read, and hands it out first.
+/// message instead of the first read, and hands it out first. Frames without a capture time
+/// of their own are stamped by a PlaybackClock.
 class PrimedSource : public FrameSource {
  public:
   std::optional<cv::Mat> next() final {
+    std::optional<ReadFrame> frame;
     if (pending_) {
-      std::optional<cv::Mat> frame = std::move(pending_);
+      frame = std::move(pending_);
       pending_.reset();
-      return frame;
+    } else {
+      frame = read_frame();
     }
-    return read_frame();
+    if (!frame) return std::nullopt;
+    captured_ = frame->captured ? *frame->captured : playback_.capture_time(handed_out_, fps());
+    ++handed_out_;
+    return std::move(frame->image);
   }
+  Clock::time_point capture_time() const final { return captured_; }
 
  protected:
   /// Decodes the first frame; false when there is none. Call from the derived constructor.
@@ -52,11 +86,16 @@ class PrimedSource : public FrameSource {
     pending_ = read_frame();
     return pending_.has_value();
   }
-  [[nodiscard]] cv::Size first_size() const { return pending_ ? pending_->size() : cv::Size(); }
+  [[nodiscard]] cv::Size first_size() const {
+    return pending_ ? pending_->image.size() : cv::Size();
+  }
 
  private:
-  virtual std::optional<cv::Mat> read_frame() = 0;
-  std::optional<cv::Mat> pending_;
+  virtual std::optional<ReadFrame> read_frame() = 0;
+  std::optional<ReadFrame> pending_;
+  PlaybackClock playback_;
+  int handed_out_ = 0;
+  Clock::time_point captured_;
 };
 
 /// A source read through cv::VideoCapture: frames not convertible to BGR 8-bit are skipped
@@ -67,10 +106,13 @@ class CaptureSource : public PrimedSource {
   cv::VideoCapture capture_;
 
  private:
-  std::optional<cv::Mat> read_frame() final {
+  /// The capture time of the frame just read, when the backend knows it.
+  virtual std::optional<Clock::time_point> read_time() { return std::nullopt; }
+
+  std::optional<ReadFrame> read_frame() final {
     cv::Mat raw;
     while (capture_.read(raw)) {
-      if (std::optional<cv::Mat> frame = to_bgr8(raw)) return frame;
+      if (std::optional<cv::Mat> frame = to_bgr8(raw)) return ReadFrame{*frame, read_time()};
       count_skipped();
     }
     return std::nullopt;
@@ -139,6 +181,7 @@ class CameraSource final : public CaptureSource {
     if (!prime()) {
       throw Error(fmt::format("--input = {}: the camera opened but delivers no frame", spec));
     }
+    stamped_ = driver_stamps_;
     const double fps = capture_.get(cv::CAP_PROP_FPS);
     fps_ = fps > 0 && fps <= 1000 ? fps : kDefaultFps;
     size_ = first_size();
@@ -147,13 +190,29 @@ class CameraSource final : public CaptureSource {
   double fps() const override { return fps_; }
   cv::Size size() const override { return size_; }
   std::string description() const override {
-    return fmt::format("camera {} ({}x{}, {:g} fps)", spec_, size_.width, size_.height, fps_);
+    return fmt::format("camera {} ({}x{}, {:g} fps, frame age from {})", spec_, size_.width,
+                       size_.height, fps_,
+                       stamped_ ? "the driver's timestamps"
+                                : "the read: the driver's timestamps are not on the monotonic "
+                                  "clock, frames the camera buffers look fresh");
   }
   std::optional<int> frame_count() const override { return std::nullopt; }
   bool live() const override { return true; }
 
  private:
+  // The driver's timestamp of the buffer just dequeued; the time of the read only for a
+  // driver whose stamps are not CLOCK_MONOTONIC ones (then a camera's buffering is not seen).
+  std::optional<Clock::time_point> read_time() override {
+    const Clock::time_point now = Clock::now();
+    const std::optional<Clock::time_point> t =
+        steady_time_from_v4l2_ms(capture_.get(cv::CAP_PROP_POS_MSEC), now);
+    driver_stamps_ = t.has_value();
+    return t ? *t : now;
+  }
+
   std::string spec_;
+  bool driver_stamps_ = false;
+  bool stamped_ = false;  // the first frame had a usable driver timestamp
   double fps_ = kDefaultFps;
   cv::Size size_;
 };
@@ -177,11 +236,11 @@ class ImageSequence final : public PrimedSource {
   std::optional<int> frame_count() const override { return static_cast<int>(files_.size()); }
 
  private:
-  std::optional<cv::Mat> read_frame() override {
+  std::optional<ReadFrame> read_frame() override {
     while (index_ < files_.size()) {
       // IMREAD_UNCHANGED keeps 16-bit and alpha images as they are; to_bgr8 converts them.
       const cv::Mat raw = cv::imread(files_[index_++].string(), cv::IMREAD_UNCHANGED);
-      if (std::optional<cv::Mat> frame = to_bgr8(raw)) return frame;
+      if (std::optional<cv::Mat> frame = to_bgr8(raw)) return ReadFrame{*frame, std::nullopt};
       count_skipped();
     }
     return std::nullopt;
@@ -210,8 +269,10 @@ class SynthSource final : public FrameSource {
     if (ready_ == frames_.size()) render_batch();
     if (ready_ == frames_.size()) return std::nullopt;
     truth_ = truths_[ready_];
+    captured_ = playback_.capture_time(handed_out_++, kDefaultFps);
     return std::move(frames_[ready_++]);
   }
+  Clock::time_point capture_time() const override { return captured_; }
   double fps() const override { return kDefaultFps; }
   cv::Size size() const override { return {camera_.width, camera_.height}; }
   std::string description() const override {
@@ -260,6 +321,9 @@ class SynthSource final : public FrameSource {
   std::vector<FrameTruth> truths_;
   std::size_t ready_ = 0;  // next of frames_ to return
   std::optional<FrameTruth> truth_;
+  PlaybackClock playback_;
+  int handed_out_ = 0;
+  Clock::time_point captured_;
 };
 
 std::vector<std::string> split(const std::string& text, char separator) {
@@ -383,6 +447,16 @@ std::optional<cv::Mat> to_bgr8(const cv::Mat& image) {
   cv::Mat bgr;
   cv::cvtColor(eight, bgr, channels == 1 ? cv::COLOR_GRAY2BGR : cv::COLOR_BGRA2BGR);
   return bgr;
+}
+
+std::optional<Clock::time_point> steady_time_from_v4l2_ms(double pos_msec, Clock::time_point now) {
+  // A monotonic stamp is never after the moment it is read; the comparison also turns away
+  // NaN and values whose conversion would overflow.
+  const double now_ms = std::chrono::duration<double, std::milli>(now.time_since_epoch()).count();
+  if (!(pos_msec > 0 && pos_msec <= now_ms)) return std::nullopt;
+  const Clock::time_point t(std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double, std::milli>(pos_msec)));
+  return std::min(t, now);
 }
 
 bool is_camera_spec(const std::string& spec) {

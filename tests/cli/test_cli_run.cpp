@@ -8,12 +8,17 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <memory>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <optional>
 #include <span>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "markerservo/sinks/udp_sink.hpp"
+#include "markerservo/source/frame_source.hpp"
 #include "run_cli.hpp"
 
 namespace {
@@ -115,6 +120,59 @@ TEST(CliRun, SendsThroughTheSafetyLayerToAUdpReceiver) {
   }
   EXPECT_GT(max_vx, 0.03);
   EXPECT_FALSE(got.back().valid);  // the last command is the stop
+}
+
+// A video played in real time at 1000 fps: every frame is due 1 ms after the one before,
+// while decoding 1280x960 Motion JPEG and detecting takes several ms. The pipeline falls
+// ever further behind, so its frames are soon older than the 100 ms watchdog although they
+// keep coming, and the safety layer halts the sink for the rest of the run. (Judged by the
+// time a frame was handed over instead of its capture, every command would move.)
+TEST(CliRun, FramesOlderThanTheWatchdogHaltTheSinksThoughTheyKeepComing) {
+  const fs::path video = temp_dir() / "behind.avi";
+  {
+    const std::unique_ptr<markerservo::FrameSource> synth =
+        markerservo::open_source("synth:still:clean");
+    cv::VideoWriter writer(video.string(), cv::CAP_OPENCV_MJPEG,
+                           cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 1000.0, {1280, 960});
+    ASSERT_TRUE(writer.isOpened());
+    std::optional<cv::Mat> frame = synth->next();
+    ASSERT_TRUE(frame.has_value());
+    cv::Mat big;
+    cv::resize(*frame, big, {1280, 960});
+    for (int i = 0; i < 200; ++i) writer.write(big);
+  }
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  socklen_t len = sizeof addr;
+  ASSERT_EQ(::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len), 0);
+  int buffer = 1 << 22;
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &buffer, sizeof buffer);
+  const auto r = run_cli("run --input " + video.string() +
+                         " --headless --pace realtime --enable --sink udp:127.0.0.1:" +
+                         std::to_string(ntohs(addr.sin_port)));
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("armed at frame 0"), std::string::npos) << r.output;
+  std::vector<markerservo::TwistCommand> got;
+  std::vector<std::uint8_t> bytes(2048);
+  for (;;) {
+    const ssize_t n = ::recv(fd, bytes.data(), bytes.size(), MSG_DONTWAIT);
+    if (n <= 0) break;
+    if (auto c = markerservo::decode_twist({bytes.data(), static_cast<std::size_t>(n)})) {
+      got.push_back(*c);
+    }
+  }
+  ::close(fd);
+  // 200 frames of several ms each: at least 0.4 s of commands at 100 Hz.
+  ASSERT_GE(got.size(), 40u) << r.output;
+  std::size_t moving_late = 0;
+  for (std::size_t k = got.size() / 2; k < got.size(); ++k) moving_late += got[k].valid ? 1 : 0;
+  EXPECT_EQ(moving_late, 0u) << "of " << got.size() - got.size() / 2 << " commands in the "
+                             << "second half of the run\n"
+                             << r.output;
 }
 
 TEST(CliRun, BadSinksAndWindowOptionsWithHeadlessAreUsageErrors) {

@@ -1,5 +1,9 @@
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <mutex>
@@ -10,6 +14,8 @@
 #include "markerservo/core/error.hpp"
 #include "markerservo/robot/sim_arm_sink.hpp"
 #include "markerservo/safety/control_loop.hpp"
+#include "markerservo/sinks/udp_sink.hpp"
+#include "markerservo/source/frame_source.hpp"
 
 namespace markerservo {
 namespace {
@@ -180,6 +186,220 @@ TEST(ControlLoop, RejectsABadRate) {
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(), "rate_hz = 0: must be a number in (0, 1000]");
   }
+}
+
+/// A camera whose frames are `age` old when handed out, as a driver that buffers them.
+class BufferingCamera final : public FrameSource {
+  using Clock = std::chrono::steady_clock;
+
+ public:
+  explicit BufferingCamera(std::chrono::milliseconds age) : age_(age) {}
+  std::optional<cv::Mat> next() override {
+    captured_ = Clock::now() - age_;
+    return cv::Mat(48, 64, CV_8UC3, cv::Scalar::all(0));
+  }
+  double fps() const override { return 30; }
+  cv::Size size() const override { return {64, 48}; }
+  std::string description() const override { return "buffering camera"; }
+  std::optional<int> frame_count() const override { return std::nullopt; }
+  Clock::time_point capture_time() const override { return captured_; }
+  bool live() const override { return true; }
+
+ private:
+  std::chrono::milliseconds age_;
+  Clock::time_point captured_;
+};
+
+/// A UDP socket on a free loopback port that collects the datagrams of a UdpSink.
+class UdpReceiver {
+ public:
+  UdpReceiver() {
+    fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t len = sizeof a;
+    int buffer = 1 << 22;
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &buffer, sizeof buffer);
+    if (::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+        ::getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
+      std::abort();
+    }
+    port_ = ntohs(a.sin_port);
+  }
+  ~UdpReceiver() { ::close(fd_); }
+  UdpReceiver(const UdpReceiver&) = delete;
+  UdpReceiver& operator=(const UdpReceiver&) = delete;
+  [[nodiscard]] int port() const { return port_; }
+  [[nodiscard]] std::vector<TwistCommand> drain() const {
+    std::vector<TwistCommand> got;
+    std::vector<std::uint8_t> bytes(2048);
+    for (;;) {
+      const ssize_t n = ::recv(fd_, bytes.data(), bytes.size(), MSG_DONTWAIT);
+      if (n <= 0) return got;
+      if (auto c = decode_twist({bytes.data(), static_cast<std::size_t>(n)})) got.push_back(*c);
+    }
+  }
+
+ private:
+  int fd_ = -1;
+  int port_ = 0;
+};
+
+struct StaleCase {
+  int age_ms;
+  bool moves;
+};
+
+class FrameAge : public ::testing::TestWithParam<StaleCase> {};
+
+// A camera that delivers frames steadily, 30 a second, but each one 300 ms old: the loop
+// halts every sink (the simulated arm, a UDP receiver, a recording sink) although frames keep
+// coming. The same camera with fresh frames moves them all, so the halt is the frames' age.
+TEST_P(FrameAge, ACameraDeliveringOldFramesHaltsEverySink) {
+  const StaleCase c = GetParam();
+  SimArmSink arm(SimArm(ArmKinematics::rv6s(), SimArm::rv6s_home()));
+  UdpReceiver receiver;
+  UdpSinkConfig udp_config;
+  udp_config.port = receiver.port();
+  UdpSink udp(udp_config);
+  RecordingSink recording;
+  const Eigen::Vector3d start = arm.tool_pose().translation();
+  BufferingCamera camera{std::chrono::milliseconds(c.age_ms)};
+  LimitsConfig limits;  // watchdog 100 ms
+  {
+    ControlLoop loop(limits, {arm, udp, recording}, 100.0);
+    loop.set_enabled(true);
+    const auto until = ControlLoop::Clock::now() + 500ms;
+    while (ControlLoop::Clock::now() < until) {
+      ASSERT_TRUE(camera.next().has_value());
+      loop.submit(vx(0.05), camera.capture_time());
+      std::this_thread::sleep_for(33ms);
+    }
+    if (!c.moves) {
+      EXPECT_EQ(loop.halt_reason(), HaltReason::watchdog);
+    }
+    loop.stop();
+  }
+  const auto entries = recording.entries();
+  ASSERT_GE(entries.size(), 10u);
+  const auto valid =
+      std::count_if(entries.begin(), entries.end(), [](const auto& e) { return e.command.valid; });
+  const std::vector<TwistCommand> datagrams = receiver.drain();
+  ASSERT_GE(datagrams.size(), 10u);
+  const auto valid_udp = std::count_if(datagrams.begin(), datagrams.end(),
+                                       [](const TwistCommand& t) { return t.valid; });
+  const double moved = (arm.tool_pose().translation() - start).norm();
+  if (c.moves) {
+    // A loaded machine may miss a frame now and then; most commands still move.
+    EXPECT_GT(valid, static_cast<long>(entries.size() / 2));
+    EXPECT_GT(valid_udp, static_cast<long>(datagrams.size() / 2));
+    EXPECT_GT(moved, 0.005);
+  } else {
+    EXPECT_EQ(valid, 0);
+    EXPECT_EQ(valid_udp, 0);
+    EXPECT_LT(moved, 1e-9);
+  }
+}
+
+std::string age_name(const ::testing::TestParamInfo<StaleCase>& p) {
+  return "aged_" + std::to_string(p.param.age_ms) + "ms";
+}
+
+INSTANTIATE_TEST_SUITE_P(Camera, FrameAge,
+                         ::testing::Values(StaleCase{0, true}, StaleCase{300, false}), age_name);
+
+/// A sink whose send() takes `delay` every time, as a network link that blocks.
+class SlowSink final : public Sink {
+ public:
+  explicit SlowSink(std::chrono::milliseconds delay) : delay_(delay) {}
+  [[nodiscard]] std::string name() const override { return "slow"; }
+  void send(const TwistCommand& command) override {
+    std::this_thread::sleep_for(delay_);
+    inner_.send(command);
+  }
+  void stop() override { inner_.stop(); }
+  [[nodiscard]] std::vector<RecordingSink::Entry> entries() const { return inner_.entries(); }
+
+ private:
+  std::chrono::milliseconds delay_;
+  RecordingSink inner_;
+};
+
+// A sink that needs 150 ms per send at a 100 Hz loop: the other sink still gets a command
+// about every period, and the watchdog's zero in time; the slow one gets the newest command
+// each time it is free, the zero too, and its slow sends are counted and timed.
+TEST(ControlLoop, ASlowSinkHoldsUpNeitherTheOthersNorTheirHalt) {
+  SlowSink slow(150ms);
+  RecordingSink fast;
+  ControlLoop loop(LimitsConfig{}, {slow, fast}, 100.0);
+  loop.set_enabled(true);
+  const auto until = ControlLoop::Clock::now() + 400ms;
+  double last_frame_s = 0;
+  while (ControlLoop::Clock::now() < until) {
+    last_frame_s = loop.now_s();
+    loop.submit(vx(0.1), last_frame_s);
+    std::this_thread::sleep_for(10ms);
+  }
+  std::this_thread::sleep_for(500ms);  // the producer hangs: the watchdog halts
+  EXPECT_EQ(loop.halt_reason(), HaltReason::watchdog);
+  const std::vector<RecordingSink::Entry> before_stop = slow.entries();
+  loop.stop();
+
+  const auto e = fast.entries();
+  // 90 periods in 0.9 s; a loaded machine may lose some, the slow sink's pace would be 6.
+  EXPECT_GE(e.size(), 40u);
+  double worst_gap_s = 0;
+  for (std::size_t i = 1; i < e.size(); ++i) {
+    EXPECT_EQ(e[i].command.sequence, e[i - 1].command.sequence + 1) << "fast sink, entry " << i;
+    worst_gap_s = std::max(
+        worst_gap_s, std::chrono::duration<double>(e[i].received - e[i - 1].received).count());
+  }
+  EXPECT_LT(worst_gap_s, 0.1);  // a 150 ms send on the same thread would show here
+  const auto halt = std::find_if(e.begin(), e.end(), [&](const RecordingSink::Entry& x) {
+    return x.command.time_s > last_frame_s && !x.command.valid;
+  });
+  ASSERT_NE(halt, e.end());
+  const double arrived_s = loop.to_loop_time(halt->received) - last_frame_s;
+  std::printf("slow sink: the fast sink's halt arrived %.1f ms after the last frame\n",
+              arrived_s * 1e3);
+  EXPECT_LE(arrived_s, 0.1 + loop.period_s() + 0.1);
+  EXPECT_TRUE(std::any_of(e.begin(), e.end(), [](const auto& x) { return x.command.valid; }));
+
+  // The slow sink: increasing sequence numbers with gaps, the halt before stop(), then the
+  // final zero.
+  const auto s = slow.entries();
+  ASSERT_GE(s.size(), 3u);
+  for (std::size_t i = 1; i < s.size(); ++i) {
+    EXPECT_GT(s[i].command.sequence, s[i - 1].command.sequence);
+  }
+  EXPECT_TRUE(std::any_of(before_stop.begin(), before_stop.end(), [&](const auto& x) {
+    return x.command.time_s > last_frame_s + 0.1 && !x.command.valid;
+  }));
+  EXPECT_FALSE(s.back().command.valid);
+  EXPECT_EQ(s.back().command.sequence, e.back().command.sequence);  // both got the last zero
+
+  const std::vector<SlowSends> report = loop.slow_sends();
+  ASSERT_EQ(report.size(), 1u);
+  EXPECT_EQ(report[0].sink, "slow");
+  EXPECT_EQ(report[0].count, s.size());
+  EXPECT_GE(report[0].worst_s, 0.15);
+  EXPECT_GT(report[0].superseded, 0u);
+}
+
+// Sends over a quarter of the period are counted per sink; a sink that keeps up is not.
+TEST(ControlLoop, CountsSendsLongerThanAQuarterOfThePeriod) {
+  SlowSink slow(30ms);
+  RecordingSink fast;
+  ControlLoop loop(LimitsConfig{}, {fast, slow}, 10.0);  // period 100 ms: 30 ms is slow
+  std::this_thread::sleep_for(350ms);
+  loop.stop();
+  const std::vector<SlowSends> report = loop.slow_sends();
+  ASSERT_EQ(report.size(), 1u);
+  EXPECT_EQ(report[0].sink, "slow");
+  EXPECT_EQ(report[0].count, slow.entries().size());
+  EXPECT_GE(report[0].worst_s, 0.03);
+  EXPECT_EQ(report[0].superseded, 0u);  // 30 ms sends keep up with 100 ms ticks
 }
 
 }  // namespace

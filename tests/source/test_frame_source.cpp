@@ -3,10 +3,14 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
+#include <cmath>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
+#include <thread>
 
 #include "markerservo/core/error.hpp"
 #include "markerservo/source/frame_source.hpp"
@@ -260,6 +264,100 @@ TEST_F(FrameSourceTest, SynthErrorsNameTheSpec) {
   EXPECT_EQ(error_of("synth:"), "--input = synth:: must be synth:SCENARIO[:LIGHTING[:SEED]]");
   EXPECT_EQ(error_of("synth:axes:clean:1:2"),
             "--input = synth:axes:clean:1:2: must be synth:SCENARIO[:LIGHTING[:SEED]]");
+}
+
+using Clock = std::chrono::steady_clock;
+
+double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+/// Reads a recorded source the way a pipeline that falls behind does: the first frame, then
+/// 300 ms of nothing, then the rest. Frame i is due at start + i / fps, so frame 1 is handed
+/// out about 267 ms after it was due and must look that old to the watchdog, as a camera's
+/// frame buffered for that long does. Frames read faster than real time are never in the
+/// future.
+void expect_playback_capture_times(FrameSource& source) {
+  const double period = 1.0 / source.fps();
+  ASSERT_TRUE(source.next().has_value());
+  const Clock::time_point t0 = source.capture_time();
+  EXPECT_LE(seconds(Clock::now() - t0), 0.05);  // the first frame is fresh
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ASSERT_TRUE(source.next().has_value());
+  const Clock::time_point handed = Clock::now();
+  EXPECT_NEAR(seconds(source.capture_time() - t0), period, 1e-6);
+  EXPECT_GE(seconds(handed - source.capture_time()), 0.3 - period - 1e-3);
+  // Frame 2, read at once, is as late: its due time, never one in the future.
+  ASSERT_TRUE(source.next().has_value());
+  const Clock::time_point after = Clock::now();
+  EXPECT_LE(source.capture_time(), after);
+  EXPECT_NEAR(seconds(source.capture_time() - t0), 2 * period, 1e-6);
+}
+
+TEST_F(FrameSourceTest, AVideoReadLateHasTheCaptureTimeItWasDueAt) {
+  const fs::path path = dir_ / "clip.avi";
+  {
+    cv::VideoWriter writer(path.string(), cv::CAP_OPENCV_MJPEG,
+                           cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25.0, {64, 48});
+    ASSERT_TRUE(writer.isOpened());
+    for (int i = 0; i < 5; ++i) writer.write(numbered_frame(i));
+  }
+  const std::unique_ptr<FrameSource> source = open_source(path.string());
+  expect_playback_capture_times(*source);
+}
+
+TEST_F(FrameSourceTest, AnImageSequenceReadLateHasTheCaptureTimeItWasDueAt) {
+  for (int i = 0; i < 5; ++i) {
+    ASSERT_TRUE(cv::imwrite((dir_ / fmt::format("f_{}.png", i)).string(), numbered_frame(i)));
+  }
+  const std::unique_ptr<FrameSource> source = open_source(dir_.string());
+  expect_playback_capture_times(*source);
+}
+
+TEST_F(FrameSourceTest, SynthReadLateHasTheCaptureTimeItWasDueAt) {
+  const std::unique_ptr<FrameSource> source = open_source("synth:still", small_config());
+  expect_playback_capture_times(*source);
+}
+
+TEST_F(FrameSourceTest, AReaderFasterThanRealTimeSeesFreshFrames) {
+  for (int i = 0; i < 20; ++i) {
+    ASSERT_TRUE(cv::imwrite((dir_ / fmt::format("f_{:02d}.png", i)).string(), numbered_frame(i)));
+  }
+  const std::unique_ptr<FrameSource> source = open_source(dir_.string());
+  Clock::time_point previous{};
+  while (source->next()) {
+    const Clock::time_point now = Clock::now();
+    EXPECT_LE(source->capture_time(), now);
+    EXPECT_LE(seconds(now - source->capture_time()), 0.05);
+    EXPECT_GE(source->capture_time(), previous);
+    previous = source->capture_time();
+  }
+}
+
+// OpenCV's V4L2 backend reports the buffer's CLOCK_MONOTONIC timestamp in milliseconds; it
+// is steady_clock's time on Linux. Anything that cannot be such a time is refused.
+TEST(V4l2Timestamp, MapsMonotonicMillisecondsOntoTheSteadyClock) {
+  const Clock::time_point now = Clock::now();
+  const double now_ms = std::chrono::duration<double, std::milli>(now.time_since_epoch()).count();
+  const std::optional<Clock::time_point> t = steady_time_from_v4l2_ms(now_ms - 300, now);
+  ASSERT_TRUE(t.has_value());
+  EXPECT_NEAR(seconds(now - *t), 0.3, 1e-5);
+  // The same clock as clock_gettime(CLOCK_MONOTONIC), which drivers stamp buffers with.
+  timespec ts{};
+  ASSERT_EQ(::clock_gettime(CLOCK_MONOTONIC, &ts), 0);
+  const double mono_ms =
+      1000.0 * static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) / 1e6;
+  const std::optional<Clock::time_point> m = steady_time_from_v4l2_ms(mono_ms, Clock::now());
+  ASSERT_TRUE(m.has_value());
+  EXPECT_LE(seconds(Clock::now() - *m), 0.05);
+  EXPECT_FALSE(steady_time_from_v4l2_ms(0, now).has_value());  // before the first frame
+  EXPECT_FALSE(steady_time_from_v4l2_ms(-5, now).has_value());
+  EXPECT_FALSE(steady_time_from_v4l2_ms(std::nan(""), now).has_value());
+  EXPECT_FALSE(steady_time_from_v4l2_ms(now_ms + 1, now).has_value());  // the future
+  // A driver on CLOCK_REALTIME (milliseconds since 1970) is not mistaken for a fresh frame.
+  const double realtime_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::system_clock::now().time_since_epoch())
+          .count();
+  EXPECT_FALSE(steady_time_from_v4l2_ms(realtime_ms, now).has_value());
+  EXPECT_FALSE(steady_time_from_v4l2_ms(1e300, now).has_value());
 }
 
 TEST(ToBgr8, ConvertsWhatItCanAndRefusesTheRest) {

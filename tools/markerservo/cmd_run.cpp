@@ -19,6 +19,7 @@
 #include "markerservo/servo_controller.hpp"
 #include "markerservo/sinks/melfa_sink.hpp"
 #include "markerservo/sinks/sink_factory.hpp"
+#include "markerservo/sinks/spnav_server.hpp"
 #include "markerservo/view/live_view.hpp"
 
 namespace markerservo::cli {
@@ -57,6 +58,9 @@ class StoppableSource final : public FrameSource {
   std::string description() const override { return inner_->description(); }
   std::optional<int> frame_count() const override { return inner_->frame_count(); }
   std::optional<FrameTruth> truth() const override { return inner_->truth(); }
+  std::chrono::steady_clock::time_point capture_time() const override {
+    return inner_->capture_time();
+  }
   bool live() const override { return inner_->live(); }
   void stop() { stopped_ = true; }
   [[nodiscard]] bool stopped() const { return stopped_; }
@@ -102,6 +106,11 @@ int run_run(const RunArgs& a) {
     sinks.push_back(make_sink(spec, config));
     refs.emplace_back(*sinks.back());
     if (auto* s = dynamic_cast<SimArmSink*>(sinks.back().get())) sim = s;
+    if (const auto* s = dynamic_cast<const SpnavServer*>(sinks.back().get())) {
+      fmt::print(stderr,
+                 "run: space-mouse socket {}: start libspnav programs with SPNAV_SOCKET={}\n",
+                 s->path(), s->path());
+    }
   }
   std::optional<ControlLoop> loop;
   if (!sinks.empty()) {
@@ -153,7 +162,10 @@ int run_run(const RunArgs& a) {
     const Vector6d robot = controller.to_robot(out.twist);
     if (csv) csv->write(i, out, robot);
     if (loop) {
-      loop->submit(out.valid() ? std::optional<Vector6d>(robot) : std::nullopt, loop->now_s());
+      // The watchdog judges the frame's age from its capture, not from now: a camera that
+      // buffers or a pipeline that falls behind is halted.
+      loop->submit(out.valid() ? std::optional<Vector6d>(robot) : std::nullopt,
+                   source->capture_time());
     }
     if (window) {
       const auto now = std::chrono::steady_clock::now();
@@ -225,6 +237,13 @@ int run_run(const RunArgs& a) {
   }
   if (loop) {
     for (const std::string& e : loop->sink_errors()) fmt::print(stderr, "run: sink error: {}\n", e);
+    for (const SlowSends& s : loop->slow_sends()) {
+      fmt::print(stderr,
+                 "run: slow sink {}: {} sends over {:.0f} % of the {:.1f} ms period, the longest "
+                 "{:.1f} ms, {} commands superseded\n",
+                 s.sink, s.count, 100 * ControlLoop::kSlowSendFraction, 1000 * loop->period_s(),
+                 1000 * s.worst_s, s.superseded);
+    }
   }
   if (sim) {
     const std::vector<ToolPoseSample> path = sim->pose_log();

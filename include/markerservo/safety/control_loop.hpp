@@ -4,6 +4,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -17,18 +18,36 @@
 
 namespace markerservo {
 
+/// A sink whose send() took longer than ControlLoop::kSlowSendFraction of the period.
+struct SlowSends {
+  std::string sink;              ///< the sink's name()
+  std::uint64_t count = 0;       ///< send() calls longer than the fraction of the period
+  double worst_s = 0;            ///< the longest send() [s]
+  std::uint64_t superseded = 0;  ///< commands replaced by a newer one before the sink took them
+};
+
 /// The control loop: its own thread ticks at a fixed rate, runs the SafetyFilter on the
 /// latest submitted twist and sends the result to every sink, one command per period, also
 /// when halted. Because the ticking does not depend on the producer (the camera and the
 /// pipeline), a producer that hangs completely still gets the robot halted by the watchdog
 /// within limits.watchdog_ms plus one period (plus the scheduler's latency).
 ///
-/// The thread starts in the constructor and ends in stop() or the destructor. submit(),
+/// Each sink's send() runs on a thread of its own, so a slow sink cannot hold up the ticks
+/// or the other sinks: the loop hands each sink the newest command, and a sink still busy
+/// with an older one takes the newest when it is free (the ones in between are superseded,
+/// never delivered late). Every sink sees increasing sequence numbers and, after a halt, a
+/// zero command as soon as it is free. Sends longer than kSlowSendFraction of the period
+/// are counted (slow_sends()).
+///
+/// The threads start in the constructor and end in stop() or the destructor. submit(),
 /// set_enabled() and the accessors may be called from any thread. The sinks must outlive
-/// the loop; their send() runs on the loop's thread.
+/// the loop; each one's send() is called from one thread at a time, never concurrently.
 class ControlLoop {
  public:
   using Clock = std::chrono::steady_clock;
+
+  /// A send() longer than this fraction of the period is slow (counted in slow_sends()).
+  static constexpr double kSlowSendFraction = 0.25;
 
   /// Starts ticking at `rate_hz` [Hz] (in (0, 1000]) with `limits`; throws Error for a bad
   /// rate ("rate_hz = 0: must be a number in (0, 1000]") or bad limits (see SafetyFilter).
@@ -44,6 +63,10 @@ class ControlLoop {
   /// The latest control-law output (robot base frame, m/s and rad/s; nullopt = controller not
   /// seen) and the capture time of its frame on this loop's clock [s] (see now_s()).
   void submit(const std::optional<Vector6d>& twist, double frame_time_s);
+
+  /// The same with the frame's capture time on the steady clock, e.g. a FrameSource's
+  /// capture_time(); the watchdog judges the frame's age from it.
+  void submit(const std::optional<Vector6d>& twist, Clock::time_point captured);
 
   /// The dead-man input: motion only while enabled. Starts disabled.
   void set_enabled(bool enabled);
@@ -68,15 +91,22 @@ class ControlLoop {
   /// first 100; the loop caught them and went on serving the other sinks.
   [[nodiscard]] std::vector<std::string> sink_errors() const;
 
-  /// Ends the thread, sends a last zero command (valid false) to every sink and calls their
-  /// stop(). Idempotent; submit() afterwards has no effect.
+  /// The sinks with slow send() calls so far, in the order of the sinks (none: empty).
+  [[nodiscard]] std::vector<SlowSends> slow_sends() const;
+
+  /// Ends the thread, sends a last zero command (valid false) to every sink, waits until
+  /// each took it and calls their stop(). Idempotent; submit() afterwards has no effect.
   void stop();
 
  private:
+  struct Lane;  // one sink, its newest command and its thread
+
   void run();
   void send_to_all(const TwistCommand& command);
+  void serve(Lane& lane);
 
   std::vector<std::reference_wrapper<Sink>> sinks_;
+  std::vector<std::unique_ptr<Lane>> lanes_;
   double period_s_;
   Clock::time_point epoch_;
 

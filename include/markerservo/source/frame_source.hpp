@@ -1,5 +1,6 @@
 #pragma once
 
+#include <chrono>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -33,6 +34,17 @@ class FrameSource {
   /// estimate), else nullopt.
   [[nodiscard]] virtual std::optional<int> frame_count() const = 0;
 
+  /// When the frame last returned by next() was captured, on the steady clock (the clock of
+  /// ControlLoop); precondition: next() has returned a frame. The safety layer's watchdog
+  /// judges a frame's age as now minus this, so a source that hands out old frames (a camera
+  /// that buffers, a pipeline that falls behind) is halted, not only one that stops:
+  ///  - a V4L2 camera: the driver's buffer timestamp (see steady_time_from_v4l2_ms), or the
+  ///    time the frame was read where the driver gives none on the monotonic clock;
+  ///  - a recorded video, an image sequence and synth: the time the frame is due when played
+  ///    at fps() from the first next() on, start + index / fps, or the time it is handed out
+  ///    when that is earlier (a reader faster than real time sees fresh frames).
+  [[nodiscard]] virtual std::chrono::steady_clock::time_point capture_time() const = 0;
+
   /// Ground truth of the frame last returned by next(), for synthetic sources; else nullopt.
   [[nodiscard]] virtual std::optional<FrameTruth> truth() const { return std::nullopt; }
 
@@ -49,6 +61,15 @@ class FrameSource {
  private:
   int skipped_ = 0;
 };
+
+/// A V4L2 buffer timestamp as OpenCV's V4L2 backend reports it in CAP_PROP_POS_MSEC [ms]
+/// (v4l2_buffer.timestamp, 1000 tv_sec + tv_usec / 1000), as a steady-clock time. Drivers
+/// stamp buffers with CLOCK_MONOTONIC (V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC; uvcvideo at the
+/// start of the frame's transfer), which is std::chrono::steady_clock on Linux, so the value
+/// maps onto it without an offset. Nullopt when it cannot be such a time: not finite, <= 0
+/// (no frame read yet) or after `now` (another clock, e.g. a driver on CLOCK_REALTIME).
+[[nodiscard]] std::optional<std::chrono::steady_clock::time_point> steady_time_from_v4l2_ms(
+    double pos_msec, std::chrono::steady_clock::time_point now);
 
 /// What a camera is asked for; 0 leaves the driver's default.
 struct CaptureOptions {
