@@ -28,7 +28,8 @@ std::uint64_t get_le(std::span<const std::uint8_t> in, std::size_t at, std::size
 }
 
 /// A receiver that moves a robot must not be handed NaN or infinity, whatever `valid` says.
-/// JSON has no NaN, but a number such as 1e999 parses to infinity.
+/// The binary form carries any bit pattern. nlohmann's parser already refuses NaN, Infinity
+/// and numbers beyond the double range (1e999) in JSON; the check holds whatever it accepts.
 bool finite(const TwistCommand& c) { return std::isfinite(c.time_s) && c.twist.allFinite(); }
 
 std::optional<TwistCommand> decode_binary(std::span<const std::uint8_t> d) {

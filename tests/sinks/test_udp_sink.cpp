@@ -261,8 +261,8 @@ TEST(UdpDatagram, DecodeRejectsNonFiniteTimesAndTwists) {
       }
     }
   }
-  // JSON has no NaN or infinity literal, but numbers beyond the double range parse to
-  // infinity.
+  // JSON has no NaN or infinity literal, and numbers beyond the double range are refused
+  // (by the parser today; by the finite check should a parser turn them into infinity).
   auto text = [](const std::string& s) { return std::vector<std::uint8_t>(s.begin(), s.end()); };
   ASSERT_TRUE(decode_twist(text(R"({"version":1,"seq":1,"time":0,"valid":true,)"
                                 R"("linear":[1e300,0,0],"angular":[0,0,0]})"))
