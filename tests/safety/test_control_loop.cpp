@@ -309,6 +309,49 @@ std::string age_name(const ::testing::TestParamInfo<StaleCase>& p) {
 INSTANTIATE_TEST_SUITE_P(Camera, FrameAge,
                          ::testing::Values(StaleCase{0, true}, StaleCase{300, false}), age_name);
 
+// A camera that starts buffering: fresh frames, then frames 300 ms old. The halt does not
+// wait for the watchdog to run out after the last fresh frame's time: the first old frame
+// is already too old, so the next tick halts.
+TEST(ControlLoop, HaltsAtTheNextTickWhenFramesTurnOld) {
+  RecordingSink sink;
+  ControlLoop loop(LimitsConfig{}, {sink}, 100.0);
+  loop.set_enabled(true);
+  BufferingCamera fresh{0ms}, buffering{300ms};
+  auto until = ControlLoop::Clock::now() + 300ms;
+  while (ControlLoop::Clock::now() < until) {
+    ASSERT_TRUE(fresh.next().has_value());
+    loop.submit(vx(0.05), fresh.capture_time());
+    std::this_thread::sleep_for(33ms);
+  }
+  const auto switched = ControlLoop::Clock::now();
+  until = switched + 300ms;
+  while (ControlLoop::Clock::now() < until) {
+    ASSERT_TRUE(buffering.next().has_value());
+    loop.submit(vx(0.05), buffering.capture_time());
+    std::this_thread::sleep_for(33ms);
+  }
+  loop.stop();
+  const auto e = sink.entries();
+  EXPECT_TRUE(std::any_of(e.begin(), e.end(),
+                          [&](const auto& x) { return x.command.valid && x.received < switched; }));
+  const auto halt = std::find_if(e.begin(), e.end(), [&](const RecordingSink::Entry& x) {
+    return x.received > switched && !x.command.valid;
+  });
+  ASSERT_NE(halt, e.end());
+  const double after_s = std::chrono::duration<double>(halt->received - switched).count();
+  std::printf("frame age: halt at the sink %.1f ms after the first 300 ms old frame\n",
+              after_s * 1e3);
+  RecordProperty("stale_frame_halt_ms", std::to_string(after_s * 1e3));
+  // One period on an idle machine; slack for a loaded one, still below the watchdog's 100 ms
+  // that a hand-over time would have needed (plus the 33 ms frame gap).
+  EXPECT_LE(after_s, loop.period_s() + 0.05);
+  for (const auto& x : e) {
+    if (x.received > halt->received) {
+      EXPECT_FALSE(x.command.valid);
+    }
+  }
+}
+
 /// A sink whose send() takes `delay` every time, as a network link that blocks.
 class SlowSink final : public Sink {
  public:
