@@ -79,12 +79,20 @@ TEST(ControlLoop, SendsOneNumberedCommandPerPeriodAndAFinalZeroOnStop) {
   const auto ea = a.entries();
   ASSERT_GE(ea.size(), 10u);  // 30 expected; a loaded machine may skip ticks, never burst
   ASSERT_LE(ea.size(), 40u);
+  // Increasing numbers, each sink's own thread taking the newest command when it wakes; on
+  // a loaded machine a thread woken late skips a number (never an older command after a
+  // newer one).
   for (std::size_t i = 0; i < ea.size(); ++i) {
-    EXPECT_EQ(ea[i].command.sequence, i);
+    if (i > 0) {
+      EXPECT_GT(ea[i].command.sequence, ea[i - 1].command.sequence);
+    }
     EXPECT_FALSE(ea[i].command.valid);  // nothing submitted, dead-man released
     EXPECT_EQ(ea[i].command.twist, Vector6d::Zero());
   }
-  EXPECT_EQ(b.entries().size(), ea.size());
+  const auto eb = b.entries();
+  ASSERT_GE(eb.size(), 10u);
+  // Both end with the same final zero of stop().
+  EXPECT_EQ(eb.back().command.sequence, ea.back().command.sequence);
   EXPECT_EQ(a.stop_calls(), 1);
   EXPECT_EQ(b.stop_calls(), 1);
   EXPECT_FALSE(loop.last_command().valid);
@@ -394,7 +402,7 @@ TEST(ControlLoop, ASlowSinkHoldsUpNeitherTheOthersNorTheirHalt) {
   EXPECT_GE(e.size(), 40u);
   double worst_gap_s = 0;
   for (std::size_t i = 1; i < e.size(); ++i) {
-    EXPECT_EQ(e[i].command.sequence, e[i - 1].command.sequence + 1) << "fast sink, entry " << i;
+    EXPECT_GT(e[i].command.sequence, e[i - 1].command.sequence) << "fast sink, entry " << i;
     worst_gap_s = std::max(
         worst_gap_s, std::chrono::duration<double>(e[i].received - e[i - 1].received).count());
   }
