@@ -47,6 +47,12 @@ class Section {
  public:
   Section(YAML::Node node, std::string path, std::vector<std::string> allowed)
       : node_(std::move(node)), path_(std::move(path)), allowed_(std::move(allowed)) {
+    // A key looked up in a const node and missing is an invalid node, whose IsMap() throws
+    // yaml-cpp's InvalidNode instead of answering.
+    if (!node_.IsDefined()) {
+      throw Error(
+          fmt::format("{}: missing; this key is required (a map with keys {})", path_, list()));
+    }
     if (!node_.IsMap()) {
       fail(path_, node_, "must be a map with keys " + list());
     }
@@ -468,7 +474,7 @@ void emit_melfa(YAML::Emitter& e, const MelfaConfig& m) {
 
 }  // namespace
 
-Config parse_config(const std::string& yaml_text, const std::string& origin) {
+Config parse_config(const std::string& yaml_text, const std::string& origin) try {
   YAML::Node root;
   try {
     root = YAML::Load(yaml_text);
@@ -507,6 +513,10 @@ Config parse_config(const std::string& yaml_text, const std::string& origin) {
   c.robot = read_robot(sub("robot", {"rate_hz", "home_deg"}));
   c.sinks = read_sinks(sub("sinks", {"spnav", "udp", "dds", "melfa"}));
   return c;
+} catch (const YAML::Exception& e) {
+  // The readers above check every node they use; this only keeps a case they missed an
+  // Error (exit 2) instead of a crash of the caller.
+  throw Error(fmt::format("{}: cannot read the configuration: {}", origin, e.what()));
 }
 
 Config load_config(const std::filesystem::path& path) {

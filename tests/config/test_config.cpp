@@ -100,6 +100,15 @@ TEST(Config, ErrorsNameTheKeyTheValueAndWhatIsAllowed) {
   EXPECT_EQ(error_of("colours: {}"), "board: give `colours` and `board` together (the board names colours)");
 }
 
+// Found by fuzz_config: a board without `markers` threw yaml-cpp's InvalidNode, which the CLI
+// reported as "failed: invalid node" with exit 1 instead of a usage error naming the key.
+TEST(Config, AMissingRequiredSectionIsAnErrorNamingIt) {
+  std::string text = default_text();
+  text = text.substr(0, text.find("  markers:"));
+  EXPECT_EQ(error_of(text),
+            "board.markers: missing; this key is required (a map with keys A, B, C, D)");
+}
+
 TEST(Config, BoardAndColourErrors) {
   EXPECT_EQ(error_of(with("h: [170, 10]", "h: [190, 10]")),
             "colours.red.h = [190, 10]: must be a pair [low, high] of integers in [0, 180]");
