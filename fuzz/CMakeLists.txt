@@ -1,5 +1,6 @@
 # libFuzzer targets: only with clang and -DMARKERSERVO_FUZZ=ON (scripts/fuzz.sh).
-foreach(target fuzz_detector fuzz_spnav_protocol fuzz_twist_datagram)
+foreach(target fuzz_detector fuzz_spnav_protocol fuzz_spnav_server fuzz_twist_datagram
+               fuzz_config)
   add_executable(${target} ${target}.cpp)
   target_compile_options(${target} PRIVATE -fsanitize=fuzzer)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang (AddressSanitizer and coverage in the whole library)
 # and runs one for a while. Usage: scripts/fuzz.sh [SECONDS [TARGET]]   (default 60 fuzz_detector;
-# the others: fuzz_spnav_protocol, fuzz_twist_datagram, fuzz_melfa_packet)
+# the others: fuzz_spnav_protocol, fuzz_spnav_server, fuzz_twist_datagram, fuzz_config,
+# fuzz_melfa_packet)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 seconds=${1:-60}
