@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <bit>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <nlohmann/json.hpp>
 
@@ -26,6 +27,11 @@ std::uint64_t get_le(std::span<const std::uint8_t> in, std::size_t at, std::size
   return v;
 }
 
+/// A receiver that moves a robot must not be handed NaN or infinity, whatever `valid` says.
+/// The binary form carries any bit pattern. nlohmann's parser already refuses NaN, Infinity
+/// and numbers beyond the double range (1e999) in JSON; the check holds whatever it accepts.
+bool finite(const TwistCommand& c) { return std::isfinite(c.time_s) && c.twist.allFinite(); }
+
 std::optional<TwistCommand> decode_binary(std::span<const std::uint8_t> d) {
   if (d.size() != kTwistBinarySize ||
       !std::equal(kTwistMagic.begin(), kTwistMagic.end(), d.begin()) ||
@@ -39,7 +45,7 @@ std::optional<TwistCommand> decode_binary(std::span<const std::uint8_t> d) {
   for (int i = 0; i < 6; ++i) {
     c.twist[i] = std::bit_cast<double>(get_le(d, 32 + 8 * static_cast<std::size_t>(i), 8));
   }
-  return c;
+  return finite(c) ? std::optional(c) : std::nullopt;
 }
 
 std::optional<TwistCommand> decode_json(std::span<const std::uint8_t> d) {
@@ -63,7 +69,7 @@ std::optional<TwistCommand> decode_json(std::span<const std::uint8_t> d) {
     c.twist[static_cast<int>(i)] = j["linear"][i].get<double>();
     c.twist[static_cast<int>(i) + 3] = j["angular"][i].get<double>();
   }
-  return c;
+  return finite(c) ? std::optional(c) : std::nullopt;
 }
 
 }  // namespace
