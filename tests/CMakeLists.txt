@@ -8,6 +8,11 @@ function(markerservo_test name)
   target_compile_definitions(${name} PRIVATE
     MARKERSERVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     MARKERSERVO_CLI="$<TARGET_FILE:markerservo_cli>")
+  if(MARKERSERVO_SANITIZE)
+    # The tests' own code is not worth optimising under the sanitizers: the work is in the
+    # library, which keeps its -O1.
+    target_compile_options(${name} PRIVATE -O0)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
 
@@ -38,14 +43,16 @@ add_dependencies(test_cli_summaries markerservo_cli)
 # The installed package works for a program outside the project.
 add_test(NAME package.install_and_consume
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/check_install.sh ${PROJECT_BINARY_DIR}
-                 ${PROJECT_SOURCE_DIR})
+                 ${PROJECT_SOURCE_DIR} ${MARKERSERVO_SANITIZE})
 set_tests_properties(package.install_and_consume PROPERTIES LABELS package TIMEOUT 300)
 markerservo_test(test_detect detect/test_detector.cpp)
 markerservo_test(test_classify classify/test_hsv.cpp classify/test_auto_range.cpp)
 markerservo_test(test_view view/test_live_view.cpp)
 markerservo_test(test_servo servo/test_interaction.cpp servo/test_control_law.cpp
                             servo/test_twist_shaping.cpp servo/test_servo_controller.cpp)
-markerservo_test(test_safety safety/test_safety_filter.cpp safety/test_control_loop.cpp)
+markerservo_test(test_safety safety/test_safety_filter.cpp safety/test_control_loop.cpp
+                             safety/test_enabling_device.cpp)
+target_link_libraries(test_safety PRIVATE fmt::fmt PkgConfig::EVDEV)
 markerservo_test(test_robot robot/test_arm_kinematics.cpp robot/test_sim_arm.cpp)
 # The robot-side sinks, the space-mouse server against the real libspnav.
 markerservo_test(test_sinks sinks/test_spnav_protocol.cpp sinks/test_spnav_server.cpp
@@ -72,5 +79,6 @@ target_compile_definitions(test_dds_sink PRIVATE
   MARKERSERVO_DDS_LISTENER="$<TARGET_FILE:dds_twist_listener>")
 add_dependencies(test_dds_sink dds_twist_listener)
 markerservo_test(test_melfa sinks/test_melfa_packet.cpp sinks/test_melfa_sink.cpp
+                            sinks/test_melfa_speed.cpp
                             robot/test_melfa_sim.cpp)
 add_dependencies(test_melfa markerservo_cli)

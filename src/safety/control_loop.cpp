@@ -22,6 +22,19 @@ constexpr std::size_t kMaxSinkErrors = 100;
 
 }  // namespace
 
+struct ControlLoop::Lane {
+  explicit Lane(Sink& s) : sink(s) {}
+  Sink& sink;
+  std::mutex mutex;  // guards everything below
+  std::condition_variable wake;
+  std::optional<TwistCommand> pending;
+  bool closing = false;
+  std::uint64_t slow = 0;
+  double worst_s = 0;
+  std::uint64_t superseded = 0;
+  std::thread thread;
+};
+
 ControlLoop::ControlLoop(const LimitsConfig& limits,
                          std::vector<std::reference_wrapper<Sink>> sinks, double rate_hz,
                          LoopClock clock)
@@ -30,7 +43,13 @@ ControlLoop::ControlLoop(const LimitsConfig& limits,
       epoch_(Clock::now()),
       clock_(clock),
       filter_(limits, period_s_) {
-  if (clock_ == LoopClock::steady) thread_ = std::thread([this] { run(); });
+  if (clock_ == LoopClock::simulated) return;  // no threads: submit() sends
+  for (Sink& sink : sinks_) {
+    lanes_.push_back(std::make_unique<Lane>(sink));
+    Lane& lane = *lanes_.back();
+    lane.thread = std::thread([this, &lane] { serve(lane); });
+  }
+  thread_ = std::thread([this] { run(); });
 }
 
 ControlLoop::~ControlLoop() { stop(); }
@@ -62,6 +81,10 @@ void ControlLoop::run_simulated_until(double time_s) {
   simulated_now_s_ = std::max(simulated_now_s_, time_s);
 }
 
+void ControlLoop::submit(const std::optional<Vector6d>& twist, Clock::time_point captured) {
+  submit(twist, to_loop_time(captured));
+}
+
 void ControlLoop::submit(const std::optional<Vector6d>& twist, double frame_time_s) {
   if (clock_ == LoopClock::simulated) {
     if (!std::isfinite(frame_time_s) || frame_time_s < now_s()) {
@@ -85,6 +108,11 @@ void ControlLoop::set_enabled(bool enabled) {
   filter_.set_enabled(enabled);
 }
 
+void ControlLoop::set_enabled_until(double until_s) {
+  const std::lock_guard lock(mutex_);
+  filter_.set_enabled_until(until_s);
+}
+
 TwistCommand ControlLoop::last_command() const {
   const std::lock_guard lock(mutex_);
   return last_;
@@ -100,17 +128,64 @@ std::vector<std::string> ControlLoop::sink_errors() const {
   return sink_errors_;
 }
 
+std::vector<SlowSends> ControlLoop::slow_sends() const {
+  std::vector<SlowSends> slow;
+  for (const auto& lane : lanes_) {
+    const std::lock_guard lock(lane->mutex);
+    if (lane->slow == 0) continue;
+    slow.push_back({lane->sink.name(), lane->slow, lane->worst_s, lane->superseded});
+  }
+  return slow;
+}
+
 void ControlLoop::send_to_all(const TwistCommand& command) {
-  for (Sink& sink : sinks_) {
-    try {
-      sink.send(command);
-    } catch (const std::exception& e) {
-      const std::lock_guard lock(mutex_);
-      // A sink that fails every period must not fill the memory.
-      if (sink_errors_.size() < kMaxSinkErrors) {
-        sink_errors_.push_back(fmt::format("{}: {}", sink.name(), e.what()));
+  if (clock_ == LoopClock::simulated) {
+    // On the caller's thread, every command: the simulated arm integrates each one.
+    for (Sink& sink : sinks_) {
+      try {
+        sink.send(command);
+      } catch (const std::exception& e) {
+        const std::lock_guard lock(mutex_);
+        if (sink_errors_.size() < kMaxSinkErrors) {
+          sink_errors_.push_back(fmt::format("{}: {}", sink.name(), e.what()));
+        }
       }
     }
+    return;
+  }
+  for (const auto& lane : lanes_) {
+    {
+      const std::lock_guard lock(lane->mutex);
+      // Latest wins: a velocity command that waited behind a newer one is stale.
+      if (lane->pending) ++lane->superseded;
+      lane->pending = command;
+    }
+    lane->wake.notify_one();
+  }
+}
+
+void ControlLoop::serve(Lane& lane) {
+  std::unique_lock lock(lane.mutex);
+  while (true) {
+    lane.wake.wait(lock, [&] { return lane.pending.has_value() || lane.closing; });
+    if (!lane.pending) return;  // closing, and the last command was delivered
+    const TwistCommand command = *lane.pending;
+    lane.pending.reset();
+    lock.unlock();
+    const auto start = Clock::now();
+    try {
+      lane.sink.send(command);
+    } catch (const std::exception& e) {
+      const std::lock_guard errors_lock(mutex_);
+      // A sink that fails every period must not fill the memory.
+      if (sink_errors_.size() < kMaxSinkErrors) {
+        sink_errors_.push_back(fmt::format("{}: {}", lane.sink.name(), e.what()));
+      }
+    }
+    const double took_s = std::chrono::duration<double>(Clock::now() - start).count();
+    lock.lock();
+    if (took_s > kSlowSendFraction * period_s_) ++lane.slow;
+    lane.worst_s = std::max(lane.worst_s, took_s);
   }
 }
 
@@ -151,6 +226,14 @@ void ControlLoop::stop() {
     last_ = last;
   }
   send_to_all(last);
+  for (const auto& lane : lanes_) {
+    {
+      const std::lock_guard lock(lane->mutex);
+      lane->closing = true;
+    }
+    lane->wake.notify_one();
+    if (lane->thread.joinable()) lane->thread.join();
+  }
   for (Sink& sink : sinks_) {
     try {
       sink.stop();

@@ -4,6 +4,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -17,23 +18,43 @@
 
 namespace markerservo {
 
+/// A sink whose send() took longer than ControlLoop::kSlowSendFraction of the period.
+struct SlowSends {
+  std::string sink;              ///< the sink's name()
+  std::uint64_t count = 0;       ///< send() calls longer than the fraction of the period
+  double worst_s = 0;            ///< the longest send() [s]
+  std::uint64_t superseded = 0;  ///< commands replaced by a newer one before the sink took them
+};
+
 /// The control loop: its own thread ticks at a fixed rate, runs the SafetyFilter on the
 /// latest submitted twist and sends the result to every sink, one command per period, also
 /// when halted. Because the ticking does not depend on the producer (the camera and the
 /// pipeline), a producer that hangs completely still gets the robot halted by the watchdog
 /// within limits.watchdog_ms plus one period (plus the scheduler's latency).
 ///
-/// The thread starts in the constructor and ends in stop() or the destructor. submit(),
-/// set_enabled() and the accessors may be called from any thread. The sinks must outlive
-/// the loop; their send() runs on the loop's thread.
+/// Each sink's send() runs on a thread of its own, so a slow sink cannot hold up the ticks
+/// or the other sinks: the loop hands each sink the newest command, and a sink still busy
+/// with an older one takes the newest when it is free (the ones in between are superseded,
+/// never delivered late). Every sink sees increasing sequence numbers and, after a halt, a
+/// zero command as soon as it is free. Sends longer than kSlowSendFraction of the period
+/// are counted (slow_sends()).
 ///
-/// With LoopClock::simulated there is no thread: the loop keeps the time of the frames it is
-/// given (a synthetic scene's own clock), and each submit() first runs the control periods
-/// that start before the frame's time. A source slower than real time then slows the robot's
-/// time with it, instead of stalling the watchdog between frames.
+/// The threads start in the constructor and end in stop() or the destructor. submit(),
+/// set_enabled() and the accessors may be called from any thread. The sinks must outlive
+/// the loop; each one's send() is called from one thread at a time, never concurrently.
+///
+/// With LoopClock::simulated there are no threads: the loop keeps the time of the frames it
+/// is given (a synthetic scene's own clock), and each submit() first runs the control periods
+/// that start before the frame's time, sending every command to every sink on the caller's
+/// thread (none superseded). A source slower than real time then slows the robot's time with
+/// it, instead of stalling the watchdog between frames; it is for the simulated arm, which
+/// has no clock of its own.
 class ControlLoop {
  public:
   using Clock = std::chrono::steady_clock;
+
+  /// A send() longer than this fraction of the period is slow (counted in slow_sends()).
+  static constexpr double kSlowSendFraction = 0.25;
 
   /// Where the loop's time comes from.
   enum class LoopClock {
@@ -58,8 +79,17 @@ class ControlLoop {
   /// becomes now_s(); frames must come in time order.
   void submit(const std::optional<Vector6d>& twist, double frame_time_s);
 
+  /// The same with the frame's capture time on the steady clock, e.g. a FrameSource's
+  /// capture_time(); the watchdog judges the frame's age from it.
+  void submit(const std::optional<Vector6d>& twist, Clock::time_point captured);
+
   /// The dead-man input: motion only while enabled. Starts disabled.
   void set_enabled(bool enabled);
+
+  /// The dead-man as a lease: motion only at ticks before `until_s` [s, on now_s()'s clock];
+  /// the loop's own thread judges it at every tick (SafetyFilter::set_enabled_until), so a
+  /// producer that hangs cannot extend it.
+  void set_enabled_until(double until_s);
 
   /// Seconds since the loop was constructed, on the steady clock, or with LoopClock::simulated
   /// the last frame's time: the clock of frame times and of TwistCommand::time_s [s].
@@ -81,16 +111,23 @@ class ControlLoop {
   /// first 100; the loop caught them and went on serving the other sinks.
   [[nodiscard]] std::vector<std::string> sink_errors() const;
 
-  /// Ends the thread, sends a last zero command (valid false) to every sink and calls their
-  /// stop(). Idempotent; submit() afterwards has no effect.
+  /// The sinks with slow send() calls so far, in the order of the sinks (none: empty).
+  [[nodiscard]] std::vector<SlowSends> slow_sends() const;
+
+  /// Ends the thread, sends a last zero command (valid false) to every sink, waits until
+  /// each took it and calls their stop(). Idempotent; submit() afterwards has no effect.
   void stop();
 
  private:
+  struct Lane;  // one sink, its newest command and its thread
+
   void run();
   void send_to_all(const TwistCommand& command);
+  void serve(Lane& lane);
   void run_simulated_until(double time_s);
 
   std::vector<std::reference_wrapper<Sink>> sinks_;
+  std::vector<std::unique_ptr<Lane>> lanes_;
   double period_s_;
   Clock::time_point epoch_;
   LoopClock clock_;

@@ -13,7 +13,7 @@
 
 namespace markerservo {
 
-/// The binary twist datagram (README.md, "UDP twist stream"), all little-endian:
+/// The binary twist datagram (docs/sinks.md, "UDP twist stream"), all little-endian:
 /// offset 0 magic "MSTW", 4 uint16 version (1), 6 uint16 size (80), 8 uint64 sequence,
 /// 16 float64 time [s], 24 uint32 flags (bit 0 valid), 28 uint32 reserved (0),
 /// 32 six float64 vx vy vz [m/s] wx wy wz [rad/s] in the robot's base frame.
@@ -29,7 +29,8 @@ inline constexpr std::size_t kTwistBinarySize = 80;
 [[nodiscard]] std::vector<std::uint8_t> encode_twist_binary(const TwistCommand& command);
 
 /// Reads either form back; std::nullopt for anything that is not a well-formed datagram of
-/// version 1 (wrong magic, size or version, bad JSON, missing or mistyped fields).
+/// version 1 (wrong magic, size or version, bad JSON, missing or mistyped fields) and for a
+/// time or twist component that is NaN or infinite, valid or not.
 [[nodiscard]] std::optional<TwistCommand> decode_twist(std::span<const std::uint8_t> datagram);
 
 /// A UDP twist stream: one datagram per command to a host and port (loopback by default),
