@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
@@ -97,6 +98,17 @@ FootageSummary render_footage(const Config& config, const FootageOptions& option
     if (ec) {
       throw Error(fmt::format("--images = {}: cannot create this folder ({})",
                               options.images.string(), ec.message()));
+    }
+  }
+
+  if (!options.truth.empty()) {
+    // The truth is written after the last frame (into the images' folder, perhaps, created
+    // above): a path that cannot take it fails before the first.
+    const bool existed = std::filesystem::exists(options.truth);
+    const bool writable = static_cast<bool>(std::ofstream(options.truth, std::ios::app));
+    if (!existed && writable) std::filesystem::remove(options.truth);
+    if (!writable) {
+      throw Error(fmt::format("--truth = {}: cannot write this file", options.truth.string()));
     }
   }
 

@@ -78,8 +78,6 @@ int run_synth(const SynthArgs& a) {
   o.images = a.images;
   o.truth = a.truth;
   o.threads = a.threads;
-  // The truth is written after the last frame: a path that cannot take it fails now.
-  if (!o.truth.empty()) check_writable_file("--truth", o.truth);
 
   // The frame count comes with the first report, from the scenario's length.
   std::optional<ProgressLine> line;
