@@ -12,10 +12,10 @@ if(MARKERSERVO_SANITIZE)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     target_compile_options(markerservo_warnings INTERFACE -Wno-maybe-uninitialized)
   endif()
-  # Optimising instrumented code costs five times what it costs plain code: the library at -O1
-  # with line tables only builds in a third of the time of -O2 -g, and its reports still name
-  # the file and line.
-  set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O1 -g1 -DNDEBUG")
+  # Optimising instrumented code costs five times what it costs plain code. -Og with line
+  # tables builds as fast as -O0 (a third of -O2 -g), yet inlines Eigen's small functions,
+  # without which Eigen code runs ten times slower; reports still name the file and line.
+  set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-Og -g1 -DNDEBUG")
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
                       -fno-omit-frame-pointer)
   # Tests that render much footage render less of it under the sanitizers (10x slower).

@@ -1,19 +1,32 @@
 include(GoogleTest)
 
-# One test program per library folder, mirroring src/.
+# Footage that the CLI tests share, rendered once per test run by the fixture `footage`.
+set(MARKERSERVO_TEST_FOOTAGE ${CMAKE_CURRENT_BINARY_DIR}/footage/axes_clean.avi)
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/footage)
+add_test(NAME footage.axes_clean
+         COMMAND markerservo_cli synth --scenario axes --lighting clean --frames 300
+                 -o ${MARKERSERVO_TEST_FOOTAGE} --truth ${CMAKE_CURRENT_BINARY_DIR}/footage/axes_clean.csv)
+set_tests_properties(footage.axes_clean PROPERTIES FIXTURES_SETUP footage TIMEOUT 300)
+
+# One test program per library folder, mirroring src/. Options: LABELS (e.g. slow: the
+# programs that render much footage or run the real program for seconds) and FIXTURES.
 function(markerservo_test name)
-  add_executable(${name} ${ARGN})
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "LABELS;FIXTURES")
+  add_executable(${name} ${arg_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE markerservo::markerservo markerservo_warnings
                                         GTest::gtest GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE
     MARKERSERVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    MARKERSERVO_CLI="$<TARGET_FILE:markerservo_cli>")
-  if(MARKERSERVO_SANITIZE)
-    # The tests' own code is not worth optimising under the sanitizers: the work is in the
-    # library, which keeps its -O1.
-    target_compile_options(${name} PRIVATE -O0)
+    MARKERSERVO_CLI="$<TARGET_FILE:markerservo_cli>"
+    MARKERSERVO_TEST_FOOTAGE="${MARKERSERVO_TEST_FOOTAGE}")
+  set(properties TIMEOUT 300)
+  if(arg_LABELS)
+    list(APPEND properties LABELS "${arg_LABELS}")
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  if(arg_FIXTURES)
+    list(APPEND properties FIXTURES_REQUIRED "${arg_FIXTURES}")
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
 endfunction()
 
 markerservo_test(test_core core/test_camera.cpp core/test_pose.cpp core/test_colour.cpp)
@@ -31,13 +44,13 @@ target_link_libraries(test_source PRIVATE fmt::fmt)
 target_link_libraries(test_eval PRIVATE fmt::fmt)
 markerservo_test(test_cli cli/test_cli.cpp)
 add_dependencies(test_cli markerservo_cli)
-markerservo_test(test_cli_eval cli/test_cli_eval.cpp)
+markerservo_test(test_cli_eval cli/test_cli_eval.cpp LABELS slow)
 add_dependencies(test_cli_eval markerservo_cli)
-markerservo_test(test_cli_run cli/test_cli_run.cpp)
+markerservo_test(test_cli_run cli/test_cli_run.cpp LABELS slow FIXTURES footage)
 add_dependencies(test_cli_run markerservo_cli)
-markerservo_test(test_cli_view cli/test_cli_view.cpp)
+markerservo_test(test_cli_view cli/test_cli_view.cpp LABELS slow FIXTURES footage)
 add_dependencies(test_cli_view markerservo_cli)
-markerservo_test(test_cli_summaries cli/test_cli_summaries.cpp)
+markerservo_test(test_cli_summaries cli/test_cli_summaries.cpp LABELS slow)
 add_dependencies(test_cli_summaries markerservo_cli)
 
 # The installed package works for a program outside the project.
@@ -45,7 +58,7 @@ add_test(NAME package.install_and_consume
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/check_install.sh ${PROJECT_BINARY_DIR}
                  ${PROJECT_SOURCE_DIR} ${MARKERSERVO_SANITIZE})
 set_tests_properties(package.install_and_consume PROPERTIES LABELS package TIMEOUT 300)
-markerservo_test(test_detect detect/test_detector.cpp)
+markerservo_test(test_detect detect/test_detector.cpp LABELS slow)
 markerservo_test(test_classify classify/test_hsv.cpp classify/test_auto_range.cpp)
 markerservo_test(test_view view/test_live_view.cpp)
 markerservo_test(test_servo servo/test_interaction.cpp servo/test_control_law.cpp
@@ -80,5 +93,5 @@ target_compile_definitions(test_dds_sink PRIVATE
 add_dependencies(test_dds_sink dds_twist_listener)
 markerservo_test(test_melfa sinks/test_melfa_packet.cpp sinks/test_melfa_sink.cpp
                             sinks/test_melfa_speed.cpp
-                            robot/test_melfa_sim.cpp)
+                            robot/test_melfa_sim.cpp LABELS slow)
 add_dependencies(test_melfa markerservo_cli)

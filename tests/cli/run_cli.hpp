@@ -5,6 +5,8 @@
 
 #include <array>
 #include <cstdio>
+#include <filesystem>
+#include <stdexcept>
 #include <string>
 
 namespace markerservo::test {
@@ -30,6 +32,19 @@ inline CliResult run_shell(const std::string& command) {
 /// Runs `markerservo ARGS` through the shell; exit code and everything it printed.
 inline CliResult run_cli(const std::string& args) {
   return run_shell(std::string(MARKERSERVO_CLI) + " " + args + " 2>&1");
+}
+
+/// 300 frames of `synth --scenario axes --lighting clean` (30 fps, 640x480), rendered once per
+/// test run by the CTest fixture `footage` (tests/CMakeLists.txt). Runs with a real sink read
+/// it instead of a live `synth:` input: under the sanitizers the renderer is slower than real
+/// time, and late frames rightly halt every sink.
+inline std::string test_footage() {
+  const std::string path = MARKERSERVO_TEST_FOOTAGE;
+  if (!std::filesystem::exists(path)) {
+    throw std::runtime_error("no test footage at " + path +
+                             ": run the tests through ctest, whose fixture renders it");
+  }
+  return path;
 }
 
 }  // namespace markerservo::test

@@ -96,10 +96,9 @@ TEST(CliRun, SendsThroughTheSafetyLayerToAUdpReceiver) {
   // Paced at the footage's 30 fps, so the 100 Hz loop sends a known number of commands
   // (about 270) however fast the machine renders; unpaced, an idle machine finished in
   // 0.2 s and sent fewer than 20.
-  const auto r = run_cli(
-      "run --input synth:axes:clean --frames 80 --headless --pace realtime "
-      "--enable --sink udp:127.0.0.1:" +
-      std::to_string(port));
+  const auto r = run_cli("run --input " + markerservo::test::test_footage() +
+                         " --frames 80 --headless --pace realtime --enable --sink udp:127.0.0.1:" +
+                         std::to_string(port));
   ASSERT_EQ(r.code, 0) << r.output;
   std::vector<markerservo::TwistCommand> got;
   std::vector<std::uint8_t> bytes(2048);
@@ -330,8 +329,8 @@ SignalRun run_and_signal(int sig, const std::string& name, int second_sig = 0) {
   UdpReceiver udp;
   const fs::path log = temp_dir() / (name + ".log");
   const pid_t pid =
-      spawn_cli({"run", "--input", "synth:axes:clean", "--headless", "--pace", "realtime",
-                 "--enable", "--sink", "udp:127.0.0.1:" + std::to_string(udp.port)},
+      spawn_cli({"run", "--input", markerservo::test::test_footage(), "--headless", "--pace",
+                 "realtime", "--enable", "--sink", "udp:127.0.0.1:" + std::to_string(udp.port)},
                 log);
   SignalRun out;
   const auto start = std::chrono::steady_clock::now();
@@ -379,10 +378,11 @@ TEST(CliRunSignals, SigtermStopsInOrderRemovesTheSpnavSocketAndExits143) {
   fs::remove(socket);
   UdpReceiver udp;
   const fs::path log = temp_dir() / "sigterm.log";
-  const pid_t pid = spawn_cli(
-      {"run", "--input", "synth:axes:clean", "--headless", "--pace", "realtime", "--enable",
-       "--sink", "spnav:" + socket.string(), "--sink", "udp:127.0.0.1:" + std::to_string(udp.port)},
-      log);
+  const pid_t pid =
+      spawn_cli({"run", "--input", markerservo::test::test_footage(), "--headless", "--pace",
+                 "realtime", "--enable", "--sink", "spnav:" + socket.string(), "--sink",
+                 "udp:127.0.0.1:" + std::to_string(udp.port)},
+                log);
   bool moving = false;
   const auto start = std::chrono::steady_clock::now();
   while (!moving && std::chrono::steady_clock::now() - start < std::chrono::seconds(20)) {

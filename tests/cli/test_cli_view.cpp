@@ -267,8 +267,9 @@ std::optional<double> valid_span_s(const std::string& keys, std::string& output)
   EXPECT_EQ(::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len), 0);
   int buffer = 1 << 22;
   ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &buffer, sizeof buffer);
-  const auto r = run_in_xvfb("run --input synth:axes:clean --frames 75 --keys '" + keys +
-                             "' --sink udp:127.0.0.1:" + std::to_string(ntohs(addr.sin_port)));
+  const auto r =
+      run_in_xvfb("run --input " + markerservo::test::test_footage() + " --frames 75 --keys '" +
+                  keys + "' --sink udp:127.0.0.1:" + std::to_string(ntohs(addr.sin_port)));
   output = r.output;
   EXPECT_EQ(r.code, 0) << r.output;
   std::optional<double> first, last;

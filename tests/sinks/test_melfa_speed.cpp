@@ -43,8 +43,12 @@ const std::vector<std::optional<Vector6d>>& footage_twists(bool saturated) {
   if (twists.empty()) {
     const Config config = test_config(saturated);
     const Scenario scenario("axes", 1);
-    const SceneRenderer renderer(config.camera, config.board, lighting_preset("afternoon"),
-                                 RenderOptions{}, 1);
+    // Four rays a pixel instead of sixteen: the footage only has to move the board, and each
+    // case renders it anew in its own process.
+    RenderOptions options;
+    options.supersample = 2;
+    const SceneRenderer renderer(config.camera, config.board, lighting_preset("afternoon"), options,
+                                 1);
     ServoController controller(config);
     controller.update(renderer.render({scenario.at(0.0)}, 0));
     EXPECT_TRUE(controller.arm());

@@ -18,18 +18,20 @@ Eigen::Vector2d inner_centroid(const cv::Mat& img, const CameraModel& cam, const
   const Eigen::Vector3f d = inner - outer;
   const Eigen::Vector3d n = T.linear().col(2);
   const Eigen::Vector3d t = T.translation();
+  const Eigen::Isometry3d T_board_camera = T.inverse();
   Eigen::Vector2d sum = Eigen::Vector2d::Zero();
   double weight = 0;
   for (int v = 0; v < img.rows; ++v) {
     for (int u = 0; u < img.cols; ++u) {
       const Eigen::Vector3d ray((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
       const Eigen::Vector3d p = ray * (n.dot(t) / n.dot(ray));
-      const Eigen::Vector3d q = T.inverse() * p;
+      const Eigen::Vector3d q = T_board_camera * p;
       const Eigen::Vector2d rel = q.head<2>() - b.markers[k].position;
       if (rel.cwiseAbs().maxCoeff() > 0.4 * b.outer_size) continue;
       const cv::Vec3b px = img.at<cv::Vec3b>(v, u);
       const Eigen::Vector3f c(srgb_to_linear(px[0]), srgb_to_linear(px[1]), srgb_to_linear(px[2]));
-      const double alpha = std::clamp(static_cast<double>((c - outer).dot(d) / d.squaredNorm()), 0.0, 1.0);
+      const double alpha =
+          std::clamp(static_cast<double>((c - outer).dot(d) / d.squaredNorm()), 0.0, 1.0);
       sum += alpha * Eigen::Vector2d(u, v);
       weight += alpha;
     }
@@ -125,10 +127,14 @@ TEST(Renderer, PresetsDifferInBrightnessAndNoise) {
   const double evening = cv::mean(frame("evening"))[1];
   EXPECT_GT(afternoon, evening + 10) << "the evening is dimmer";
   // Noise: two frames differ only by noise; the evening's differ more.
-  const cv::Mat e0 = SceneRenderer(c.camera, c.board, lighting_preset("evening"), {}, 1).render({s}, 0);
-  const cv::Mat e1 = SceneRenderer(c.camera, c.board, lighting_preset("evening"), {}, 1).render({s}, 1);
-  const cv::Mat a0 = SceneRenderer(c.camera, c.board, lighting_preset("afternoon"), {}, 1).render({s}, 0);
-  const cv::Mat a1 = SceneRenderer(c.camera, c.board, lighting_preset("afternoon"), {}, 1).render({s}, 1);
+  const cv::Mat e0 =
+      SceneRenderer(c.camera, c.board, lighting_preset("evening"), {}, 1).render({s}, 0);
+  const cv::Mat e1 =
+      SceneRenderer(c.camera, c.board, lighting_preset("evening"), {}, 1).render({s}, 1);
+  const cv::Mat a0 =
+      SceneRenderer(c.camera, c.board, lighting_preset("afternoon"), {}, 1).render({s}, 0);
+  const cv::Mat a1 =
+      SceneRenderer(c.camera, c.board, lighting_preset("afternoon"), {}, 1).render({s}, 1);
   EXPECT_GT(cv::norm(e0, e1, cv::NORM_L1), 1.5 * cv::norm(a0, a1, cv::NORM_L1));
 }
 
@@ -137,7 +143,8 @@ TEST(Renderer, AnyResolutionShowsTheSameScene) {
   const SceneState s = state({0.05, 0.02, 0.9}, {0.1, 0.1, 0.2});
   const FrameTruth small = compute_truth(c.camera, c.board, s, s.T_camera_board, 0, 0, 0);
   c.camera = CameraModel::from_fov(1920, 1080, 60.0);
-  const cv::Mat img = SceneRenderer(c.camera, c.board, lighting_preset("afternoon"), {}, 1).render({s}, 0);
+  const cv::Mat img =
+      SceneRenderer(c.camera, c.board, lighting_preset("afternoon"), {}, 1).render({s}, 0);
   EXPECT_EQ(img.cols, 1920);
   EXPECT_EQ(img.rows, 1080);
   const FrameTruth large = compute_truth(c.camera, c.board, s, s.T_camera_board, 0, 0, 0);
@@ -155,12 +162,14 @@ TEST(Renderer, MotionBlurSpreadsAnEdge) {
   const cv::Mat sharp = r.render({shutter[4]}, 0);
   const cv::Mat blurred = r.render(shutter, 0);
   // Count the pixels that are neither plate nor marker colour along marker A's row.
-  const FrameTruth t = compute_truth(c.camera, c.board, shutter[4], shutter[4].T_camera_board, 0, 0, 0);
+  const FrameTruth t =
+      compute_truth(c.camera, c.board, shutter[4], shutter[4].T_camera_board, 0, 0, 0);
   const int row = static_cast<int>(std::lround(t.markers[0].uv.y()));
   auto mixed = [&](const cv::Mat& img) {
     int n = 0;
     for (int u = 1; u < img.cols; ++u) {
-      n += cv::norm(img.at<cv::Vec3b>(row, u), img.at<cv::Vec3b>(row, u - 1), cv::NORM_L1) > 6 ? 1 : 0;
+      n += cv::norm(img.at<cv::Vec3b>(row, u), img.at<cv::Vec3b>(row, u - 1), cv::NORM_L1) > 6 ? 1
+                                                                                               : 0;
     }
     return n;
   };
