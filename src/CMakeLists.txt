@@ -63,6 +63,12 @@ add_library(markerservo
   sinks/udp_sink.cpp
 )
 add_library(markerservo::markerservo ALIAS markerservo)
+if(MARKERSERVO_SANITIZE)
+  # The renderer is where the sanitizer suite spends most of its time (every test footage is
+  # rendered under it); -O2 halves that at the cost of a few seconds of building.
+  set_source_files_properties(synth/background.cpp synth/hand.cpp synth/lighting.cpp
+                              synth/renderer.cpp PROPERTIES COMPILE_OPTIONS -O2)
+endif()
 target_compile_features(markerservo PUBLIC cxx_std_20)
 target_include_directories(markerservo
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>

@@ -23,6 +23,11 @@ function(markerservo_test name)
   if(arg_LABELS)
     list(APPEND properties LABELS "${arg_LABELS}")
   endif()
+  if("slow" IN_LIST arg_LABELS)
+    # A fresh build has no timings yet: start the long tests first, so that the last minutes
+    # of a parallel run do not leave a core idle behind one of them.
+    list(APPEND properties COST 100)
+  endif()
   if(arg_FIXTURES)
     list(APPEND properties FIXTURES_REQUIRED "${arg_FIXTURES}")
   endif()

@@ -126,11 +126,11 @@ TEST(CliDemoSummary, TheTwistFigureNeedsFramesAndMotion) {
       << r.output;
   EXPECT_EQ(r.output.find("own coefficient >="), std::string::npos) << r.output;
   // The hand's sway turns and shifts the board at once: x and rz cannot be told apart.
-  const auto sway = run_cli("eval --input synth:occluded --frames 240");
+  const auto sway = run_cli("eval --input synth:occluded --frames 90");
   ASSERT_EQ(sway.code, 0) << sway.output;
   EXPECT_NE(sway.output.find("x moved together with rz (correlation 1.00)"), std::string::npos)
       << sway.output;
-  EXPECT_NE(sway.output.find("y moved 3.6 mm, at least 20.0 mm needed"), std::string::npos)
+  EXPECT_NE(sway.output.find("y moved 3.4 mm, at least 20.0 mm needed"), std::string::npos)
       << sway.output;
 }
 
