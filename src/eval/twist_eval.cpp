@@ -189,6 +189,23 @@ TwistRegression regress_twist(const std::vector<Vector6d>& commanded,
   return r;
 }
 
+std::vector<bool> still_frames(const std::vector<Vector6d>& truth, const StillOptions& options) {
+  const int n = static_cast<int>(truth.size());
+  std::vector<bool> near(truth.size()), still(truth.size(), false);
+  for (std::size_t k = 0; k < truth.size(); ++k) {
+    near[k] = truth[k].head<3>().cwiseAbs().maxCoeff() <= options.linear &&
+              truth[k].tail<3>().cwiseAbs().maxCoeff() <= options.angular;
+  }
+  for (int k = 0; k < n; ++k) {
+    bool all = true;
+    for (int j = std::max(0, k - options.window); j <= std::min(n - 1, k + options.window); ++j) {
+      all = all && near[static_cast<std::size_t>(j)];
+    }
+    still[static_cast<std::size_t>(k)] = all;
+  }
+  return still;
+}
+
 ServoConfig thesis_servo(const ServoConfig& configured) {
   ServoConfig s = configured;
   s.law = "triangles";
@@ -232,6 +249,15 @@ TwistEval evaluate_twist(const std::vector<Detection>& detections,
     }
   }
   e.regression = regress_twist(commanded, true_valid);
+  const std::vector<bool> still = still_frames(e.truth);
+  for (std::size_t k = 0; k < still.size(); ++k) {
+    if (!still[k]) continue;
+    ++e.creep.still;
+    // An invalid frame commands nothing (the safety layer halts).
+    if (!e.twist[k].allFinite()) continue;
+    e.creep.largest = e.creep.largest.cwiseMax(e.twist[k].cwiseAbs());
+    if ((e.twist[k].array() != 0).any()) ++e.creep.commanding;
+  }
   return e;
 }
 
@@ -269,7 +295,8 @@ std::string twist_tables(const std::vector<TwistEval>& evals) {
   std::string md;
   md +=
       "| law | frames with a command | own coefficient x y z rx ry rz | worst cross | "
-      "R-squared x y z rx ry rz |\n|---|---|---|---|---|\n";
+      "R-squared x y z rx ry rz | creep: still frames with a command | largest there |\n"
+      "|---|---|---|---|---|---|---|\n";
   for (const TwistEval& e : evals) {
     const TwistRegression& r = e.regression;
     // An axis that did not move enough has no figure: "-", not a number that means nothing.
@@ -279,8 +306,14 @@ std::string twist_tables(const std::vector<TwistEval>& evals) {
       own += fmt::format("{}{}", i ? " " : "", m ? fmt::format("{:.3f}", r.beta(i, i)) : "-");
       r2 += fmt::format("{}{}", i ? " " : "", m ? fmt::format("{:.3f}", r.r_squared[i]) : "-");
     }
-    md += fmt::format("| {} | {} of {} | {} | {} | {} |\n", e.label, e.valid, e.frames, own,
-                      r.any_measurable() ? fmt::format("{:.3f}", r.max_leak()) : "-", r2);
+    const Creep& c = e.creep;
+    md += fmt::format(
+        "| {} | {} of {} | {} | {} | {} | {} | {} |\n", e.label, e.valid, e.frames, own,
+        r.any_measurable() ? fmt::format("{:.3f}", r.max_leak()) : "-", r2,
+        c.still > 0 ? fmt::format("{:.1f} % of {}", 100 * c.share(), c.still) : "no still frame",
+        c.still > 0 ? fmt::format("{:.4f} m/s, {:.4f} rad/s", c.largest.head<3>().maxCoeff(),
+                                  c.largest.tail<3>().maxCoeff())
+                    : "-");
   }
   if (!evals.empty()) {
     const TwistRegression& r = evals.front().regression;
@@ -372,6 +405,11 @@ nlohmann::json twist_to_json(const std::vector<TwistEval>& evals) {
     j["r_squared"] =
         std::vector<double>(e.regression.r_squared.data(), e.regression.r_squared.data() + 6);
     j["samples"] = e.regression.samples;
+    j["creep"] = {
+        {"still_frames", e.creep.still},
+        {"commanding", e.creep.commanding},
+        {"share", e.creep.share()},
+        {"largest", std::vector<double>(e.creep.largest.data(), e.creep.largest.data() + 6)}};
     out.push_back(j);
   }
   return out;

@@ -85,3 +85,35 @@ TEST(TwistRegression, AxesThatMovedTogetherOrTooLittleAreNotMeasured) {
 
 }  // namespace
 }  // namespace markerservo
+
+namespace markerservo {
+namespace {
+
+TEST(StillFrames, OnlyFramesRestingAtTheArmedPoseWithStillNeighbours) {
+  // 20 frames at rest (tremor of 1 mm and 0.5 degrees), a move out to 5 cm and back through
+  // the armed pose, 20 frames at rest again.
+  std::vector<Vector6d> truth;
+  for (int k = 0; k < 20; ++k) truth.push_back(Vector6d::Constant(k % 2 ? 0.001 : -0.001 * 8));
+  for (Vector6d& d : truth) d.tail<3>().setConstant(0.5 * 3.14159 / 180);
+  for (int k = 0; k < 21; ++k) {
+    Vector6d d = Vector6d::Zero();
+    d[0] = 0.05 * std::sin(3.14159 * k / 10.0);  // passes 0 at k = 10 mid-move
+    truth.push_back(d);
+  }
+  for (int k = 0; k < 20; ++k) truth.push_back(Vector6d::Zero());
+  const std::vector<bool> still = still_frames(truth);
+  ASSERT_EQ(still.size(), truth.size());
+  // -8 mm breaks the linear tolerance of 5 mm on every second frame of the first rest.
+  for (int k = 0; k < 20; ++k) EXPECT_FALSE(still[k]) << k;
+  EXPECT_FALSE(still[30]);  // the move passes through the armed pose: not at rest
+  int rest = 0;
+  for (std::size_t k = 41; k < truth.size(); ++k) rest += still[k] ? 1 : 0;
+  // Frame 40 ends the move at the armed pose; 41..44 have moving frames within 5 of them.
+  EXPECT_EQ(rest, 20 - 4);
+  truth[0] = Vector6d::Constant(0.001);
+  for (int k = 1; k < 20; ++k) truth[k] = truth[0];
+  EXPECT_TRUE(still_frames(truth)[10]);
+}
+
+}  // namespace
+}  // namespace markerservo

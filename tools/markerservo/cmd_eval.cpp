@@ -210,7 +210,10 @@ Action add_eval(CLI::App& app) {
       "Run the detector on footage with ground truth (or read a `detect` CSV) and report the "
       "thesis's figures: frames with one marker missed, with two or more missed, with a wrong "
       "detection; the detection rate, centre error statistics, per marker and per phase, with "
-      "plots.");
+      "plots. Then the twist check per control law: each commanded axis regressed on the true "
+      "displacement, and the creep: the share of frames with the board held still at its armed "
+      "pose (within 5 mm and 1 degree, for 5 frames either side) in which some axis commands "
+      "motion, and the largest command there.");
   CLI::Option* input = add_detector_options(sub, args->detector, false);
   CLI::Option* detections =
       sub->add_option("--detections", args->detections,

@@ -69,6 +69,30 @@ struct TwistRegressionOptions {
 [[nodiscard]] std::string not_measurable_reason(const TwistRegression& r, int i,
                                                 const TwistRegressionOptions& options = {});
 
+/// When the board counts as held still at its armed pose, for the creep figures: its true
+/// displacement from the armed pose stays within the tolerances (the hand's tremor and sway,
+/// below the dead zones) in this frame and in `window` frames either side, so a frame where a
+/// move passes through the armed pose does not count.
+struct StillOptions {
+  double linear = 0.005;    ///< largest |dx|, |dy|, |dz| [m]
+  double angular = 0.0175;  ///< largest |rx|, |ry|, |rz| [rad] (1 degree)
+  int window = 5;           ///< frames either side that must be still too [-]
+};
+
+/// Per frame, whether the board is held still at its armed pose (StillOptions), from the
+/// true displacements of consecutive frames.
+[[nodiscard]] std::vector<bool> still_frames(const std::vector<Vector6d>& truth,
+                                             const StillOptions& options = {});
+
+/// Creep: what the controller commands while the board is held still at its armed pose.
+struct Creep {
+  int still = 0;                        ///< still frames after arming [-]
+  int commanding = 0;                   ///< of those, frames in which some axis commands motion [-]
+  Vector6d largest = Vector6d::Zero();  ///< largest |twist| per axis over them [m/s, rad/s]
+  /// Share of still frames with a command [0..1]; 0 when there is none.
+  [[nodiscard]] double share() const { return still > 0 ? double(commanding) / still : 0.0; }
+};
+
 /// A control law run over footage with truth.
 struct TwistEval {
   std::string label;            ///< e.g. "least_squares (default)"
@@ -78,8 +102,9 @@ struct TwistEval {
   int valid = 0;                ///< of those, frames with a command
   std::vector<double> time;     ///< per frame from the arm frame on [s]
   std::vector<Vector6d> twist;  ///< commanded controller twist per frame; NaN when invalid
-  std::vector<Vector6d> truth;  ///< true displacement from the arm frame's pose [m, rad]
+  std::vector<Vector6d> truth;  ///< true displacement from the armed pose [m, rad]
   TwistRegression regression;
+  Creep creep;  ///< commands while the board was held still
 };
 
 /// The own-coefficient, cross and R-squared summary over the measurable axes, e.g. "own
@@ -90,7 +115,8 @@ struct TwistEval {
 
 /// Runs the law of `servo` on the detections (arming at the first frame with all four
 /// markers found, as `markerservo run` does) and regresses its commanded twist on the true
-/// displacement from the arm frame's pose. Throws Error when the two differ in length.
+/// displacement from the arm frame's pose; counts its creep on the still frames. Throws Error
+/// when the two differ in length.
 [[nodiscard]] TwistEval evaluate_twist(const std::vector<Detection>& detections,
                                        const std::vector<FrameTruth>& truth, const Config& config,
                                        const ServoConfig& servo, const std::string& label);
