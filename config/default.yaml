@@ -43,6 +43,10 @@ servo:
   gain_angular: 1.0       # [1/s]: commanded rad/s per radian of rotation
   dead_zone_linear: 0.01  # [m]
   dead_zone_angular: 0.035  # [rad]
+  arm_frames: 10          # frames the armed pose is averaged over, outliers rejected
+  noise_px: 0.09          # [px]: a marker centre's noise (one sigma), for each axis's own noise
+  start_sigmas: 3.0       # an axis starts beyond this many of its own sigmas (and its dead zone)
+  stop_sigmas: 2.0        # and stops below this many (and its dead zone)
   sensitivity: [1, 1, 1, 1, 1, 1]  # per-axis factor on the gains: x, y, z, rx, ry, rz
   normalise: false        # the thesis's normalisation: each part at its maximum speed
 

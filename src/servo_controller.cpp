@@ -17,6 +17,7 @@ ServoController::ServoController(const Config& config, std::unique_ptr<Detector>
     : config_(config),
       detector_(std::move(detector)),
       law_(make_control_law(config.servo, config.camera, config.board)),
+      dead_zone_(config.servo),
       // The acceleration limit's dt is capped at the watchdog: a longer gap halts anyway.
       target_filter_(config.limits, config.limits.watchdog_ms / 1000.0) {}
 
@@ -28,15 +29,32 @@ ServoOutput ServoController::update(const cv::Mat& frame) {
 ServoOutput ServoController::update(const Detection& detection) {
   ServoOutput out;
   out.detection = detection;
+  if (arming_) {
+    ++arming_updates_;
+    if (detection.found() == 4) arm_window_.push_back(detection);
+    if (static_cast<int>(arm_window_.size()) >= config_.servo.arm_frames) {
+      arming_ = false;
+      if (law_->arm_over(arm_window_)) armed_detection_ = arm_window_.back();
+    } else if (arming_updates_ >= 3 * config_.servo.arm_frames) {
+      arming_ = false;  // the board did not stay in view: stay disarmed
+    }
+    if (arming_ || !law_->armed()) {
+      do_set_target_ = false;
+      last_ = out;
+      return out;
+    }
+  }
   const LawResult r = law_->displacement(detection);
   out.status = r.status;
   out.points = r.points;
   if (r.status == LawStatus::ok && r.displacement.allFinite()) {
     out.displacement = r.displacement;
-    out.twist = shape_twist(r.displacement, config_.servo, config_.limits);
+    out.twist =
+        gain_twist(dead_zone_.apply(r.displacement, r.sigma), config_.servo, config_.limits);
   } else if (r.status == LawStatus::ok) {
     out.status = LawStatus::singular;  // never pass a NaN on
   }
+  if (!out.valid()) dead_zone_.reset();  // no command: every axis starts again from rest
   do_set_target_ = out.valid();
   last_ = out;
   return out;
@@ -45,14 +63,37 @@ ServoOutput ServoController::update(const Detection& detection) {
 bool ServoController::arm() { return arm(last_.detection); }
 
 bool ServoController::arm(const Detection& detection) {
-  if (!law_->arm(detection)) return false;
-  armed_detection_ = detection;
+  if (detection.found() < 4) return false;
+  if (config_.servo.arm_frames <= 1) {
+    if (!law_->arm(detection)) return false;
+    armed_detection_ = detection;
+    dead_zone_.reset();
+    return true;
+  }
+  // The previous armed pose commands nothing while the new one is collected; the law keeps
+  // its last pose, which the new armed pose is taken nearest to.
+  law_->disarm();
+  armed_detection_.reset();
+  dead_zone_.reset();
+  arming_ = true;
+  arming_updates_ = 0;
+  arm_window_.clear();
+  return true;
+}
+
+bool ServoController::arm_over(std::span<const Detection> window) {
+  if (!law_->arm_over(window)) return false;
+  arming_ = false;
+  armed_detection_ = window.back();
+  dead_zone_.reset();
   return true;
 }
 
 void ServoController::disarm() {
   law_->disarm();
   armed_detection_.reset();
+  arming_ = false;
+  dead_zone_.reset();
 }
 
 bool ServoController::armed() const { return law_->armed(); }

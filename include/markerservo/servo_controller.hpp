@@ -5,11 +5,14 @@
 #include <memory>
 #include <opencv2/core.hpp>
 #include <optional>
+#include <span>
+#include <vector>
 
 #include "markerservo/config/config.hpp"
 #include "markerservo/detector.hpp"
 #include "markerservo/safety/safety_filter.hpp"
 #include "markerservo/servo/control_law.hpp"
+#include "markerservo/shaping/twist_shaping.hpp"
 
 namespace markerservo {
 
@@ -44,12 +47,26 @@ class ServoController {
   /// Computes the twist from a detection made elsewhere.
   ServoOutput update(const Detection& detection);
 
-  /// Takes the last detection as the armed pose (the thesis's resetInitial). Needs all four
-  /// markers found in it; returns false and keeps the previous armed pose otherwise.
+  /// Arms on the last detection (the thesis's resetInitial); as arm(detection).
   bool arm();
 
-  /// Takes `detection` as the armed pose; as arm().
+  /// Begins arming (the thesis's resetInitial): the armed pose is the board's pose averaged,
+  /// outliers rejected and the planar ambiguity resolved, over the next servo.arm_frames
+  /// detections with all four markers given to update() (which commands nothing meanwhile:
+  /// status not_armed, arming() true), so a caller that arms on a frame and then updates it
+  /// counts it once. With servo.arm_frames = 1 it arms at once on `detection`. Needs all four
+  /// markers found in `detection`;
+  /// returns false and keeps the previous armed pose otherwise. Arming fails, leaving the
+  /// controller disarmed, when fewer than half the window's frames agree or the board is not
+  /// seen whole in 3 * servo.arm_frames updates.
   bool arm(const Detection& detection);
+
+  /// Arms at once on a window of detections of the board held still (ControlLaw::arm_over);
+  /// false, and the previous armed pose kept, when none has all four markers.
+  bool arm_over(std::span<const Detection> window);
+
+  /// True while arming collects its window.
+  [[nodiscard]] bool arming() const { return arming_; }
 
   /// Forgets the armed pose: no command until the next arm().
   void disarm();
@@ -103,6 +120,10 @@ class ServoController {
   std::unique_ptr<Detector> detector_;
   std::unique_ptr<ControlLaw> law_;
   std::optional<Detection> armed_detection_;
+  DeadZone dead_zone_;
+  bool arming_ = false;
+  int arming_updates_ = 0;             // update() calls since arming began
+  std::vector<Detection> arm_window_;  // the detections arming collected
   ServoOutput last_;
   bool do_set_target_ = false;
   SafetyFilter target_filter_;  // target mode's limits, watchdog and dead-man

@@ -1,10 +1,10 @@
 #include "markerservo/config/config.hpp"
 
+#include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
-#include <fmt/format.h>
 #include <fstream>
 #include <numbers>
 #include <set>
@@ -105,7 +105,8 @@ class Section {
     if (!has(k)) return fallback;
     const YAML::Node n = node_[k];
     bool v = false;
-    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, v)) fail(key(k), n, "must be true or false");
+    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, v))
+      fail(key(k), n, "must be true or false");
     return v;
   }
 
@@ -192,8 +193,8 @@ CameraModel read_camera(const Section& s) {
   const bool has_fov = s.has("hfov_deg");
   const bool has_f = s.has("fx") || s.has("fy") || s.has("cx") || s.has("cy");
   if (has_fov && has_f) {
-    throw Error(fmt::format("{}: give either hfov_deg or fx, fy, cx, cy, not both",
-                            s.key("hfov_deg")));
+    throw Error(
+        fmt::format("{}: give either hfov_deg or fx, fy, cx, cy, not both", s.key("hfov_deg")));
   }
   CameraModel cam;
   if (has_f) {
@@ -212,8 +213,8 @@ CameraModel read_camera(const Section& s) {
     const std::string rule = "must be a list of 5 numbers k1, k2, p1, p2, k3 in [-10, 10]";
     if (!d.IsSequence() || d.size() != 5) fail(s.key("distortion"), d, rule);
     for (std::size_t i = 0; i < 5; ++i) {
-      cam.distortion[i] = Section::to_number(d[i], fmt::format("{}[{}]", s.key("distortion"), i),
-                                             -10, 10, false);
+      cam.distortion[i] =
+          Section::to_number(d[i], fmt::format("{}[{}]", s.key("distortion"), i), -10, 10, false);
     }
   }
   return cam;
@@ -263,7 +264,8 @@ BoardModel read_board(const Section& s, std::vector<Colour> colours) {
   const std::string defined = fmt::format("{}", fmt::join(names, ", "));
   for (std::size_t i = 0; i < 4; ++i) {
     const std::string id(1, kMarkerNames[i]);
-    const Section m(markers.required(id), markers.key(id), {"position", "inner", "outer", "filter"});
+    const Section m(markers.required(id), markers.key(id),
+                    {"position", "inner", "outer", "filter"});
     MarkerSpec& spec = b.markers[i];
     spec.name = kMarkerNames[i];
     const YAML::Node p = m.required("position");
@@ -302,9 +304,10 @@ BoardModel read_board(const Section& s, std::vector<Colour> colours) {
     for (std::size_t j = i + 1; j < 4; ++j) {
       const Eigen::Vector2d d = b.markers[i].position - b.markers[j].position;
       if (d.cwiseAbs().maxCoeff() < b.marker_extent()) {
-        throw Error(fmt::format("board.markers.{}.position and board.markers.{}.position: markers "
-                                "overlap; centres must be at least {} m apart along x or y",
-                                kMarkerNames[i], kMarkerNames[j], b.marker_extent()));
+        throw Error(
+            fmt::format("board.markers.{}.position and board.markers.{}.position: markers "
+                        "overlap; centres must be at least {} m apart along x or y",
+                        kMarkerNames[i], kMarkerNames[j], b.marker_extent()));
       }
     }
   }
@@ -321,6 +324,14 @@ ServoConfig read_servo(const Section& s) {
   c.gain_angular = s.number("gain_angular", c.gain_angular, 0.0, 100.0, true);
   c.dead_zone_linear = s.number("dead_zone_linear", c.dead_zone_linear, 0.0, 1.0);
   c.dead_zone_angular = s.number("dead_zone_angular", c.dead_zone_angular, 0.0, 3.14);
+  c.arm_frames = s.integer("arm_frames", c.arm_frames, 1, 300);
+  c.noise_px = s.number("noise_px", c.noise_px, 0.0, 10.0);
+  c.start_sigmas = s.number("start_sigmas", c.start_sigmas, 0.0, 100.0);
+  c.stop_sigmas = s.number("stop_sigmas", c.stop_sigmas, 0.0, 100.0);
+  if (c.stop_sigmas > c.start_sigmas) {
+    throw Error(fmt::format("servo.stop_sigmas = {}: must be <= servo.start_sigmas ({})",
+                            c.stop_sigmas, c.start_sigmas));
+  }
   c.sensitivity = s.numbers<6>("sensitivity", c.sensitivity, 0.0, 100.0);
   c.normalise = s.flag("normalise", c.normalise);
   return c;
@@ -451,9 +462,9 @@ SinksConfig read_sinks(const Section& s) {
     c.dds = read_sinks_dds(s.section("dds", {"topic", "frame_id", "domain_id", "rate_hz"}));
   }
   if (s.has("melfa")) {
-    c.melfa = read_melfa(s.section("melfa", {"host", "port", "cycle_ms", "reply_timeout_cycles",
-                                             "max_missed", "filter_ms", "command_timeout_ms",
-                                             "max_deviation_mm", "max_deviation_deg"}));
+    c.melfa = read_melfa(s.section(
+        "melfa", {"host", "port", "cycle_ms", "reply_timeout_cycles", "max_missed", "filter_ms",
+                  "command_timeout_ms", "max_deviation_mm", "max_deviation_deg"}));
   }
   return c;
 }
@@ -490,8 +501,8 @@ Config parse_config(const std::string& yaml_text, const std::string& origin) try
                    std::move(allowed));
   };
   Config c;
-  c.camera = read_camera(sub("camera", {"width", "height", "hfov_deg", "fx", "fy", "cx", "cy",
-                                        "distortion"}));
+  c.camera = read_camera(
+      sub("camera", {"width", "height", "hfov_deg", "fx", "fy", "cx", "cy", "distortion"}));
   if (top.has("colours") != top.has("board")) {
     throw Error(fmt::format("{}: give `colours` and `board` together (the board names colours)",
                             top.has("board") ? "colours" : "board"));
@@ -503,12 +514,12 @@ Config parse_config(const std::string& yaml_text, const std::string& origin) try
   } else {
     c.board = default_config().board;
   }
-  c.servo = read_servo(sub("servo", {"law", "interaction", "depth", "constant_depth",
-                                     "gain_linear", "gain_angular", "dead_zone_linear",
-                                     "dead_zone_angular", "sensitivity", "normalise"}));
-  c.limits = read_limits(
-      sub("limits", {"linear_speed", "angular_speed", "linear_accel", "angular_accel",
-                     "watchdog_ms"}));
+  c.servo = read_servo(
+      sub("servo", {"law", "interaction", "depth", "constant_depth", "gain_linear", "gain_angular",
+                    "dead_zone_linear", "dead_zone_angular", "arm_frames", "noise_px",
+                    "start_sigmas", "stop_sigmas", "sensitivity", "normalise"}));
+  c.limits = read_limits(sub(
+      "limits", {"linear_speed", "angular_speed", "linear_accel", "angular_accel", "watchdog_ms"}));
   c.axes = read_axes(sub("axes", {"map"}));
   c.robot = read_robot(sub("robot", {"rate_hz", "home_deg"}));
   c.sinks = read_sinks(sub("sinks", {"spnav", "udp", "dds", "melfa"}));
@@ -553,9 +564,12 @@ std::string to_yaml(const Config& c) {
   for (const Colour& col : c.board.colours) {
     e << YAML::Key << col.name << YAML::Value << YAML::Flow << YAML::BeginMap;
     e << YAML::Key << "print" << YAML::Value << to_hex(col.print);
-    e << YAML::Key << "h" << YAML::Value << YAML::Flow << std::vector<int>{col.hsv.h_lo, col.hsv.h_hi};
-    e << YAML::Key << "s" << YAML::Value << YAML::Flow << std::vector<int>{col.hsv.s_lo, col.hsv.s_hi};
-    e << YAML::Key << "v" << YAML::Value << YAML::Flow << std::vector<int>{col.hsv.v_lo, col.hsv.v_hi};
+    e << YAML::Key << "h" << YAML::Value << YAML::Flow
+      << std::vector<int>{col.hsv.h_lo, col.hsv.h_hi};
+    e << YAML::Key << "s" << YAML::Value << YAML::Flow
+      << std::vector<int>{col.hsv.s_lo, col.hsv.s_hi};
+    e << YAML::Key << "v" << YAML::Value << YAML::Flow
+      << std::vector<int>{col.hsv.v_lo, col.hsv.v_hi};
     e << YAML::EndMap;
   }
   e << YAML::EndMap;
@@ -590,6 +604,10 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "gain_angular" << YAML::Value << c.servo.gain_angular;
   e << YAML::Key << "dead_zone_linear" << YAML::Value << c.servo.dead_zone_linear;
   e << YAML::Key << "dead_zone_angular" << YAML::Value << c.servo.dead_zone_angular;
+  e << YAML::Key << "arm_frames" << YAML::Value << c.servo.arm_frames;
+  e << YAML::Key << "noise_px" << YAML::Value << c.servo.noise_px;
+  e << YAML::Key << "start_sigmas" << YAML::Value << c.servo.start_sigmas;
+  e << YAML::Key << "stop_sigmas" << YAML::Value << c.servo.stop_sigmas;
   e << YAML::Key << "sensitivity" << YAML::Value << YAML::Flow << YAML::BeginSeq;
   for (double k : c.servo.sensitivity) e << k;
   e << YAML::EndSeq;

@@ -129,6 +129,7 @@ ClosedLoopResult run_closed_loop(const Config& config, const ClosedLoopOptions& 
   Config c = config;
   c.servo.dead_zone_linear = 0;
   c.servo.dead_zone_angular = 0;
+  c.servo.start_sigmas = c.servo.stop_sigmas = 0;  // nor zones from the noise
   c.servo.gain_linear = o.gain;
   c.servo.gain_angular = o.gain;
   c.servo.sensitivity = {1, 1, 1, 1, 1, 1};
@@ -187,7 +188,8 @@ ClosedLoopResult run_closed_loop(const Config& config, const ClosedLoopOptions& 
   std::vector<TwistCommand> commands;
   for (int t = 0; t < o.trials; ++t) {
     ServoController controller(c, nullptr);
-    if (!controller.arm(s_star)) throw Error("closed loop: cannot arm on the ideal board");
+    if (!controller.arm_over(std::span<const Detection>(&s_star, 1)))
+      throw Error("closed loop: cannot arm on the ideal board");
     ClosedLoopTrial trial;
     Eigen::Isometry3d T;
     // The start: the board displaced from the armed view by up to max_offset_m and turned

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <limits>
 #include <numbers>
+#include <optional>
 
 #include "markerservo/core/error.hpp"
 #include "markerservo/eval/plot.hpp"
@@ -228,14 +229,26 @@ TwistEval evaluate_twist(const std::vector<Detection>& detections,
   e.label = label;
   e.servo = servo;
   std::vector<Vector6d> commanded, true_valid;
+  std::optional<Eigen::Isometry3d> T_armed;  // the true pose over the arming window
   for (std::size_t k = 0; k < detections.size(); ++k) {
     if (e.arm_frame < 0) {
       if (!controller.arm(detections[k])) continue;
       e.arm_frame = static_cast<int>(k);
     }
     const ServoOutput out = controller.update(detections[k]);
-    const Vector6d d = board_displacement(
-        truth[static_cast<std::size_t>(e.arm_frame)].T_camera_board, truth[k].T_camera_board);
+    if (!T_armed) {
+      if (!controller.armed()) {
+        if (!controller.arming()) e.arm_frame = -1;  // arming failed: try again
+        continue;
+      }
+      // The controller averaged the frames from arm_frame to this one; so is the truth.
+      std::vector<Eigen::Isometry3d> window;
+      for (std::size_t j = static_cast<std::size_t>(e.arm_frame); j <= k; ++j) {
+        window.push_back(truth[j].T_camera_board);
+      }
+      T_armed = robust_mean_pose(window, 1e9, 1e9);
+    }
+    const Vector6d d = board_displacement(*T_armed, truth[k].T_camera_board);
     ++e.frames;
     e.time.push_back(truth[k].time);
     e.truth.push_back(d);

@@ -7,6 +7,7 @@
 #include <limits>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
+#include <optional>
 #include <vector>
 
 #include "markerservo/core/error.hpp"
@@ -47,6 +48,35 @@ const char* status_name(LawStatus status) {
       return "singular";
   }
   return "?";
+}
+
+bool ControlLaw::arm_over(std::span<const Detection> window) {
+  std::vector<const Detection*> full;
+  for (const Detection& d : window) {
+    bool all = true;
+    for (const MarkerObservation& m : d.markers) {
+      all = all && m.status == MarkerStatus::found && m.uv.allFinite();
+    }
+    if (all) full.push_back(&d);
+  }
+  if (full.empty()) return false;
+  // The median per coordinate ignores a single outlier frame (of three or more).
+  const auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  Detection m = *full.back();
+  for (std::size_t i = 0; i < 4; ++i) {
+    std::vector<double> u, v, size;
+    for (const Detection* d : full) {
+      u.push_back(d->markers[i].uv.x());
+      v.push_back(d->markers[i].uv.y());
+      size.push_back(d->markers[i].size_px);
+    }
+    m.markers[i].uv = {median(u), median(v)};
+    m.markers[i].size_px = median(size);
+  }
+  return arm(m);
 }
 
 namespace {
@@ -206,10 +236,12 @@ class PoseLaw final : public ControlLaw {
   /// about twice the centres' RMS error in the evening footage [px].
   static constexpr double kAmbiguityPx = 0.3;
 
-  PoseLaw(const CameraModel& camera, const BoardModel& board)
+  PoseLaw(const ServoConfig& servo, const CameraModel& camera, const BoardModel& board)
       : K_(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1),
         distortion_(camera.distortion.begin(), camera.distortion.end()),
-        points_(board.marker_points()) {}
+        points_(board.marker_points()),
+        camera_(camera),
+        noise_px_(servo.noise_px) {}
 
   bool arm(const Detection& detection) override {
     if (measured(detection) < 4) return false;
@@ -217,7 +249,65 @@ class PoseLaw final : public ControlLaw {
     if (!solve(detection, nullptr, T)) return false;
     T_armed_ = T;
     T_last_ = T;
-    armed_ = true;
+    armed_frames_ = 1;
+    armed_ = tracked_ = true;
+    return true;
+  }
+
+  bool arm_over(std::span<const Detection> window) override {
+    // Every frame's planar-pose solutions that fit within kAmbiguityPx of its best.
+    std::vector<std::vector<Candidate>> frames;
+    for (const Detection& d : window) {
+      if (measured(d) < 4) continue;
+      std::vector<Candidate> c = planar_solutions(d);
+      if (!c.empty()) frames.push_back(std::move(c));
+    }
+    if (frames.empty()) return false;
+    // One chain per solution of the first frame, each frame taking the solution nearest the
+    // chain's previous one: a chain stays on one of the two mirror branches.
+    std::vector<Chain> chains;
+    for (const Candidate& seed : frames.front()) {
+      Chain chain{{seed.T}, seed.error, 0.0};
+      for (std::size_t k = 1; k < frames.size(); ++k) {
+        const Candidate* next = &frames[k].front();
+        for (const Candidate& c : frames[k]) {
+          if (rotation_angle(c.T, chain.poses.back()) <
+              rotation_angle(next->T, chain.poses.back())) {
+            next = &c;
+          }
+        }
+        chain.steps += rotation_angle(next->T, chain.poses.back());
+        chain.error += next->error;
+        chain.poses.push_back(next->T);
+      }
+      chain.error /= static_cast<double>(frames.size());
+      chains.push_back(std::move(chain));
+    }
+    // The branch: nearest the last pose when re-arming while tracking; else the one that fits
+    // best on average, and among those within kAmbiguityPx the one facing the camera most.
+    const double best_error =
+        std::min_element(chains.begin(), chains.end(), [](const Chain& a, const Chain& b) {
+          return a.error < b.error;
+        })->error;
+    const Chain* chosen = nullptr;
+    double chosen_score = std::numeric_limits<double>::infinity();
+    for (const Chain& c : chains) {
+      if (!(c.error <= best_error + kAmbiguityPx)) continue;
+      const double score = tracked_
+                               ? rotation_angle(c.poses.front(), T_last_)
+                               : std::acos(std::clamp(c.poses.front().linear()(2, 2), -1.0, 1.0));
+      if (score < chosen_score) {
+        chosen_score = score;
+        chosen = &c;
+      }
+    }
+    if (chosen == nullptr) return false;
+    const std::optional<Eigen::Isometry3d> T = robust_mean_pose(chosen->poses);
+    if (!T) return false;
+    T_armed_ = *T;
+    T_last_ = *T;
+    armed_frames_ = static_cast<int>(chosen->poses.size());
+    armed_ = tracked_ = true;
     return true;
   }
 
@@ -232,13 +322,111 @@ class PoseLaw final : public ControlLaw {
     r.status = LawStatus::ok;
     r.points = n;
     r.displacement = board_displacement(T_armed_, T);
+    r.sigma = sigma(detection, T);
     return r;
   }
 
-  void disarm() override { armed_ = false; }
+  void disarm() override { armed_ = false; }  // the last pose stays, for re-arming
   [[nodiscard]] bool armed() const override { return armed_; }
 
  private:
+  /// A planar-pose solution and its RMS reprojection error [px].
+  struct Candidate {
+    Eigen::Isometry3d T;
+    double error = 0;
+  };
+
+  /// The poses of one branch over the arming window, their mean error [px] and the sum of
+  /// their frame-to-frame turns [rad].
+  struct Chain {
+    std::vector<Eigen::Isometry3d> poses;
+    double error = 0;
+    double steps = 0;
+  };
+
+  static double rotation_angle(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+    return log_so3(a.linear() * b.linear().transpose()).norm();
+  }
+
+  /// Both IPPE solutions of a detection with four markers that fit within kAmbiguityPx of the
+  /// best, best first; none when OpenCV finds none.
+  std::vector<Candidate> planar_solutions(const Detection& d) const {
+    std::vector<cv::Point3d> object;
+    std::vector<cv::Point2d> image;
+    for (int i = 0; i < 4; ++i) {
+      object.emplace_back(points_[i].x(), points_[i].y(), points_[i].z());
+      image.emplace_back(d.markers[i].uv.x(), d.markers[i].uv.y());
+    }
+    std::vector<Candidate> out;
+    try {
+      std::vector<cv::Mat> rvecs, tvecs;
+      cv::Mat reprojection;
+      const int found =
+          cv::solvePnPGeneric(object, image, K_, distortion_, rvecs, tvecs, false,
+                              cv::SOLVEPNP_IPPE, cv::noArray(), cv::noArray(), reprojection);
+      for (int k = 0; k < found; ++k) {
+        // Refined as every tracked frame is (from the last pose): IPPE's closed form and the
+        // least-squares fit differ along the weakly seen tilt by some 0.03 rad, which an armed
+        // pose left unrefined keeps as an offset.
+        cv::Mat rk = rvecs[k].clone(), tk = tvecs[k].clone();
+        if (!cv::solvePnP(object, image, K_, distortion_, rk, tk, true, cv::SOLVEPNP_ITERATIVE)) {
+          continue;
+        }
+        Eigen::Vector3d r, t;
+        cv::cv2eigen(cv::Mat(rk.reshape(1, 3)), r);
+        cv::cv2eigen(cv::Mat(tk.reshape(1, 3)), t);
+        if (!r.allFinite() || !t.allFinite() || !(t.z() > 0)) continue;
+        Candidate c;
+        c.T = Eigen::Isometry3d::Identity();
+        c.T.linear() = exp_so3(r);
+        c.T.translation() = t;
+        c.error = rms_error(object, image, rk, tk);
+        out.push_back(c);
+      }
+    } catch (const cv::Exception&) {
+      return {};
+    }
+    std::sort(out.begin(), out.end(),
+              [](const Candidate& a, const Candidate& b) { return a.error < b.error; });
+    while (!out.empty() && !(out.back().error <= out.front().error + kAmbiguityPx)) out.pop_back();
+    return out;
+  }
+
+  /// Per displacement axis, the standard deviation that centre noise of noise_px_ gives the
+  /// pose at T (first-order, from the Jacobian of the measured markers' projections by the
+  /// displacement), times sqrt(1 + 1 / armed frames) for the armed pose's own noise [m, rad].
+  Vector6d sigma(const Detection& d, const Eigen::Isometry3d& T) const {
+    std::vector<int> ids;
+    for (int i = 0; i < 4; ++i) {
+      if (d.markers[i].status == MarkerStatus::found && d.markers[i].uv.allFinite())
+        ids.push_back(i);
+    }
+    const auto project = [&](const Eigen::Isometry3d& P) {
+      Eigen::VectorXd uv(2 * static_cast<int>(ids.size()));
+      for (std::size_t k = 0; k < ids.size(); ++k) {
+        uv.segment<2>(2 * static_cast<int>(k)) = camera_.project(P * points_[ids[k]]);
+      }
+      return uv;
+    };
+    const Eigen::VectorXd base = project(T);
+    Eigen::MatrixXd J(base.size(), 6);
+    for (int a = 0; a < 6; ++a) {
+      constexpr double h = 1e-6;  // [m, rad]
+      Vector6d e = Vector6d::Zero();
+      e[a] = h;
+      J.col(a) = (project(apply_displacement(T, e)) - base) / h;
+    }
+    const Eigen::Matrix<double, 6, 6> JtJ = J.transpose() * J;
+    const Eigen::JacobiSVD<Eigen::Matrix<double, 6, 6>> svd(JtJ);
+    // Three markers leave the pose barely determined: a singular JtJ reads as large noise.
+    if (svd.singularValues()(5) < 1e-9 * svd.singularValues()(0)) {
+      return Vector6d::Constant(std::numeric_limits<double>::infinity());
+    }
+    const Eigen::Matrix<double, 6, 6> cov = JtJ.inverse();
+    const double armed = 1.0 + 1.0 / std::max(1, armed_frames_);
+    return (noise_px_ * noise_px_ * armed * cov.diagonal()).cwiseSqrt();
+  }
+
   /// Found markers with finite centres.
   static int measured(const Detection& d) {
     int n = 0;
@@ -361,7 +549,11 @@ class PoseLaw final : public ControlLaw {
   cv::Matx33d K_;
   std::vector<double> distortion_;
   std::array<Eigen::Vector3d, 4> points_;
+  CameraModel camera_;
+  double noise_px_ = 0;
+  int armed_frames_ = 1;  // frames the armed pose was averaged over
   bool armed_ = false;
+  bool tracked_ = false;  // T_last_ holds a pose (kept by disarm, for re-arming)
   Eigen::Isometry3d T_armed_ = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d T_last_ = Eigen::Isometry3d::Identity();
 };
@@ -426,7 +618,7 @@ std::unique_ptr<ControlLaw> make_control_law(const ServoConfig& servo, const Cam
     case LawKind::least_squares:
       return std::make_unique<LeastSquaresLaw>(servo, camera, board);
     case LawKind::pose:
-      return std::make_unique<PoseLaw>(camera, board);
+      return std::make_unique<PoseLaw>(servo, camera, board);
     case LawKind::geometric:
       return std::make_unique<GeometricLaw>(servo, camera, board);
   }

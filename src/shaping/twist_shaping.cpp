@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <string>
@@ -22,7 +23,28 @@ Vector6d apply_dead_zone(const Vector6d& displacement, double linear, double ang
 
 Vector6d shape_twist(const Vector6d& displacement, const ServoConfig& servo,
                      const LimitsConfig& limits) {
-  const Vector6d d = apply_dead_zone(displacement, servo.dead_zone_linear, servo.dead_zone_angular);
+  return gain_twist(apply_dead_zone(displacement, servo.dead_zone_linear, servo.dead_zone_angular),
+                    servo, limits);
+}
+
+DeadZone::DeadZone(const ServoConfig& servo) : servo_(servo) {}
+
+Vector6d DeadZone::apply(const Vector6d& displacement, const Vector6d& sigma) {
+  Vector6d out = Vector6d::Zero();
+  for (int k = 0; k < 6; ++k) {
+    const double floor = k < 3 ? servo_.dead_zone_linear : servo_.dead_zone_angular;
+    const double s = std::isfinite(sigma[k]) ? std::max(0.0, sigma[k]) : 0.0;
+    const double start = std::max(floor, servo_.start_sigmas * s);
+    const double stop = std::max(floor, servo_.stop_sigmas * s);
+    const double a = std::abs(displacement[k]);
+    bool& on = active_[static_cast<std::size_t>(k)];
+    on = on ? a > stop : a > start;
+    if (on) out[k] = std::copysign(a - stop, displacement[k]);
+  }
+  return out;
+}
+
+Vector6d gain_twist(const Vector6d& d, const ServoConfig& servo, const LimitsConfig& limits) {
   Vector6d twist;
   for (int k = 0; k < 6; ++k) {
     twist[k] = (k < 3 ? servo.gain_linear : servo.gain_angular) * servo.sensitivity[k] * d[k];

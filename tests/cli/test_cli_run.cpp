@@ -68,8 +68,9 @@ TEST(CliRun, WritesTheTwistCsvWithTheProductsSigns) {
   const std::vector<std::string> head(rows[0].begin(), rows[0].begin() + 8);
   EXPECT_EQ(head, (std::vector<std::string>{"frame", "valid", "vx", "vy", "vz", "wx", "wy", "wz"}));
   double max_vx = 0, max_other = 0;
+  // Arming averages frames 0..9 (servo.arm_frames): the command starts at frame 9.
   for (std::size_t k = 1; k < rows.size(); ++k) {
-    EXPECT_EQ(rows[k][1], "1") << "frame " << rows[k][0];
+    EXPECT_EQ(rows[k][1], k >= 10 ? "1" : "0") << "frame " << rows[k][0];
     max_vx = std::max(max_vx, std::stod(rows[k][2]));
     for (int c : {3, 4}) max_other = std::max(max_other, std::abs(std::stod(rows[k][c])));
   }

@@ -64,10 +64,13 @@ TEST(CliRunSynth, TheSimulatedArmMovesInEveryPeriodWithoutWatchdogHalts) {
       << r.output;
   const std::vector<ToolSample> path = read_tool_path(csv);
   ASSERT_GT(path.size(), 150u) << r.output;
-  // 100 Hz over the 2 s of 60 frames; only the final stop command is invalid.
+  // 100 Hz over the 2 s of 60 frames; only the periods while arming (frames 0..8 of the
+  // 10 it averages, which command nothing) and the final stop command are invalid.
   EXPECT_LE(path.size(), 201u);
   int invalid = 0;
-  for (std::size_t k = 0; k + 1 < path.size(); ++k) invalid += path[k].valid ? 0 : 1;
+  for (std::size_t k = 0; k + 1 < path.size(); ++k) {
+    invalid += path[k].valid || path[k].time < 10 / 30.0 ? 0 : 1;
+  }
   EXPECT_EQ(invalid, 0) << "halted periods in a run that was enabled throughout";
   EXPECT_FALSE(path.back().valid);
   EXPECT_LE(path.back().time, 60 / 30.0 + 1e-6) << "the scene's time, not the wall clock";
@@ -120,7 +123,8 @@ TEST(CliDemoSummary, TheTwistFigureNeedsFramesAndMotion) {
   const fs::path out = temp_dir() / "demo20";
   const auto r = run_cli("demo --frames 20 --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("demo: twist (pose law): cannot be computed: 20 frames with a command, "
+  // Arming takes frames 0..9 (servo.arm_frames), so 11 of the 20 command.
+  EXPECT_NE(r.output.find("demo: twist (pose law): cannot be computed: 11 frames with a command, "
                           "at least 30 needed"),
             std::string::npos)
       << r.output;
@@ -140,8 +144,9 @@ TEST(CliDemoSummary, TheTwistPlotHoldsEveryAxis) {
   const fs::path out = temp_dir() / "demo_combined";
   const auto r = run_cli("demo --scenario combined --frames 120 --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.output;
-  // In 4 s the sinusoids are not yet apart: x, rx and ry moved with others and are left out.
-  EXPECT_NE(r.output.find("over y, z, rz (the axes that moved enough)"), std::string::npos)
+  // In 4 s (less the 10 frames of arming) the sinusoids are not yet apart: y, rx and ry moved
+  // with others and are left out.
+  EXPECT_NE(r.output.find("over x, z, rz (the axes that moved enough)"), std::string::npos)
       << r.output;
   const cv::Mat image = cv::imread((out / "report/twist_timeline.png").string());
   ASSERT_FALSE(image.empty());

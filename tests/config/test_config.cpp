@@ -66,7 +66,8 @@ TEST(Config, RoundTripsThroughYaml) {
 TEST(Config, EmptyFileMeansAllDefaults) { EXPECT_EQ(parse_config(""), default_config()); }
 
 TEST(Config, IntrinsicsInsteadOfFieldOfView) {
-  const Config c = parse_config("camera: {width: 800, height: 600, fx: 700, fy: 710, cx: 400, cy: 300}");
+  const Config c =
+      parse_config("camera: {width: 800, height: 600, fx: 700, fy: 710, cx: 400, cy: 300}");
   EXPECT_EQ(c.camera.width, 800);
   EXPECT_DOUBLE_EQ(c.camera.fy, 710);
 }
@@ -85,6 +86,10 @@ TEST(Config, ErrorsNameTheKeyTheValueAndWhatIsAllowed) {
             "limits.linear_speed = -1: must be a number in (0, 10]");
   EXPECT_EQ(error_of("limits: {linear_speed: .nan}"),
             "limits.linear_speed = .nan: must be a number in (0, 10]");
+  EXPECT_EQ(error_of("servo: {start_sigmas: 1, stop_sigmas: 2}"),
+            "servo.stop_sigmas = 2: must be <= servo.start_sigmas (1)");
+  EXPECT_EQ(error_of("servo: {arm_frames: 0}"),
+            "servo.arm_frames = 0: must be an integer in [1, 300]");
   EXPECT_EQ(error_of("servo: {law: magic}"),
             "servo.law = \"magic\": must be one of triangles, least_squares, pose, geometric");
   EXPECT_EQ(error_of("servo: {sensitivity: [1, 1, 1]}"),
@@ -93,11 +98,15 @@ TEST(Config, ErrorsNameTheKeyTheValueAndWhatIsAllowed) {
             "servo.sensitivity = [1, 1, 1, 1, 1, -2]: must be a list of 6 numbers in [0, 100]");
   EXPECT_EQ(error_of("servo: {normalise: maybe}"),
             "servo.normalise = \"maybe\": must be true or false");
-  EXPECT_EQ(error_of("axes: {map: [x, x, z, rx, ry, rz]}").rfind("axes.map = [x, x, z, rx, ry, rz]: must be a list of 6 signed camera axes", 0), 0u);
+  EXPECT_EQ(
+      error_of("axes: {map: [x, x, z, rx, ry, rz]}")
+          .rfind("axes.map = [x, x, z, rx, ry, rz]: must be a list of 6 signed camera axes", 0),
+      0u);
   EXPECT_EQ(error_of("camera: [1, 2]"),
             "camera = [1, 2]: must be a map with keys width, height, hfov_deg, fx, fy, cx, cy, "
             "distortion");
-  EXPECT_EQ(error_of("colours: {}"), "board: give `colours` and `board` together (the board names colours)");
+  EXPECT_EQ(error_of("colours: {}"),
+            "board: give `colours` and `board` together (the board names colours)");
 }
 
 // Found by fuzz_config: a board without `markers` threw yaml-cpp's InvalidNode, which the CLI
@@ -127,8 +136,9 @@ TEST(Config, BoardAndColourErrors) {
   EXPECT_EQ(error_of(with("position: [0.075, -0.044]", "position: [-0.06, -0.044]")),
             "board.markers.A.position and board.markers.B.position: markers overlap; centres must "
             "be at least 0.04 m apart along x or y");
-  EXPECT_EQ(error_of(with("    D: {position: [-0.075, 0.044],  inner: blue,   outer: black}\n", "")),
-            "board.markers.D: missing; this key is required");
+  EXPECT_EQ(
+      error_of(with("    D: {position: [-0.075, 0.044],  inner: blue,   outer: black}\n", "")),
+      "board.markers.D: missing; this key is required");
 }
 
 TEST(Config, SinksDefaultsAndRoundTrip) {
@@ -168,7 +178,8 @@ TEST(Config, SinksErrors) {
             0u);
   EXPECT_EQ(error_of("sinks: {spnav: {full_scale: 0}}"),
             "sinks.spnav.full_scale = 0: must be an integer in [1, 32767]");
-  EXPECT_EQ(error_of("sinks: [spnav]"), "sinks = [spnav]: must be a map with keys spnav, udp, dds, melfa");
+  EXPECT_EQ(error_of("sinks: [spnav]"),
+            "sinks = [spnav]: must be a map with keys spnav, udp, dds, melfa");
 }
 
 TEST(Config, SyntaxErrorsNameTheLine) {
@@ -256,7 +267,8 @@ TEST(Config, SinksDdsErrors) {
             "sinks.dds.domain: unknown key; allowed keys are topic, frame_id, domain_id, rate_hz");
   EXPECT_EQ(error_of("sinks: {dds: 1}"),
             "sinks.dds = 1: must be a map with keys topic, frame_id, domain_id, rate_hz");
-  EXPECT_EQ(error_of("sinks: {zmq: {}}"), "sinks.zmq: unknown key; allowed keys are spnav, udp, dds, melfa");
+  EXPECT_EQ(error_of("sinks: {zmq: {}}"),
+            "sinks.zmq: unknown key; allowed keys are spnav, udp, dds, melfa");
 }
 
 }  // namespace

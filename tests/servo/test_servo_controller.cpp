@@ -3,11 +3,13 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <thread>
 
 #include "board_view.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/servo_controller.hpp"
+#include "markerservo/source/frame_source.hpp"
 #include "markerservo/synth/lighting.hpp"
 #include "markerservo/synth/renderer.hpp"
 #include "markerservo/synth/scenario.hpp"
@@ -22,6 +24,8 @@ Config quiet_config() {
   Config c = default_config();
   c.servo.dead_zone_linear = 0;
   c.servo.dead_zone_angular = 0;
+  c.servo.arm_frames = 1;  // ideal detections: the arming frame alone
+  c.servo.start_sigmas = c.servo.stop_sigmas = 0;
   return c;
 }
 
@@ -242,6 +246,77 @@ TEST(ServoController, NewPositionMovesOnlyWhileEnabled) {
   const Eigen::Isometry3d start = Eigen::Isometry3d::Identity();
   for (int k = 0; k < 5; ++k) {
     EXPECT_TRUE(fresh.new_position(m.seen, start, 0.01, 0.01 * k, 0.01 * k).isApprox(start));
+  }
+}
+
+}  // namespace
+}  // namespace markerservo
+
+namespace markerservo {
+namespace {
+
+/// Frames of `config`'s controller on the still board, after arming, that command motion.
+int creeping_frames(const Config& config, const std::vector<Detection>& detections) {
+  ServoController controller(config, nullptr);
+  int creeping = 0;
+  bool arming_started = false;
+  for (const Detection& d : detections) {
+    if (!arming_started) arming_started = controller.arm(d);
+    const ServoOutput out = controller.update(d);
+    if (out.valid() && (out.twist.array() != 0).any()) ++creeping;
+  }
+  EXPECT_TRUE(controller.armed());
+  return creeping;
+}
+
+TEST(ServoController, AStillBoardOverRenderedFramesCommandsNothing) {
+  const Config config = default_config();
+  std::vector<Detection> detections;
+  const std::unique_ptr<FrameSource> source = open_source("synth:still:morning", config);
+  const std::unique_ptr<Detector> detector = make_detector(config.board, config.camera);
+  for (int k = 0; k < 120; ++k) detections.push_back(detector->detect(*source->next()));
+  EXPECT_EQ(creeping_frames(config, detections), 0);
+  // The same frames with the old one-frame arm and fixed dead zones alone do creep: the test
+  // can fail.
+  Config old = config;
+  old.servo.arm_frames = 1;
+  old.servo.start_sigmas = old.servo.stop_sigmas = 0;
+  EXPECT_GT(creeping_frames(old, detections), 10);
+}
+
+TEST(ServoController, ArmingOverAWindowRejectsASingleOutlierFrame) {
+  const Config config = default_config();
+  ServoController controller(config, nullptr);
+  const Detection still = perfect_detection(config, home_pose());
+  Detection outlier = still;
+  outlier.markers[0].uv += Eigen::Vector2d(6, -4);  // one frame, one marker off by 7 px
+  ASSERT_TRUE(controller.arm(still));
+  for (int k = 0; k < config.servo.arm_frames; ++k) {
+    EXPECT_TRUE(controller.arming());
+    const ServoOutput out = controller.update(k == 4 ? outlier : still);
+    EXPECT_EQ(out.valid(), k + 1 == config.servo.arm_frames) << k;
+  }
+  ASSERT_TRUE(controller.armed());
+  EXPECT_FALSE(controller.arming());
+  const ServoOutput out = controller.update(still);
+  ASSERT_TRUE(out.valid());
+  EXPECT_LT(out.displacement.head<3>().cwiseAbs().maxCoeff(), 1e-5);
+  EXPECT_LT(out.displacement.tail<3>().cwiseAbs().maxCoeff(), 1e-5);
+}
+
+TEST(ServoController, AMoveOfOneAndAHalfCentimetresOrThreeDegreesStartsACommand) {
+  const Config config = default_config();
+  for (int axis = 0; axis < 6; ++axis) {
+    ServoController controller(config, nullptr);
+    std::vector<Detection> window(static_cast<std::size_t>(config.servo.arm_frames),
+                                  perfect_detection(config, home_pose()));
+    ASSERT_TRUE(controller.arm_over(window));
+    Vector6d d = Vector6d::Zero();
+    d[axis] = axis < 3 ? 0.015 : 3 * std::numbers::pi / 180;
+    const ServoOutput out =
+        controller.update(perfect_detection(config, apply_displacement(home_pose(), d)));
+    ASSERT_TRUE(out.valid()) << axis;
+    EXPECT_GT(out.twist[axis] * d[axis], 0) << "axis " << axis;
   }
 }
 

@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <random>
 #include <string>
 
 #include "markerservo/core/error.hpp"
@@ -112,6 +113,67 @@ TEST(AxisMap, FromARotationThatIsNotAxisAlignedIsAnError) {
   Eigen::Matrix3d mirror = Eigen::Matrix3d::Identity();
   mirror(0, 0) = -1;
   EXPECT_THROW((void)axes_from_rotation(mirror), Error);
+}
+
+}  // namespace
+}  // namespace markerservo
+
+namespace markerservo {
+namespace {
+
+/// Frames in which axis ry switched between resting and commanding, over a displacement
+/// hovering about `centre` by +-0.015 rad (seeded), with sigma 0.02 rad.
+int switches(const ServoConfig& servo, double centre) {
+  DeadZone zone(servo);
+  Vector6d sigma = Vector6d::Zero();
+  sigma[4] = 0.02;
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<double> noise(-0.015, 0.015);
+  int n = 0;
+  bool was = false;
+  for (int k = 0; k < 500; ++k) {
+    Vector6d d = Vector6d::Zero();
+    d[4] = centre + noise(rng);
+    (void)zone.apply(d, sigma);
+    n += zone.active(4) != was ? 1 : 0;
+    was = zone.active(4);
+  }
+  return n;
+}
+
+TEST(DeadZone, StartsBeyondItsSigmasStopsBelowFewerAndEndsAtZero) {
+  ServoConfig s;  // dead zone 0.035 rad, start 3 sigma, stop 2 sigma
+  DeadZone zone(s);
+  Vector6d sigma = Vector6d::Zero();
+  sigma[4] = 0.02;  // start beyond 0.06 rad, stop below 0.04 rad
+  const auto ry = [&](double value) {
+    Vector6d d = Vector6d::Zero();
+    d[4] = value;
+    return zone.apply(d, sigma)[4];
+  };
+  EXPECT_EQ(ry(0.055), 0.0);             // beyond the fixed zone, within 3 sigma
+  EXPECT_NEAR(ry(0.061), 0.021, 1e-12);  // starts: the stop zone is subtracted
+  EXPECT_NEAR(ry(0.045), 0.005, 1e-12);  // still commanding below the start
+  EXPECT_NEAR(ry(-0.050), -0.010, 1e-12);
+  EXPECT_EQ(ry(0.039), 0.0);  // stops below 2 sigma
+  EXPECT_EQ(ry(0.055), 0.0);  // and needs 3 sigma again to start
+  // With no sigma the fixed zones alone, as apply_dead_zone.
+  Vector6d d;
+  d << 0.02, -0.005, 0.011, 0.04, -0.03, 0.0;
+  const Vector6d fixed = apply_dead_zone(d, s.dead_zone_linear, s.dead_zone_angular);
+  DeadZone plain(s);
+  EXPECT_LT((plain.apply(d, Vector6d::Zero()) - fixed).norm(), 1e-15);
+}
+
+TEST(DeadZone, HysteresisDoesNotChatterOnNoiseAboutTheStart) {
+  ServoConfig s;
+  // Noise about the start (0.06 rad): it starts once and stays on, as 0.045 > stop (0.04).
+  EXPECT_EQ(switches(s, 0.06), 1);
+  // Noise about the stop (0.04 rad) from rest: it never starts.
+  EXPECT_EQ(switches(s, 0.04), 0);
+  // Without hysteresis the same noise chatters.
+  s.stop_sigmas = s.start_sigmas;
+  EXPECT_GT(switches(s, 0.06), 100);
 }
 
 }  // namespace

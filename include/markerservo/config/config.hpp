@@ -12,14 +12,24 @@ namespace markerservo {
 
 /// How the control law turns feature errors into a twist (read by `run`).
 struct ServoConfig {
-  std::string law = "pose";           ///< triangles | least_squares | pose | geometric
-  std::string interaction = "mean";   ///< where L_s is evaluated: current | desired | mean
-  std::string depth = "measured";     ///< measured (board depth from the marker sizes) | per_marker | constant
-  double constant_depth = 0.8;        ///< depth used when depth = constant [m]
-  double gain_linear = 1.0;           ///< commanded speed per displacement [1/s]
-  double gain_angular = 1.0;          ///< commanded rate per rotation [1/s]
-  double dead_zone_linear = 0.01;     ///< displacement below which an axis reads zero [m]
-  double dead_zone_angular = 0.035;   ///< rotation below which an axis reads zero [rad]
+  std::string law = "pose";          ///< triangles | least_squares | pose | geometric
+  std::string interaction = "mean";  ///< where L_s is evaluated: current | desired | mean
+  std::string depth =
+      "measured";  ///< measured (board depth from the marker sizes) | per_marker | constant
+  double constant_depth = 0.8;       ///< depth used when depth = constant [m]
+  double gain_linear = 1.0;          ///< commanded speed per displacement [1/s]
+  double gain_angular = 1.0;         ///< commanded rate per rotation [1/s]
+  double dead_zone_linear = 0.01;    ///< displacement below which an axis reads zero [m]
+  double dead_zone_angular = 0.035;  ///< rotation below which an axis reads zero [rad]
+  /// Frames the armed pose is averaged over, outliers rejected (1: the arming frame alone) [-]
+  int arm_frames = 10;
+  /// Standard deviation of a marker centre's noise, for the pose law's per-axis noise [px]
+  double noise_px = 0.09;
+  /// An axis starts commanding when its displacement exceeds this many of its own standard
+  /// deviations (and its dead zone) [-]
+  double start_sigmas = 3.0;
+  /// A commanding axis stops when its displacement falls below this many (and its dead zone) [-]
+  double stop_sigmas = 2.0;
   std::array<double, 6> sensitivity{1, 1, 1, 1, 1, 1};  ///< per-axis factor on the gains x..rz [-]
   bool normalise = false;  ///< the thesis's normalisation: each part at its maximum speed
   bool operator==(const ServoConfig&) const = default;
@@ -27,11 +37,11 @@ struct ServoConfig {
 
 /// Limits enforced by the safety layer between the control law and every sink.
 struct LimitsConfig {
-  double linear_speed = 0.25;   ///< maximum linear speed [m/s]
-  double angular_speed = 0.5;   ///< maximum angular speed [rad/s]
-  double linear_accel = 1.0;    ///< maximum linear acceleration [m/s^2]
-  double angular_accel = 2.0;   ///< maximum angular acceleration [rad/s^2]
-  double watchdog_ms = 100.0;   ///< stale frame or twist age that halts every sink [ms]
+  double linear_speed = 0.25;  ///< maximum linear speed [m/s]
+  double angular_speed = 0.5;  ///< maximum angular speed [rad/s]
+  double linear_accel = 1.0;   ///< maximum linear acceleration [m/s^2]
+  double angular_accel = 2.0;  ///< maximum angular acceleration [rad/s^2]
+  double watchdog_ms = 100.0;  ///< stale frame or twist age that halts every sink [ms]
   bool operator==(const LimitsConfig&) const = default;
 };
 

@@ -2,6 +2,8 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <optional>
+#include <vector>
 
 namespace markerservo {
 
@@ -23,5 +25,14 @@ using Vector6d = Eigen::Matrix<double, 6, 1>;
 /// The inverse of board_displacement: the pose reached from the armed pose by d.
 [[nodiscard]] Eigen::Isometry3d apply_displacement(const Eigen::Isometry3d& T_camera_board_armed,
                                                    const Vector6d& d);
+
+/// The mean of the poses of a board held still, outliers rejected: per axis of the
+/// displacement from the first pose, a pose beyond 4 robust standard deviations (1.4826 times
+/// the median absolute deviation) of the median, and beyond `linear_floor` [m] or
+/// `angular_floor` [rad], is left out; the rest are averaged. std::nullopt when `poses` is
+/// empty or fewer than half of them remain.
+[[nodiscard]] std::optional<Eigen::Isometry3d> robust_mean_pose(
+    const std::vector<Eigen::Isometry3d>& poses, double linear_floor = 0.002,
+    double angular_floor = 0.01);
 
 }  // namespace markerservo

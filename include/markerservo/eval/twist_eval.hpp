@@ -95,14 +95,15 @@ struct Creep {
 
 /// A control law run over footage with truth.
 struct TwistEval {
-  std::string label;            ///< e.g. "least_squares (default)"
-  ServoConfig servo;            ///< the law, interaction, depth, gains and dead zones used
-  int arm_frame = -1;           ///< first frame with all four markers found; -1 for none
-  int frames = 0;               ///< frames after arming
-  int valid = 0;                ///< of those, frames with a command
+  std::string label;   ///< e.g. "least_squares (default)"
+  ServoConfig servo;   ///< the law, interaction, depth, gains and dead zones used
+  int arm_frame = -1;  ///< first frame with all four markers found, where arming began; -1 for none
+  int frames = 0;      ///< frames from the one that completed arming on
+  int valid = 0;       ///< of those, frames with a command
   std::vector<double> time;     ///< per frame from the arm frame on [s]
   std::vector<Vector6d> twist;  ///< commanded controller twist per frame; NaN when invalid
-  std::vector<Vector6d> truth;  ///< true displacement from the armed pose [m, rad]
+  std::vector<Vector6d> truth;  ///< true displacement from the armed pose (the mean true pose
+                                ///< over the arming window) [m, rad]
   TwistRegression regression;
   Creep creep;  ///< commands while the board was held still
 };

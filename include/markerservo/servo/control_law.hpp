@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <memory>
+#include <span>
 #include <string>
 
 #include "markerservo/config/config.hpp"
@@ -47,6 +48,9 @@ struct LawResult {
   /// v_c = -L_e^+ e (eq. 4.5, lambda = 1 per second), moved to the board centre.
   Vector6d displacement = Vector6d::Zero();
   int points = 0;  ///< measured markers the law used
+  /// Standard deviation of each displacement axis from the centres' noise (servo.noise_px),
+  /// the armed pose's included [m, rad]; zero when the law does not estimate it.
+  Vector6d sigma = Vector6d::Zero();
 };
 
 /// Turns the markers of a frame into the board's displacement from the armed pose.
@@ -57,6 +61,12 @@ class ControlLaw {
   /// Takes the detection as the desired pose s* (the thesis's resetInitial). Needs all four
   /// markers found; returns false, and stays as it was, otherwise.
   virtual bool arm(const Detection& detection) = 0;
+
+  /// Takes the board held still over `window` (consecutive detections) as the armed pose;
+  /// detections without all four markers are skipped and outlier frames rejected. This
+  /// default arms on the per-marker median of the centres and sizes. Returns false, and
+  /// stays as it was, when no detection has all four markers.
+  virtual bool arm_over(std::span<const Detection> window);
 
   /// The displacement of the board in `detection` from the armed pose.
   [[nodiscard]] virtual LawResult displacement(const Detection& detection) = 0;

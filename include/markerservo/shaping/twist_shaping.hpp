@@ -1,5 +1,7 @@
 #pragma once
 
+#include <array>
+
 #include "markerservo/config/config.hpp"
 #include "markerservo/core/pose.hpp"
 
@@ -16,6 +18,34 @@ namespace markerservo {
 /// scaled to the configured maximum speed in their own direction.
 [[nodiscard]] Vector6d shape_twist(const Vector6d& displacement, const ServoConfig& servo,
                                    const LimitsConfig& limits);
+
+/// The gains of shape_twist on a displacement already past its dead zones.
+[[nodiscard]] Vector6d gain_twist(const Vector6d& beyond_zone, const ServoConfig& servo,
+                                  const LimitsConfig& limits);
+
+/// The noise-aware dead zone with hysteresis. Per axis, a resting axis starts commanding when
+/// |displacement| exceeds max(dead zone, servo.start_sigmas * sigma) and a commanding one
+/// stops when it falls below max(dead zone, servo.stop_sigmas * sigma), sigma the axis's own
+/// standard deviation [m, rad] (zero: the fixed dead zones alone). While commanding, the
+/// stop zone is subtracted, so the command ends at zero; it starts with the step between the
+/// two zones.
+class DeadZone {
+ public:
+  explicit DeadZone(const ServoConfig& servo);
+
+  /// The displacement past the zones of each axis [m, rad]; updates which axes command.
+  Vector6d apply(const Vector6d& displacement, const Vector6d& sigma);
+
+  /// Every axis at rest (after a frame without a command, or arming).
+  void reset() { active_.fill(false); }
+
+  /// Whether axis i commands.
+  [[nodiscard]] bool active(int i) const { return active_[static_cast<std::size_t>(i)]; }
+
+ private:
+  ServoConfig servo_;
+  std::array<bool, 6> active_{};
+};
 
 /// The twist in the robot's base axes: robot axis i takes the signed camera axis
 /// axes.map[i] (e.g. "-x").
