@@ -9,6 +9,7 @@
 #include <fstream>
 #include <limits>
 #include <numbers>
+#include <optional>
 
 #include "markerservo/core/error.hpp"
 #include "markerservo/eval/plot.hpp"
@@ -189,6 +190,23 @@ TwistRegression regress_twist(const std::vector<Vector6d>& commanded,
   return r;
 }
 
+std::vector<bool> still_frames(const std::vector<Vector6d>& truth, const StillOptions& options) {
+  const int n = static_cast<int>(truth.size());
+  std::vector<bool> near(truth.size()), still(truth.size(), false);
+  for (std::size_t k = 0; k < truth.size(); ++k) {
+    near[k] = truth[k].head<3>().cwiseAbs().maxCoeff() <= options.linear &&
+              truth[k].tail<3>().cwiseAbs().maxCoeff() <= options.angular;
+  }
+  for (int k = 0; k < n; ++k) {
+    bool all = true;
+    for (int j = std::max(0, k - options.window); j <= std::min(n - 1, k + options.window); ++j) {
+      all = all && near[static_cast<std::size_t>(j)];
+    }
+    still[static_cast<std::size_t>(k)] = all;
+  }
+  return still;
+}
+
 ServoConfig thesis_servo(const ServoConfig& configured) {
   ServoConfig s = configured;
   s.law = "triangles";
@@ -211,14 +229,26 @@ TwistEval evaluate_twist(const std::vector<Detection>& detections,
   e.label = label;
   e.servo = servo;
   std::vector<Vector6d> commanded, true_valid;
+  std::optional<Eigen::Isometry3d> T_armed;  // the true pose over the arming window
   for (std::size_t k = 0; k < detections.size(); ++k) {
     if (e.arm_frame < 0) {
       if (!controller.arm(detections[k])) continue;
       e.arm_frame = static_cast<int>(k);
     }
     const ServoOutput out = controller.update(detections[k]);
-    const Vector6d d = board_displacement(
-        truth[static_cast<std::size_t>(e.arm_frame)].T_camera_board, truth[k].T_camera_board);
+    if (!T_armed) {
+      if (!controller.armed()) {
+        if (!controller.arming()) e.arm_frame = -1;  // arming failed: try again
+        continue;
+      }
+      // The controller averaged the frames from arm_frame to this one; so is the truth.
+      std::vector<Eigen::Isometry3d> window;
+      for (std::size_t j = static_cast<std::size_t>(e.arm_frame); j <= k; ++j) {
+        window.push_back(truth[j].T_camera_board);
+      }
+      T_armed = robust_mean_pose(window, 1e9, 1e9);
+    }
+    const Vector6d d = board_displacement(*T_armed, truth[k].T_camera_board);
     ++e.frames;
     e.time.push_back(truth[k].time);
     e.truth.push_back(d);
@@ -232,6 +262,15 @@ TwistEval evaluate_twist(const std::vector<Detection>& detections,
     }
   }
   e.regression = regress_twist(commanded, true_valid);
+  const std::vector<bool> still = still_frames(e.truth);
+  for (std::size_t k = 0; k < still.size(); ++k) {
+    if (!still[k]) continue;
+    ++e.creep.still;
+    // An invalid frame commands nothing (the safety layer halts).
+    if (!e.twist[k].allFinite()) continue;
+    e.creep.largest = e.creep.largest.cwiseMax(e.twist[k].cwiseAbs());
+    if ((e.twist[k].array() != 0).any()) ++e.creep.commanding;
+  }
   return e;
 }
 
@@ -269,7 +308,8 @@ std::string twist_tables(const std::vector<TwistEval>& evals) {
   std::string md;
   md +=
       "| law | frames with a command | own coefficient x y z rx ry rz | worst cross | "
-      "R-squared x y z rx ry rz |\n|---|---|---|---|---|\n";
+      "R-squared x y z rx ry rz | creep: still frames with a command | largest there |\n"
+      "|---|---|---|---|---|---|---|\n";
   for (const TwistEval& e : evals) {
     const TwistRegression& r = e.regression;
     // An axis that did not move enough has no figure: "-", not a number that means nothing.
@@ -279,8 +319,14 @@ std::string twist_tables(const std::vector<TwistEval>& evals) {
       own += fmt::format("{}{}", i ? " " : "", m ? fmt::format("{:.3f}", r.beta(i, i)) : "-");
       r2 += fmt::format("{}{}", i ? " " : "", m ? fmt::format("{:.3f}", r.r_squared[i]) : "-");
     }
-    md += fmt::format("| {} | {} of {} | {} | {} | {} |\n", e.label, e.valid, e.frames, own,
-                      r.any_measurable() ? fmt::format("{:.3f}", r.max_leak()) : "-", r2);
+    const Creep& c = e.creep;
+    md += fmt::format(
+        "| {} | {} of {} | {} | {} | {} | {} | {} |\n", e.label, e.valid, e.frames, own,
+        r.any_measurable() ? fmt::format("{:.3f}", r.max_leak()) : "-", r2,
+        c.still > 0 ? fmt::format("{:.1f} % of {}", 100 * c.share(), c.still) : "no still frame",
+        c.still > 0 ? fmt::format("{:.4f} m/s, {:.4f} rad/s", c.largest.head<3>().maxCoeff(),
+                                  c.largest.tail<3>().maxCoeff())
+                    : "-");
   }
   if (!evals.empty()) {
     const TwistRegression& r = evals.front().regression;
@@ -372,6 +418,11 @@ nlohmann::json twist_to_json(const std::vector<TwistEval>& evals) {
     j["r_squared"] =
         std::vector<double>(e.regression.r_squared.data(), e.regression.r_squared.data() + 6);
     j["samples"] = e.regression.samples;
+    j["creep"] = {
+        {"still_frames", e.creep.still},
+        {"commanding", e.creep.commanding},
+        {"share", e.creep.share()},
+        {"largest", std::vector<double>(e.creep.largest.data(), e.creep.largest.data() + 6)}};
     out.push_back(j);
   }
   return out;
