@@ -27,6 +27,7 @@
 #include "markerservo/sinks/udp_sink.hpp"
 #include "markerservo/source/frame_source.hpp"
 #include "run_cli.hpp"
+#include "udp_receiver.hpp"
 
 namespace {
 
@@ -81,18 +82,8 @@ TEST(CliRun, WritesTheTwistCsvWithTheProductsSigns) {
 // The whole chain to a UDP receiver: safety-filtered, numbered, within the limits, moving
 // along +x.
 TEST(CliRun, SendsThroughTheSafetyLayerToAUdpReceiver) {
-  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
-  ASSERT_GE(fd, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  addr.sin_port = 0;
-  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
-  socklen_t len = sizeof addr;
-  ASSERT_EQ(::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len), 0);
-  int buffer = 1 << 22;
-  ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &buffer, sizeof buffer);
-  const int port = ntohs(addr.sin_port);
+  markerservo::test::UdpReceiver udp;
+  const int port = udp.port;
 
   // Paced at the footage's 30 fps, so the 100 Hz loop sends a known number of commands
   // (about 270) however fast the machine renders; unpaced, an idle machine finished in
@@ -102,16 +93,10 @@ TEST(CliRun, SendsThroughTheSafetyLayerToAUdpReceiver) {
                          std::to_string(port));
   ASSERT_EQ(r.code, 0) << r.output;
   std::vector<markerservo::TwistCommand> got;
-  std::vector<std::uint8_t> bytes(2048);
-  for (;;) {
-    const ssize_t n = ::recv(fd, bytes.data(), bytes.size(), MSG_DONTWAIT);
-    if (n <= 0) break;
-    const auto c = markerservo::decode_twist(
-        std::span<const std::uint8_t>(bytes.data(), static_cast<std::size_t>(n)));
+  for (const auto& c : udp.drain()) {
     ASSERT_TRUE(c.has_value());
     got.push_back(*c);
   }
-  ::close(fd);
   ASSERT_GT(got.size(), 20u) << r.output;
   double max_vx = 0;
   for (std::size_t k = 0; k < got.size(); ++k) {
@@ -148,31 +133,16 @@ TEST(CliRun, FramesOlderThanTheWatchdogHaltTheSinksThoughTheyKeepComing) {
     cv::resize(*frame, big, {1280, 960});
     for (int i = 0; i < 200; ++i) writer.write(big);
   }
-  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
-  ASSERT_GE(fd, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
-  socklen_t len = sizeof addr;
-  ASSERT_EQ(::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len), 0);
-  int buffer = 1 << 22;
-  ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &buffer, sizeof buffer);
-  const auto r = run_cli("run --input " + video.string() +
-                         " --headless --pace realtime --enable --sink udp:127.0.0.1:" +
-                         std::to_string(ntohs(addr.sin_port)));
+  markerservo::test::UdpReceiver udp;
+  const auto r = run_cli(
+      "run --input " + video.string() +
+      " --headless --pace realtime --enable --sink udp:127.0.0.1:" + std::to_string(udp.port));
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("armed at frame 0"), std::string::npos) << r.output;
   std::vector<markerservo::TwistCommand> got;
-  std::vector<std::uint8_t> bytes(2048);
-  for (;;) {
-    const ssize_t n = ::recv(fd, bytes.data(), bytes.size(), MSG_DONTWAIT);
-    if (n <= 0) break;
-    if (auto c = markerservo::decode_twist({bytes.data(), static_cast<std::size_t>(n)})) {
-      got.push_back(*c);
-    }
+  for (const auto& c : udp.drain()) {
+    if (c) got.push_back(*c);
   }
-  ::close(fd);
   // 200 frames of several ms each: at least 0.4 s of commands at 100 Hz.
   ASSERT_GE(got.size(), 40u) << r.output;
   std::size_t moving_late = 0;
@@ -249,34 +219,7 @@ TEST(CliRun, EnableWithARealSinkSaysOnceThatNothingHoldsTheDeadMan) {
   EXPECT_EQ(r.output.find(warning), std::string::npos) << "the simulator needs none: " << r.output;
 }
 
-/// A UDP socket on a free loopback port.
-struct UdpReceiver {
-  int fd = -1;
-  int port = 0;
-  UdpReceiver() {
-    fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    sockaddr_in addr{};
-    addr.sin_family = AF_INET;
-    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    EXPECT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
-    socklen_t len = sizeof addr;
-    EXPECT_EQ(::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len), 0);
-    int buffer = 1 << 22;
-    ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &buffer, sizeof buffer);
-    port = ntohs(addr.sin_port);
-  }
-  ~UdpReceiver() { ::close(fd); }
-  /// The next command, waiting at most `timeout_ms`.
-  std::optional<markerservo::TwistCommand> next(int timeout_ms) {
-    pollfd p{fd, POLLIN, 0};
-    if (::poll(&p, 1, timeout_ms) <= 0) return std::nullopt;
-    std::vector<std::uint8_t> bytes(2048);
-    const ssize_t n = ::recv(fd, bytes.data(), bytes.size(), 0);
-    if (n <= 0) return std::nullopt;
-    return markerservo::decode_twist(
-        std::span<const std::uint8_t>(bytes.data(), static_cast<std::size_t>(n)));
-  }
-};
+using markerservo::test::UdpReceiver;
 
 /// The real program in a child process, its output into `log`.
 pid_t spawn_cli(const std::vector<std::string>& args, const fs::path& log) {

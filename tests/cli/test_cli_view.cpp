@@ -22,6 +22,7 @@
 #include "markerservo/config/config_edit.hpp"
 #include "markerservo/sinks/udp_sink.hpp"
 #include "run_cli.hpp"
+#include "udp_receiver.hpp"
 
 namespace {
 
@@ -258,32 +259,18 @@ TEST(RunWindow, KeysArmEnableAndQuitAndTheScreenshotShowsIt) {
 /// The span of the valid commands a windowed run sends to a UDP receiver with `keys` [s];
 /// nullopt when none was valid.
 std::optional<double> valid_span_s(const std::string& keys, std::string& output) {
-  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  EXPECT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
-  socklen_t len = sizeof addr;
-  EXPECT_EQ(::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len), 0);
-  int buffer = 1 << 22;
-  ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &buffer, sizeof buffer);
+  markerservo::test::UdpReceiver udp;
   const auto r =
       run_in_xvfb("run --input " + markerservo::test::test_footage() + " --frames 75 --keys '" +
-                  keys + "' --sink udp:127.0.0.1:" + std::to_string(ntohs(addr.sin_port)));
+                  keys + "' --sink udp:127.0.0.1:" + std::to_string(udp.port));
   output = r.output;
   EXPECT_EQ(r.code, 0) << r.output;
   std::optional<double> first, last;
-  std::vector<std::uint8_t> bytes(2048);
-  for (;;) {
-    const ssize_t n = ::recv(fd, bytes.data(), bytes.size(), MSG_DONTWAIT);
-    if (n <= 0) break;
-    const auto c = markerservo::decode_twist(
-        std::span<const std::uint8_t>(bytes.data(), static_cast<std::size_t>(n)));
+  for (const auto& c : udp.drain()) {
     if (!c || !c->valid) continue;
     if (!first) first = c->time_s;
     last = c->time_s;
   }
-  ::close(fd);
   if (!first) return std::nullopt;
   return *last - *first;
 }
