@@ -20,14 +20,13 @@ add_library(markerservo
   blobs/contour_blobs.cpp
   blobs/run_blobs.cpp
   markers/marker_finder.cpp
-  controller/board_match.cpp
+  identity/board_match.cpp
   features/point_features.cpp
   servo/interaction.cpp
   servo/control_law.cpp
   shaping/twist_shaping.cpp
   detector.cpp
   servo_controller.cpp
-  sinks/sink_factory.cpp
   board_print/board_print.cpp
   synth/background.cpp
   synth/footage.cpp
@@ -40,7 +39,7 @@ add_library(markerservo
   safety/safety_filter.cpp
   safety/control_loop.cpp
   safety/enabling_device.cpp
-  robot/arm_kinematics.cpp
+  kinematics/arm_kinematics.cpp
   robot/sim_arm.cpp
   robot/sim_arm_sink.cpp
   sinks/dds_sink.cpp
@@ -51,13 +50,13 @@ add_library(markerservo
   eval/detection_csv.cpp
   eval/detection_eval.cpp
   eval/detection_run.cpp
-  eval/overlay.cpp
+  view/overlay.cpp
   eval/plot.cpp
   eval/tool_path.cpp
-  eval/sim_run.cpp
+  sim/sim_run.cpp
   eval/twist_csv.cpp
   eval/twist_eval.cpp
-  eval/closed_loop.cpp
+  sim/closed_loop.cpp
   sinks/spnav_protocol.cpp
   sinks/spnav_server.cpp
   sinks/udp_sink.cpp

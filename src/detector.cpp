@@ -11,7 +11,7 @@
 #include "markerservo/blobs/contour_blobs.hpp"
 #include "markerservo/classify/colour_lut.hpp"
 #include "markerservo/classify/hsv_threshold.hpp"
-#include "markerservo/controller/board_match.hpp"
+#include "markerservo/identity/board_match.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/markers/marker_finder.hpp"
 

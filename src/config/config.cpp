@@ -12,7 +12,7 @@
 
 #include "default_config_text.hpp"
 #include "markerservo/core/error.hpp"
-#include "markerservo/robot/arm_kinematics.hpp"
+#include "markerservo/kinematics/arm_kinematics.hpp"
 #include "markerservo/sinks/dds_sink.hpp"
 
 namespace markerservo {

@@ -9,7 +9,7 @@
 #include <random>
 
 #include "markerservo/core/error.hpp"
-#include "markerservo/robot/arm_kinematics.hpp"
+#include "markerservo/kinematics/arm_kinematics.hpp"
 #include "markerservo/safety/safety_filter.hpp"
 #include "melfa_udp.hpp"
 

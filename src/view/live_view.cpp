@@ -15,7 +15,7 @@
 #include <sstream>
 
 #include "markerservo/core/error.hpp"
-#include "markerservo/eval/overlay.hpp"
+#include "markerservo/view/overlay.hpp"
 
 namespace markerservo {
 namespace {

@@ -4,7 +4,7 @@
 #include <vector>
 
 #include "markerservo/core/error.hpp"
-#include "markerservo/eval/closed_loop.hpp"
+#include "markerservo/sim/closed_loop.hpp"
 
 namespace markerservo {
 namespace {

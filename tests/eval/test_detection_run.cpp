@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "markerservo/eval/detection_run.hpp"
-#include "markerservo/eval/overlay.hpp"
+#include "markerservo/view/overlay.hpp"
 
 namespace markerservo {
 namespace {

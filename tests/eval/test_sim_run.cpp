@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "markerservo/eval/sim_run.hpp"
+#include "markerservo/sim/sim_run.hpp"
 
 namespace markerservo {
 namespace {

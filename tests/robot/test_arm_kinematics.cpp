@@ -6,7 +6,7 @@
 #include <random>
 
 #include "markerservo/core/error.hpp"
-#include "markerservo/robot/arm_kinematics.hpp"
+#include "markerservo/kinematics/arm_kinematics.hpp"
 #include "markerservo/robot/sim_arm.hpp"
 
 namespace markerservo {

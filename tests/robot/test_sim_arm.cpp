@@ -188,7 +188,7 @@ TEST(SimArm, JointSpeedLimitsScaleTheWholeVectorKeepingTheDirection) {
   EXPECT_LT((achieved.normalized() - t.normalized()).norm(), 1e-4);
 }
 
-/// The closed loop's set-up (eval/closed_loop.hpp): the camera's mount turned 90 deg about the
+/// The closed loop's set-up (sim/closed_loop.hpp): the camera's mount turned 90 deg about the
 /// tool axis, the TCP on the optical axis 0.86 m in front of the flange (the board centre).
 ArmKinematics board_tcp_rv6s() {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();

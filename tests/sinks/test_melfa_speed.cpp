@@ -10,7 +10,7 @@
 #include <thread>
 #include <tuple>
 
-#include "markerservo/robot/arm_kinematics.hpp"
+#include "markerservo/kinematics/arm_kinematics.hpp"
 #include "markerservo/robot/sim_arm.hpp"
 #include "markerservo/safety/control_loop.hpp"
 #include "markerservo/servo_controller.hpp"

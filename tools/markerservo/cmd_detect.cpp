@@ -10,7 +10,7 @@
 #include "detection_job.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/eval/detection_csv.hpp"
-#include "markerservo/eval/overlay.hpp"
+#include "markerservo/view/overlay.hpp"
 #include "markerservo/synth/footage.hpp"
 
 namespace markerservo::cli {

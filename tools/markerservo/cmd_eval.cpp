@@ -11,7 +11,7 @@
 #include "common.hpp"
 #include "detection_job.hpp"
 #include "markerservo/core/error.hpp"
-#include "markerservo/eval/closed_loop.hpp"
+#include "markerservo/sim/closed_loop.hpp"
 #include "markerservo/eval/detection_csv.hpp"
 #include "markerservo/eval/detection_eval.hpp"
 #include "markerservo/eval/twist_eval.hpp"

@@ -22,7 +22,7 @@
 #include "markerservo/safety/enabling_device.hpp"
 #include "markerservo/servo_controller.hpp"
 #include "markerservo/sinks/melfa_sink.hpp"
-#include "markerservo/sinks/sink_factory.hpp"
+#include "sink_factory.hpp"
 #include "markerservo/sinks/spnav_server.hpp"
 #include "markerservo/view/live_view.hpp"
 #include "stop_signal.hpp"

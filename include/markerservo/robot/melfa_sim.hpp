@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "markerservo/core/pose.hpp"
-#include "markerservo/robot/arm_kinematics.hpp"
+#include "markerservo/kinematics/arm_kinematics.hpp"
 #include "markerservo/robot/sim_arm.hpp"
 #include "markerservo/sinks/melfa_packet.hpp"
 

@@ -4,7 +4,7 @@
 #include <Eigen/Geometry>
 
 #include "markerservo/core/pose.hpp"
-#include "markerservo/robot/arm_kinematics.hpp"
+#include "markerservo/kinematics/arm_kinematics.hpp"
 
 namespace markerservo {
 

@@ -8,7 +8,7 @@
 
 #include "markerservo/config/config.hpp"
 #include "markerservo/robot/sim_arm.hpp"
-#include "markerservo/sinks/sink.hpp"
+#include "markerservo/core/sink.hpp"
 
 namespace markerservo {
 

@@ -14,7 +14,7 @@
 #include "markerservo/config/config.hpp"
 #include "markerservo/core/pose.hpp"
 #include "markerservo/safety/safety_filter.hpp"
-#include "markerservo/sinks/sink.hpp"
+#include "markerservo/core/sink.hpp"
 
 namespace markerservo {
 

@@ -16,7 +16,7 @@
 #include "markerservo/config/config.hpp"
 #include "markerservo/core/pose.hpp"
 #include "markerservo/sinks/melfa_packet.hpp"
-#include "markerservo/sinks/sink.hpp"
+#include "markerservo/core/sink.hpp"
 
 namespace markerservo {
 

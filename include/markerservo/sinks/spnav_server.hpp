@@ -6,7 +6,7 @@
 #include <string>
 
 #include "markerservo/config/config.hpp"
-#include "markerservo/sinks/sink.hpp"
+#include "markerservo/core/sink.hpp"
 
 namespace markerservo {
 

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "markerservo/config/config.hpp"
-#include "markerservo/sinks/sink.hpp"
+#include "markerservo/core/sink.hpp"
 
 namespace markerservo {
 

@@ -1,4 +1,4 @@
-#include "markerservo/eval/sim_run.hpp"
+#include "markerservo/sim/sim_run.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "markerservo/eval/overlay.hpp"
+#include "markerservo/view/overlay.hpp"
 
 #include <fmt/format.h>
 

@@ -1,4 +1,4 @@
-#include "markerservo/robot/arm_kinematics.hpp"
+#include "markerservo/kinematics/arm_kinematics.hpp"
 
 #include <fmt/format.h>
 

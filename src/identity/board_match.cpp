@@ -1,4 +1,4 @@
-#include "markerservo/controller/board_match.hpp"
+#include "markerservo/identity/board_match.hpp"
 
 #include <Eigen/LU>
 #include <algorithm>

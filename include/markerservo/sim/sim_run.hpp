@@ -7,7 +7,7 @@
 #include "markerservo/robot/sim_arm_sink.hpp"
 #include "markerservo/safety/safety_filter.hpp"
 #include "markerservo/servo_controller.hpp"
-#include "markerservo/sinks/sink.hpp"
+#include "markerservo/core/sink.hpp"
 
 namespace markerservo {
 

@@ -1,4 +1,4 @@
-#include "markerservo/eval/closed_loop.hpp"
+#include "markerservo/sim/closed_loop.hpp"
 
 #include <fmt/format.h>
 
@@ -9,7 +9,7 @@
 #include <random>
 
 #include "markerservo/core/error.hpp"
-#include "markerservo/eval/sim_run.hpp"
+#include "markerservo/sim/sim_run.hpp"
 #include "markerservo/robot/sim_arm.hpp"
 #include "markerservo/servo_controller.hpp"
 #include "markerservo/shaping/twist_shaping.hpp"

@@ -1,4 +1,4 @@
-#include "markerservo/sinks/sink_factory.hpp"
+#include "sink_factory.hpp"
 
 #include <fmt/format.h>
 
