@@ -13,14 +13,14 @@
 
 #include "markerservo/config/config.hpp"
 #include "markerservo/servo_controller.hpp"
-#include "markerservo/source/frame_source.hpp"
+#include "markerservo/synth/synth_source.hpp"
 
 int main(int argc, char** argv) try {
   const std::string input = argc > 1 ? argv[1] : "synth:axes:clean";
   const int frames = argc > 2 ? std::atoi(argv[2]) : 60;
 
   const markerservo::Config config = markerservo::default_config();  // or load_config(path)
-  const auto source = markerservo::open_source(input, config);
+  const auto source = markerservo::open_input(input, config);
   markerservo::ServoController controller(config);
   for (int i = 0; i < frames; ++i) {
     const auto frame = source->next();

@@ -25,7 +25,7 @@
 #include <vector>
 
 #include "markerservo/sinks/udp_sink.hpp"
-#include "markerservo/source/frame_source.hpp"
+#include "markerservo/synth/synth_source.hpp"
 #include "run_cli.hpp"
 #include "udp_receiver.hpp"
 
@@ -123,7 +123,7 @@ TEST(CliRun, FramesOlderThanTheWatchdogHaltTheSinksThoughTheyKeepComing) {
   const fs::path video = temp_dir() / "behind.avi";
   {
     const std::unique_ptr<markerservo::FrameSource> synth =
-        markerservo::open_source("synth:still:clean");
+        markerservo::open_input("synth:still:clean");
     cv::VideoWriter writer(video.string(), cv::CAP_OPENCV_MJPEG,
                            cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 1000.0, {1280, 960});
     ASSERT_TRUE(writer.isOpened());

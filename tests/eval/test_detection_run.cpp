@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "markerservo/eval/detection_run.hpp"
+#include "markerservo/synth/synth_source.hpp"
 #include "markerservo/view/overlay.hpp"
 
 namespace markerservo {
@@ -31,7 +32,7 @@ Config small_config() {
 }
 
 TEST(RunDetector, RunsOnEveryFrameAndKeepsTheSourceTruth) {
-  const std::unique_ptr<FrameSource> source = open_source("synth:still:clean:2", small_config());
+  const std::unique_ptr<FrameSource> source = open_input("synth:still:clean:2", small_config());
   BrightestPixel detector;
   std::vector<int> seen;
   const DetectionRun run =

@@ -9,7 +9,7 @@
 #include "board_view.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/servo_controller.hpp"
-#include "markerservo/source/frame_source.hpp"
+#include "markerservo/synth/synth_source.hpp"
 #include "markerservo/synth/lighting.hpp"
 #include "markerservo/synth/renderer.hpp"
 #include "markerservo/synth/scenario.hpp"
@@ -272,7 +272,7 @@ int creeping_frames(const Config& config, const std::vector<Detection>& detectio
 TEST(ServoController, AStillBoardOverRenderedFramesCommandsNothing) {
   const Config config = default_config();
   std::vector<Detection> detections;
-  const std::unique_ptr<FrameSource> source = open_source("synth:still:morning", config);
+  const std::unique_ptr<FrameSource> source = open_input("synth:still:morning", config);
   const std::unique_ptr<Detector> detector = make_detector(config.board, config.camera);
   for (int k = 0; k < 120; ++k) detections.push_back(detector->detect(*source->next()));
   EXPECT_EQ(creeping_frames(config, detections), 0);

@@ -15,6 +15,7 @@
 #include "markerservo/core/error.hpp"
 #include "markerservo/source/frame_source.hpp"
 #include "markerservo/synth/footage.hpp"
+#include "markerservo/synth/synth_source.hpp"
 
 namespace markerservo {
 namespace {
@@ -43,7 +44,7 @@ class FrameSourceTest : public ::testing::Test {
 
 std::string error_of(const std::string& spec, const Config& config = default_config()) {
   try {
-    (void)open_source(spec, config);
+    (void)open_input(spec, config);
   } catch (const Error& e) {
     return e.what();
   }
@@ -227,7 +228,7 @@ TEST_F(FrameSourceTest, SynthRendersTheFramesAndTruthOfSynth) {
   (void)render_footage(config, o);
   const std::vector<FrameTruth> truth = read_truth_csv(o.truth);
 
-  const std::unique_ptr<FrameSource> source = open_source("synth:shake:evening:7", config);
+  const std::unique_ptr<FrameSource> source = open_input("synth:shake:evening:7", config);
   EXPECT_EQ(source->size(), cv::Size(160, 120));
   EXPECT_NEAR(source->fps(), 30.0, 1e-9);
   EXPECT_EQ(source->frame_count(), footage_frames(Scenario("shake", 7), 30.0, 0));
@@ -250,8 +251,17 @@ TEST_F(FrameSourceTest, SynthRendersTheFramesAndTruthOfSynth) {
 }
 
 TEST_F(FrameSourceTest, SynthDefaultsToAfternoonAndSeedOne) {
-  const std::unique_ptr<FrameSource> source = open_source("synth:still", small_config());
+  const std::unique_ptr<FrameSource> source = open_input("synth:still", small_config());
   EXPECT_THAT(source->description(), HasSubstr("synth still under afternoon light, seed 1"));
+}
+
+TEST_F(FrameSourceTest, TheCoreSourcesLeaveSynthToTheSimulationLayer) {
+  try {
+    (void)open_source("synth:still");
+    FAIL() << "open_source opened a synth: spec";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("synth:still: synthetic footage is opened by open_input"));
+  }
 }
 
 TEST_F(FrameSourceTest, SynthErrorsNameTheSpec) {
@@ -313,7 +323,7 @@ TEST_F(FrameSourceTest, AnImageSequenceReadLateHasTheCaptureTimeItWasDueAt) {
 }
 
 TEST_F(FrameSourceTest, SynthReadLateHasTheCaptureTimeItWasDueAt) {
-  const std::unique_ptr<FrameSource> source = open_source("synth:still", small_config());
+  const std::unique_ptr<FrameSource> source = open_input("synth:still", small_config());
   expect_playback_capture_times(*source);
 }
 

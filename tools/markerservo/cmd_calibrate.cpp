@@ -150,7 +150,7 @@ int run_headless(const CalibrateArgs& a, const Config& config, const std::string
     throw Error("--headless: needs --roi x,y,w,h and --colour NAME (the rectangle over a marker)");
   }
   const Colour& colour = find_colour(config, a.colour);
-  std::unique_ptr<FrameSource> source = open_source(a.input, config, a.capture);
+  std::unique_ptr<FrameSource> source = open_input(a.input, config, a.capture);
   const cv::Mat frame = frame_at(*source, a.frame, a.input);
   const cv::Rect roi = checked_roi(a.roi, frame.size());
   const AutoRange range = auto_range(frame, roi, colour, config);
@@ -220,7 +220,7 @@ int run_window(const CalibrateArgs& a, const Config& config, const std::string& 
   if (!display_available()) {
     throw Error("no display: use --headless (neither DISPLAY nor WAYLAND_DISPLAY is set)");
   }
-  std::unique_ptr<FrameSource> source = open_source(a.input, config, a.capture);
+  std::unique_ptr<FrameSource> source = open_input(a.input, config, a.capture);
   cv::Mat frame = frame_at(*source, a.frame, a.input);
   open_window_or_throw(kWindow);
   // Six trackbars: the thesis's two for the hue (first above second: the wrap for red) and

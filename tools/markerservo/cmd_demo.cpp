@@ -16,7 +16,7 @@
 #include "markerservo/sim/sim_run.hpp"
 #include "markerservo/eval/tool_path.hpp"
 #include "markerservo/eval/twist_eval.hpp"
-#include "markerservo/source/frame_source.hpp"
+#include "markerservo/synth/synth_source.hpp"
 #include "markerservo/synth/footage.hpp"
 #include "progress.hpp"
 
@@ -57,7 +57,7 @@ int run_demo(const DemoArgs& a) {
   if (render_line) render_line->finish();
 
   // 2. Detection on the video as a camera would give it (JPEG-compressed frames).
-  std::unique_ptr<FrameSource> source = open_source(footage.string(), config);
+  std::unique_ptr<FrameSource> source = open_input(footage.string(), config);
   std::unique_ptr<Detector> detector = make_detector(config.board, config.camera);
   ProgressLine detect_line("demo: detect", rendered.frames);
   const DetectionRun detections =
@@ -73,7 +73,7 @@ int run_demo(const DemoArgs& a) {
 
   // 4. The annotated video: armed pose red, detection green, the twist as bars.
   {
-    std::unique_ptr<FrameSource> again = open_source(footage.string(), config);
+    std::unique_ptr<FrameSource> again = open_input(footage.string(), config);
     const fs::path annotated = out / "annotated.avi";
     cv::VideoWriter video = open_video_writer(
         annotated, f.fps, cv::Size(config.camera.width, config.camera.height), 90, "--out");

@@ -9,7 +9,7 @@
 #include "markerservo/config/config.hpp"
 #include "markerservo/detector.hpp"
 #include "markerservo/eval/detection_run.hpp"
-#include "markerservo/source/frame_source.hpp"
+#include "markerservo/synth/synth_source.hpp"
 
 namespace markerservo::cli {
 

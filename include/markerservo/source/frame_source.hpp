@@ -6,8 +6,7 @@
 #include <optional>
 #include <string>
 
-#include "markerservo/config/config.hpp"
-#include "markerservo/synth/truth.hpp"
+#include "markerservo/source/frame_truth.hpp"
 
 namespace markerservo {
 
@@ -89,14 +88,24 @@ struct CaptureOptions {
 ///  - a folder of images (.png, .jpg, .jpeg, .bmp, .tif, .tiff, .ppm, .pgm, .webp), read in
 ///    the order of their names;
 ///  - a printf pattern such as `frames/frame_%06d.png`, counting from 0 (or from 1 when there
-///    is no frame 0) until the first missing number;
-///  - `synth:SCENARIO[:LIGHTING[:SEED]]` (lighting afternoon and seed 1 by default), frames
-///    rendered on the fly at 30 fps for `config`'s camera and board, as `synth` renders them.
+///    is no frame 0) until the first missing number.
 /// Throws Error naming the spec when it cannot be opened: a missing file, a file that is not
-/// a video, an empty folder, an unknown scenario.
+/// a video, an empty folder, a `synth:` spec (synthetic footage is the simulation layer's:
+/// open_input of markerservo/synth/synth_source.hpp opens it and everything here).
 [[nodiscard]] std::unique_ptr<FrameSource> open_source(const std::string& spec,
-                                                       const Config& config = default_config(),
                                                        const CaptureOptions& capture = {});
+
+/// Capture times of a recorded source played at its frame rate: frame i is due at
+/// start + i / fps, the start being the first hand-out. A frame handed out after it is due
+/// is as old as a camera's frame would be by then; one handed out earlier is fresh.
+class PlaybackClock {
+ public:
+  /// The capture time of frame `index` handed out now, at `fps` frames per second [1/s].
+  [[nodiscard]] std::chrono::steady_clock::time_point capture_time(int index, double fps);
+
+ private:
+  std::optional<std::chrono::steady_clock::time_point> start_;
+};
 
 /// `image` as BGR 8-bit: grey and BGRA are converted, 16-bit unsigned scaled by 1/257,
 /// float scaled from [0, 1]. Nullopt for an empty image, for 2 or more than 4 channels and
