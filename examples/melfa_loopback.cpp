@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <thread>
 
+#include "markerservo/eval/melfa_path_plot.hpp"
 #include "markerservo/robot/melfa_sim.hpp"
 #include "markerservo/safety/control_loop.hpp"
 #include "markerservo/sinks/melfa_sink.hpp"

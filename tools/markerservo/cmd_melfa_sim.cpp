@@ -11,6 +11,7 @@
 #include "commands.hpp"
 #include "common.hpp"
 #include "markerservo/core/error.hpp"
+#include "markerservo/eval/melfa_path_plot.hpp"
 #include "markerservo/robot/melfa_sim.hpp"
 #include "markerservo/robot/sim_arm.hpp"
 
