@@ -47,7 +47,10 @@ markerservo_test(test_eval eval/test_detection_eval.cpp eval/test_plot.cpp eval/
                            eval/test_sim_run.cpp)
 target_link_libraries(test_source PRIVATE fmt::fmt)
 target_link_libraries(test_eval PRIVATE fmt::fmt)
-markerservo_test(test_cli cli/test_cli.cpp)
+markerservo_test(test_cli cli/test_cli.cpp cli/test_view_hooks.cpp
+                          ${PROJECT_SOURCE_DIR}/tools/markerservo/view_hooks.cpp)
+target_include_directories(test_cli PRIVATE ${PROJECT_SOURCE_DIR}/tools/markerservo)
+target_link_libraries(test_cli PRIVATE fmt::fmt)
 add_dependencies(test_cli markerservo_cli)
 markerservo_test(test_cli_eval cli/test_cli_eval.cpp LABELS slow)
 add_dependencies(test_cli_eval markerservo_cli)

@@ -13,6 +13,7 @@ add_executable(markerservo_cli
   markerservo/cmd_calibrate.cpp
   markerservo/detection_job.cpp
   markerservo/sink_factory.cpp
+  markerservo/view_hooks.cpp
 )
 set_target_properties(markerservo_cli PROPERTIES OUTPUT_NAME markerservo)
 target_link_libraries(markerservo_cli PRIVATE markerservo::markerservo markerservo_warnings

@@ -14,11 +14,12 @@
 
 #include "commands.hpp"
 #include "common.hpp"
+#include "view_hooks.hpp"
 #include "markerservo/classify/auto_range.hpp"
 #include "markerservo/classify/hsv_threshold.hpp"
 #include "markerservo/config/config_edit.hpp"
 #include "markerservo/core/error.hpp"
-#include "markerservo/source/frame_source.hpp"
+#include "markerservo/synth/synth_source.hpp"
 #include "markerservo/view/live_view.hpp"
 
 namespace markerservo::cli {

@@ -22,10 +22,11 @@
 #include "markerservo/safety/enabling_device.hpp"
 #include "markerservo/servo_controller.hpp"
 #include "markerservo/sinks/melfa_sink.hpp"
-#include "sink_factory.hpp"
 #include "markerservo/sinks/spnav_server.hpp"
 #include "markerservo/view/live_view.hpp"
+#include "sink_factory.hpp"
 #include "stop_signal.hpp"
+#include "view_hooks.hpp"
 
 namespace markerservo::cli {
 namespace {
