@@ -3,7 +3,6 @@
 #include <dds/dds.h>
 #include <fmt/format.h>
 
-#include <cctype>
 #include <chrono>
 #include <cmath>
 
@@ -15,7 +14,6 @@
 namespace markerservo {
 namespace {
 
-constexpr std::size_t kMaxTopicLength = 200;
 
 /// The writer's history depth: ROS 2's default publisher profile (rmw_qos_profile_default).
 constexpr int32_t kHistoryDepth = 10;
@@ -30,33 +28,6 @@ std::string show(const std::string& text) { return "\"" + text + "\""; }
 }
 
 }  // namespace
-
-bool is_ros_topic_name(const std::string& t) {
-  if (t.size() < 2 || t.size() > kMaxTopicLength || t.front() != '/' || t.back() == '/') {
-    return false;
-  }
-  bool token_start = true;
-  for (std::size_t i = 1; i < t.size(); ++i) {
-    const auto c = static_cast<unsigned char>(t[i]);
-    if (c == '/') {
-      if (token_start) return false;  // "//"
-      token_start = true;
-      continue;
-    }
-    if (!(std::isalnum(c) || c == '_') || c > 127) return false;
-    if (token_start && std::isdigit(c)) return false;
-    token_start = false;
-  }
-  return true;
-}
-
-const std::string& ros_topic_name_rule() {
-  static const std::string rule =
-      "must be an absolute ROS 2 topic name: \"/\" and tokens of letters, digits and _ "
-      "separated by single \"/\", no token starting with a digit, no trailing \"/\", at most " +
-      std::to_string(kMaxTopicLength) + " characters";
-  return rule;
-}
 
 std::string ros_topic_to_dds(const std::string& ros_topic) {
   if (!is_ros_topic_name(ros_topic)) {

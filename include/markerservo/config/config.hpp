@@ -78,6 +78,20 @@ struct UdpSinkConfig {
   bool operator==(const UdpSinkConfig&) const = default;
 };
 
+// The DDS sink's rules live here, not in sinks/dds_sink: the reader checks sinks.dds also in a
+// build without DDS (MARKERSERVO_DDS=OFF), and the core must not depend on the sinks.
+
+/// The longest ROS 2 topic name the DDS sink takes [characters].
+inline constexpr std::size_t kMaxRosTopicLength = 200;
+
+/// Whether `ros_topic` is an absolute ROS 2 topic name: "/" followed by tokens of letters,
+/// digits and underscores separated by single "/", no token starting with a digit, no
+/// trailing "/", at most 200 characters (e.g. "/servo_node/delta_twist_cmds").
+[[nodiscard]] bool is_ros_topic_name(const std::string& ros_topic);
+
+/// The rule is_ros_topic_name() checks, worded for error messages.
+[[nodiscard]] const std::string& ros_topic_name_rule();
+
 /// The largest DDS domain id (the RTPS port mapping's limit, as ROS_DOMAIN_ID's).
 inline constexpr int kMaxDdsDomainId = 232;
 

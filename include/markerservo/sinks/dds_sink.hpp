@@ -11,14 +11,6 @@
 
 namespace markerservo {
 
-/// Whether `ros_topic` is an absolute ROS 2 topic name: "/" followed by tokens of letters,
-/// digits and underscores separated by single "/", no token starting with a digit, no
-/// trailing "/", at most 200 characters (e.g. "/servo_node/delta_twist_cmds").
-[[nodiscard]] bool is_ros_topic_name(const std::string& ros_topic);
-
-/// The rule is_ros_topic_name() checks, worded for error messages.
-[[nodiscard]] const std::string& ros_topic_name_rule();
-
 /// The DDS topic name a ROS 2 node uses for the ROS topic `ros_topic`: the prefix "rt", so
 /// "/servo_node/delta_twist_cmds" becomes "rt/servo_node/delta_twist_cmds". Throws Error
 /// ("topic = \"x\": must be ...") when `ros_topic` is not an absolute ROS 2 topic name.
