@@ -28,9 +28,14 @@ else()
   endif()
 endif()
 # ROS 2 interoperability (sinks/dds_sink): Cyclone DDS and its IDL compiler idlc
-# (cyclonedds-dev, cyclonedds-tools). idlc writes C, hence the C compiler.
+# (cyclonedds-dev, cyclonedds-tools). idlc writes C, hence the C compiler. On when Cyclone is
+# found; -DMARKERSERVO_DDS=OFF builds without the DDS sink (and without its tests).
 enable_language(C)
-find_package(CycloneDDS 0.10 REQUIRED)
+find_package(CycloneDDS 0.10 QUIET)
+option(MARKERSERVO_DDS "Build the DDS (ROS 2) sink, with Cyclone DDS" ${CycloneDDS_FOUND})
+if(MARKERSERVO_DDS)
+  find_package(CycloneDDS 0.10 REQUIRED)
+endif()
 if(MARKERSERVO_BUILD_TESTS)
   find_package(GTest REQUIRED)
   if(NOT SPNAV_FOUND)

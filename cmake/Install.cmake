@@ -1,7 +1,8 @@
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
-install(TARGETS markerservo EXPORT markerservoTargets
+install(TARGETS markerservo_core markerservo_sinks markerservo_sim markerservo_report
+                markerservo_view markerservo EXPORT markerservoTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -82,23 +82,25 @@ target_link_libraries(test_sinks PRIVATE markerservo_libspnav nlohmann_json::nlo
 target_compile_definitions(test_sinks PRIVATE MARKERSERVO_SPNAV_PRINT="$<TARGET_FILE:02_spnav_print>")
 add_dependencies(test_sinks 02_spnav_print)
 
-# The DDS sink against a subscriber in another process, built from the tests' own IDL copy of
-# geometry_msgs/msg/TwistStamped (wire compatibility by names and layout, no shared code).
-idlc_generate(TARGET markerservo_test_ros2_idl
-  FILES ${CMAKE_CURRENT_SOURCE_DIR}/sinks/idl/ros2_twist_stamped_copy.idl
-  DEFAULT_EXTENSIBILITY final
-  NO_TYPE_INFO)
-add_library(markerservo_test_ros2_types OBJECT)
-target_link_libraries(markerservo_test_ros2_types PRIVATE markerservo_test_ros2_idl
-                      PUBLIC CycloneDDS::ddsc)
-target_include_directories(markerservo_test_ros2_types PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
-add_executable(dds_twist_listener sinks/dds_twist_listener.cpp)
-target_link_libraries(dds_twist_listener PRIVATE markerservo_test_ros2_types markerservo_warnings)
-markerservo_test(test_dds_sink sinks/test_dds_sink.cpp)
-target_link_libraries(test_dds_sink PRIVATE markerservo_test_ros2_types)
-target_compile_definitions(test_dds_sink PRIVATE
-  MARKERSERVO_DDS_LISTENER="$<TARGET_FILE:dds_twist_listener>")
-add_dependencies(test_dds_sink dds_twist_listener)
+if(MARKERSERVO_DDS)
+  # The DDS sink against a subscriber in another process, built from the tests' own IDL copy of
+  # geometry_msgs/msg/TwistStamped (wire compatibility by names and layout, no shared code).
+  idlc_generate(TARGET markerservo_test_ros2_idl
+    FILES ${CMAKE_CURRENT_SOURCE_DIR}/sinks/idl/ros2_twist_stamped_copy.idl
+    DEFAULT_EXTENSIBILITY final
+    NO_TYPE_INFO)
+  add_library(markerservo_test_ros2_types OBJECT)
+  target_link_libraries(markerservo_test_ros2_types PRIVATE markerservo_test_ros2_idl
+                        PUBLIC CycloneDDS::ddsc)
+  target_include_directories(markerservo_test_ros2_types PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+  add_executable(dds_twist_listener sinks/dds_twist_listener.cpp)
+  target_link_libraries(dds_twist_listener PRIVATE markerservo_test_ros2_types markerservo_warnings)
+  markerservo_test(test_dds_sink sinks/test_dds_sink.cpp)
+  target_link_libraries(test_dds_sink PRIVATE markerservo_test_ros2_types)
+  target_compile_definitions(test_dds_sink PRIVATE
+    MARKERSERVO_DDS_LISTENER="$<TARGET_FILE:dds_twist_listener>")
+  add_dependencies(test_dds_sink dds_twist_listener)
+endif()
 markerservo_test(test_melfa sinks/test_melfa_packet.cpp sinks/test_melfa_sink.cpp
                             sinks/test_melfa_speed.cpp
                             robot/test_melfa_sim.cpp LABELS slow)

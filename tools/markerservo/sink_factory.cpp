@@ -5,7 +5,9 @@
 #include "markerservo/core/error.hpp"
 #include "markerservo/robot/sim_arm.hpp"
 #include "markerservo/robot/sim_arm_sink.hpp"
+#ifdef MARKERSERVO_WITH_DDS
 #include "markerservo/sinks/dds_sink.hpp"
+#endif
 #include "markerservo/sinks/melfa_sink.hpp"
 #include "markerservo/sinks/spnav_server.hpp"
 #include "markerservo/sinks/udp_sink.hpp"
@@ -14,9 +16,11 @@ namespace markerservo {
 
 std::string sink_forms() {
   return "sim, spnav (the socket of sinks.spnav.socket), spnav:PATH, udp (sinks.udp.host and "
-         "port), udp:HOST:PORT, dds (sinks.dds.topic), dds:TOPIC, melfa (sinks.melfa.host and "
-         "port), "
-         "melfa:HOST[:PORT]";
+         "port), udp:HOST:PORT, "
+#ifdef MARKERSERVO_WITH_DDS
+         "dds (sinks.dds.topic), dds:TOPIC, "
+#endif
+         "melfa (sinks.melfa.host and port), melfa:HOST[:PORT]";
 }
 
 std::unique_ptr<Sink> make_sink(const std::string& spec, const Config& config) {
@@ -68,7 +72,14 @@ std::unique_ptr<Sink> make_sink(const std::string& spec, const Config& config) {
     if (!is_ros_topic_name(c.topic)) {
       throw Error(fmt::format("--sink = {}: the topic {}", spec, ros_topic_name_rule()));
     }
+#ifdef MARKERSERVO_WITH_DDS
     return std::make_unique<DdsSink>(c);
+#else
+    throw Error(fmt::format(
+        "--sink = {}: this build has no DDS sink (configured with MARKERSERVO_DDS=OFF, as it is "
+        "when Cyclone DDS is not found)",
+        spec));
+#endif
   }
   if (spec == "melfa" || spec.rfind("melfa:", 0) == 0) {
     return std::make_unique<MelfaSink>(melfa_config_from_spec(spec, config.sinks.melfa),
