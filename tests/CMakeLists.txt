@@ -61,6 +61,11 @@ add_dependencies(test_cli_view markerservo_cli)
 markerservo_test(test_cli_summaries cli/test_cli_summaries.cpp LABELS slow)
 add_dependencies(test_cli_summaries markerservo_cli)
 
+# No layer of the library includes a header of a layer above it (src/CMakeLists.txt).
+add_test(NAME layers.includes
+         COMMAND ${CMAKE_COMMAND} -DLAYERS_FILE=${PROJECT_BINARY_DIR}/markerservo_layers.cmake
+                 -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layers.cmake)
+
 # The installed package works for a program outside the project.
 add_test(NAME package.install_and_consume
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/check_install.sh ${PROJECT_BINARY_DIR}
