@@ -16,6 +16,11 @@ cmake --install "$build" --prefix "$scratch/prefix" >/dev/null
 cmake -S "$source_dir/tests/package/consumer" -B "$scratch/consumer" -G Ninja \
   -DCMAKE_PREFIX_PATH="$scratch/prefix" -DCMAKE_BUILD_TYPE=Release "${flags[@]}" >/dev/null
 cmake --build "$scratch/consumer" >/dev/null
+# The consumer links markerservo::core only: no library of a higher layer on its link line.
+if grep -qE 'libmarkerservo_(sinks|sim|report|view)' "$scratch/consumer/build.ninja"; then
+  echo "check_install: the consumer of markerservo::core links a higher layer" >&2
+  exit 1
+fi
 "$scratch/consumer/consumer"
 test -x "$scratch/prefix/bin/markerservo"
 test -f "$scratch/prefix/share/markerservo/default.yaml"

@@ -3,4 +3,5 @@ cmake_minimum_required(VERSION 3.22)
 project(markerservo_consumer LANGUAGES CXX)
 find_package(markerservo 0.1 REQUIRED)
 add_executable(consumer main.cpp)
-target_link_libraries(consumer PRIVATE markerservo::markerservo)
+# The core alone: a robot program needs no renderer, plots, windows or DDS.
+target_link_libraries(consumer PRIVATE markerservo::core)
