@@ -47,7 +47,10 @@ markerservo_test(test_eval eval/test_detection_eval.cpp eval/test_plot.cpp eval/
                            eval/test_sim_run.cpp)
 target_link_libraries(test_source PRIVATE fmt::fmt)
 target_link_libraries(test_eval PRIVATE fmt::fmt)
-markerservo_test(test_cli cli/test_cli.cpp)
+markerservo_test(test_cli cli/test_cli.cpp cli/test_view_hooks.cpp
+                          ${PROJECT_SOURCE_DIR}/tools/markerservo/view_hooks.cpp)
+target_include_directories(test_cli PRIVATE ${PROJECT_SOURCE_DIR}/tools/markerservo)
+target_link_libraries(test_cli PRIVATE fmt::fmt)
 add_dependencies(test_cli markerservo_cli)
 markerservo_test(test_cli_eval cli/test_cli_eval.cpp LABELS slow)
 add_dependencies(test_cli_eval markerservo_cli)
@@ -57,6 +60,11 @@ markerservo_test(test_cli_view cli/test_cli_view.cpp LABELS slow FIXTURES footag
 add_dependencies(test_cli_view markerservo_cli)
 markerservo_test(test_cli_summaries cli/test_cli_summaries.cpp LABELS slow)
 add_dependencies(test_cli_summaries markerservo_cli)
+
+# No layer of the library includes a header of a layer above it (src/CMakeLists.txt).
+add_test(NAME layers.includes
+         COMMAND ${CMAKE_COMMAND} -DLAYERS_FILE=${PROJECT_BINARY_DIR}/markerservo_layers.cmake
+                 -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layers.cmake)
 
 # The installed package works for a program outside the project.
 add_test(NAME package.install_and_consume
@@ -79,23 +87,25 @@ target_link_libraries(test_sinks PRIVATE markerservo_libspnav nlohmann_json::nlo
 target_compile_definitions(test_sinks PRIVATE MARKERSERVO_SPNAV_PRINT="$<TARGET_FILE:02_spnav_print>")
 add_dependencies(test_sinks 02_spnav_print)
 
-# The DDS sink against a subscriber in another process, built from the tests' own IDL copy of
-# geometry_msgs/msg/TwistStamped (wire compatibility by names and layout, no shared code).
-idlc_generate(TARGET markerservo_test_ros2_idl
-  FILES ${CMAKE_CURRENT_SOURCE_DIR}/sinks/idl/ros2_twist_stamped_copy.idl
-  DEFAULT_EXTENSIBILITY final
-  NO_TYPE_INFO)
-add_library(markerservo_test_ros2_types OBJECT)
-target_link_libraries(markerservo_test_ros2_types PRIVATE markerservo_test_ros2_idl
-                      PUBLIC CycloneDDS::ddsc)
-target_include_directories(markerservo_test_ros2_types PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
-add_executable(dds_twist_listener sinks/dds_twist_listener.cpp)
-target_link_libraries(dds_twist_listener PRIVATE markerservo_test_ros2_types markerservo_warnings)
-markerservo_test(test_dds_sink sinks/test_dds_sink.cpp)
-target_link_libraries(test_dds_sink PRIVATE markerservo_test_ros2_types)
-target_compile_definitions(test_dds_sink PRIVATE
-  MARKERSERVO_DDS_LISTENER="$<TARGET_FILE:dds_twist_listener>")
-add_dependencies(test_dds_sink dds_twist_listener)
+if(MARKERSERVO_DDS)
+  # The DDS sink against a subscriber in another process, built from the tests' own IDL copy of
+  # geometry_msgs/msg/TwistStamped (wire compatibility by names and layout, no shared code).
+  idlc_generate(TARGET markerservo_test_ros2_idl
+    FILES ${CMAKE_CURRENT_SOURCE_DIR}/sinks/idl/ros2_twist_stamped_copy.idl
+    DEFAULT_EXTENSIBILITY final
+    NO_TYPE_INFO)
+  add_library(markerservo_test_ros2_types OBJECT)
+  target_link_libraries(markerservo_test_ros2_types PRIVATE markerservo_test_ros2_idl
+                        PUBLIC CycloneDDS::ddsc)
+  target_include_directories(markerservo_test_ros2_types PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+  add_executable(dds_twist_listener sinks/dds_twist_listener.cpp)
+  target_link_libraries(dds_twist_listener PRIVATE markerservo_test_ros2_types markerservo_warnings)
+  markerservo_test(test_dds_sink sinks/test_dds_sink.cpp)
+  target_link_libraries(test_dds_sink PRIVATE markerservo_test_ros2_types)
+  target_compile_definitions(test_dds_sink PRIVATE
+    MARKERSERVO_DDS_LISTENER="$<TARGET_FILE:dds_twist_listener>")
+  add_dependencies(test_dds_sink dds_twist_listener)
+endif()
 markerservo_test(test_melfa sinks/test_melfa_packet.cpp sinks/test_melfa_sink.cpp
                             sinks/test_melfa_speed.cpp
                             robot/test_melfa_sim.cpp LABELS slow)

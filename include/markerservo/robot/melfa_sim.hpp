@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "markerservo/core/pose.hpp"
-#include "markerservo/robot/arm_kinematics.hpp"
+#include "markerservo/kinematics/arm_kinematics.hpp"
 #include "markerservo/robot/sim_arm.hpp"
 #include "markerservo/sinks/melfa_packet.hpp"
 
@@ -220,12 +220,5 @@ void write_melfa_path_csv(const std::vector<MelfaSimSample>& path,
 /// file cannot be written.
 void write_melfa_moves_csv(const std::vector<MelfaSimMove>& moves,
                            const std::filesystem::path& csv);
-
-/// Plots a simulator path into a PNG: the tool's x, y, z [mm] over time [s] (solid) with the
-/// commanded target (thin), relative to the first sample. Throws Error for an empty path or a
-/// file that cannot be written.
-void write_melfa_path_plot(const std::vector<MelfaSimSample>& path,
-                           const std::filesystem::path& png,
-                           const std::string& title = "MELFA simulator: tool path");
 
 }  // namespace markerservo
