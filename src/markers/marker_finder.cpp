@@ -242,6 +242,378 @@ bool cut_by_edge(const cv::Mat& bgr, const Blob& blob, Inner inner) {
   return false;
 }
 
+
+// The steps of MarkerFinder::refine. Lengths in unit-square units are in the frame of the
+// square's affine image (L below): the inner square spans -0.5 .. 0.5 on both axes.
+
+// A square of side 1 has covariance I / 12: 12 * the blob's covariance is L L^T.
+constexpr double kUnitSquareCovariance = 12.0;
+
+// Least area of the blob's affine square [px^2]: below one pixel its moments say nothing.
+constexpr double kMinSeedArea = 1.0;
+
+// Largest blob area [px^2] (a square of 10 px) whose first look tries smaller radii: its
+// moments can be a pixel or two off, a large fraction of its ring.
+constexpr double kSmallBlobArea = 100.0;
+
+// The first look's radius, as a fraction of the band radius, and the smaller ones a small
+// blob tries next (first_ring_look says why).
+constexpr double kFirstLookRadius = 0.9;
+constexpr std::array<double, 2> kSmallBlobRadii{0.75, 0.6};
+
+// Least fraction of the ring's directions in the outer colour, or outer-like, for a marker.
+constexpr double kMinRing = 0.5;
+
+// Radii [unit-square units] a far marker's thin ring is scanned between: from inside the
+// inner square (half side 0.5) to the side of the default board's outer square (outer
+// ratio 2, half side 1.0).
+constexpr double kThinRingFrom = 0.3;
+constexpr double kThinRingTo = 1.0;
+
+// Where the inner colour is sampled [unit-square units]: a 3 x 3 grid well inside the inner
+// square, clear of its blurred edge.
+constexpr std::array<double, 3> kInnerSamples{-0.2, 0.0, 0.2};
+
+// Least squared distance between the seen inner and outer linear colours: below it the
+// mixing line between them has no direction.
+constexpr float kMinColourGap2 = 1e-6f;
+
+// The mix (0 outer, 1 inner) that parts the outer colour's half of the line from the inner's.
+constexpr float kHalfMix = 0.5f;
+
+// How far beyond the filter square's corner the circle that must not be of the filter colour
+// lies [unit-square units]; and the fraction of it in the filter colour that means the
+// "marker" sits on a wall of that colour.
+constexpr double kBeyondFilter = 0.3;
+constexpr double kMaxFilterBeyond = 0.75;
+
+// Least luminance of the inner colour's print for the light it shows to be measured [0..1].
+constexpr float kMinInnerPrintLuma = 0.05f;
+
+// Floor of the plate print's brightest channel, against a division by a black plate [0..1].
+constexpr float kMinPlatePrintLevel = 1e-3f;
+
+// Radius of the circle just outside the outer square that must be on the plate, as a
+// fraction of the outer square's side: 1.3 of its half side, past its sides (0.5 of the
+// side) and short of its corners (0.71).
+constexpr double kPlateCircle = 0.65;
+
+// Radii [unit-square units] between which the ring's darkest pixels are looked for: from
+// inside the inner square to beyond the side of the default board's outer square (1.0).
+constexpr double kDarkestFrom = 0.3;
+constexpr double kDarkestTo = 1.3;
+
+// Half-height [px] of the measuring ellipse up to which every pixel is summed; a larger
+// one is summed on a grid of every (half-height / this)-th pixel.
+constexpr double kDenseHalfHeight = 24.0;
+
+// Least summed inner weight [px^2]: less is no square to measure.
+constexpr double kMinWeight = 0.5;
+
+// A second pass that moved the centre less than this [px] is the last.
+constexpr double kSettled = 0.25;
+
+// Inner side [px] below which the measured ring is also scanned across its width, between
+// the radii below [unit-square units]; inner side [px] from which the ring must hold the
+// larger fraction of its directions.
+constexpr double kThinMeasuredSide = 8.0;
+constexpr double kMeasuredScanFrom = 0.55;
+constexpr double kMeasuredScanTo = 1.05;
+constexpr double kLargeSide = 10.0;
+constexpr double kMinRingLarge = 0.6;
+
+// Least fraction of the filter ring's directions in the filter colour at the measured size.
+constexpr double kMinFilterRing = 0.6;
+
+// Least determinant of the weights' shape [px^2] to take it for the candidate's shape.
+constexpr double kMinShapeDet = 1e-9;
+
+/// The affine image of the unit square from a blob's moments: L L^T = 12 * covariance maps
+/// unit-square coordinates to pixels. Nullopt for a blob too small or too thin to map.
+std::optional<Eigen::Matrix2d> unit_square_map(const Blob& blob) {
+  const Eigen::LLT<Eigen::Matrix2d> llt(kUnitSquareCovariance * blob.covariance);
+  if (llt.info() != Eigen::Success) return std::nullopt;
+  Eigen::Matrix2d L = llt.matrixL();
+  if (!(std::abs(L.determinant()) > kMinSeedArea)) return std::nullopt;
+  return L;
+}
+
+/// The first look at the ring around a blob: the fraction of its directions in class
+/// `outer` at the band radius `ring_r`, their mean colour into `outer_colour`. A few cells
+/// misplace a small blob's moments by a pixel or two, and JPEG's halved chroma bleeds its
+/// colour a pixel outwards: a small blob tries a few radii. A far marker's ring (`relaxed`)
+/// is a pixel or two wide, where no circle stays inside it: any sample of the outer colour
+/// on the way out counts for its direction.
+double first_ring_look(const SquareProbe& probe, const ColourLut& lut, std::uint8_t outer,
+                       double ring_r, bool small, bool relaxed, Eigen::Vector3f& outer_colour) {
+  double first_look = probe.ring(ring_r * kFirstLookRadius, outer, &outer_colour);
+  if (small && first_look < kMinRing) {
+    for (double f : kSmallBlobRadii) {
+      Eigen::Vector3f colour = Eigen::Vector3f::Zero();
+      const double hits = probe.ring(ring_r * f, outer, &colour);
+      if (hits > first_look) {
+        first_look = hits;
+        outer_colour = colour;
+      }
+    }
+  }
+  if (relaxed && first_look < kMinRing) {
+    first_look = std::max(first_look, probe.scan(kThinRingFrom, kThinRingTo, [&](const cv::Vec3b& px) {
+      return lut.classify(px[0], px[1], px[2]) == outer;
+    }));
+  }
+  return first_look;
+}
+
+/// A thin ring's mean colour is mostly its mixes with the plate and the inner square; for
+/// the mixing line, its sample of class `outer` nearest the printed colour `outer_print` is
+/// the better guess: into `outer_colour`, left alone when the ring has no such sample.
+void nearest_to_print(const SquareProbe& probe, const ColourLut& lut, std::uint8_t outer,
+                      const Eigen::Vector3f& outer_print, Eigen::Vector3f& outer_colour) {
+  float nearest = std::numeric_limits<float>::max();
+  probe.visit(kThinRingFrom, kThinRingTo, [&](const cv::Vec3b& px) {
+    if (lut.classify(px[0], px[1], px[2]) != outer) return;
+    const Eigen::Vector3f p = linear_colour(px);
+    const float d2 = (p - outer_print).squaredNorm();
+    if (d2 < nearest) {
+      nearest = d2;
+      outer_colour = p;
+    }
+  });
+}
+
+/// The mean linear colour of the samples of class `inner` in the middle of the square;
+/// nullopt when there are none.
+std::optional<Eigen::Vector3f> mean_inner_colour(const SquareProbe& probe, const ColourLut& lut,
+                                                 std::uint8_t inner) {
+  Eigen::Vector3f inner_colour = Eigen::Vector3f::Zero();
+  int inner_n = 0;
+  for (double a : kInnerSamples) {
+    for (double b : kInnerSamples) {
+      const cv::Vec3b* px = probe.at(Eigen::Vector2d(a, b));
+      if (px == nullptr || lut.classify((*px)[0], (*px)[1], (*px)[2]) != inner) continue;
+      inner_colour += linear_colour(*px);
+      ++inner_n;
+    }
+  }
+  if (inner_n == 0) return std::nullopt;
+  inner_colour /= static_cast<float>(inner_n);
+  return inner_colour;
+}
+
+/// The line in linear light from the ring's seen outer colour to the inner square's: the
+/// optics mix the two along it, so a pixel's place on it is how much of the inner colour it
+/// holds.
+struct MixingLine {
+  Eigen::Vector3f outer;  // the seen outer colour, linear BGR
+  Eigen::Vector3f d;      // inner - outer
+  float d2 = 0;           // d's squared length
+  Eigen::Vector3f w;      // d / d2
+  float w0 = 0;           // -outer . w
+
+  /// Where the linear colour `p` lies along the line: 0 at the outer colour, 1 at the inner.
+  [[nodiscard]] float mix(const Eigen::Vector3f& p) const { return p.dot(w) + w0; }
+
+  /// Whether `p`, at `mix` along the line, lies near enough to it to be a mix of the two.
+  [[nodiscard]] bool near(const Eigen::Vector3f& p, float mix) const {
+    return (p - outer - mix * d).squaredNorm() <= kOffLine * d2;
+  }
+
+  /// Whether a pixel is a mix of the two colours that is mostly the inner one.
+  [[nodiscard]] bool inner_like(const cv::Vec3b& px) const {
+    const Eigen::Vector3f p = linear_colour(px);
+    const float m = mix(p);
+    return m > kHalfMix && near(p, m);
+  }
+};
+
+/// The mixing line from `outer` to `inner`; nullopt when the two colours are the same.
+std::optional<MixingLine> mixing_line(const Eigen::Vector3f& outer, const Eigen::Vector3f& inner) {
+  const Eigen::Vector3f d = inner - outer;
+  const float d2 = d.squaredNorm();
+  if (!(d2 > kMinColourGap2)) return std::nullopt;
+  const Eigen::Vector3f w = d / d2;
+  return MixingLine{outer, d, d2, w, -outer.dot(w)};
+}
+
+/// Whether a pixel is outer for a small marker's ring test: of class `outer`, or (where the
+/// ring is thinner than the blur, and JPEG lends it the inner colour's chroma, its pixels
+/// are mixes classified as neither) on the line between the two colours, nearer the outer.
+struct OuterLike {
+  const ColourLut& lut;
+  std::uint8_t outer;
+  const MixingLine& line;
+
+  bool operator()(const cv::Vec3b& px) const {
+    if (lut.classify(px[0], px[1], px[2]) == outer) return true;
+    const Eigen::Vector3f p = linear_colour(px);
+    const float mix = line.mix(p);
+    return mix < kHalfMix && line.near(p, mix);
+  }
+};
+
+/// Fraction of a circle just outside the outer square (radius kPlateCircle of its side
+/// `outer_ratio`, unit-square units) that is nearer the plate's printed colour than the
+/// outer's, both under the light the inner square shows. A blob on a wall of the outer
+/// colour, or in a dark room where every dark pixel passes for black, has no plate around
+/// it; a plate in the shade may be dark enough for the outer colour's range, which this
+/// tells apart. The circle stays on the plate (markers sit a few millimetres from its edge)
+/// and crosses the square's corners on about an eighth of its length, whatever the rotation.
+double plate_fraction(const SquareProbe& probe, double outer_ratio, const Eigen::Vector3f& inner_colour,
+                      float inner_print_luma, const Eigen::Vector3f& plate_print,
+                      const Eigen::Vector3f& outer_print) {
+  // Glare on the inner square can make it brighter than its print under the plate's
+  // light; the plate is never seen brighter than white.
+  const float gain = std::min(luminance(inner_colour) / inner_print_luma,
+                              1.0f / std::max(plate_print.maxCoeff(), kMinPlatePrintLevel));
+  const Eigen::Vector3f outer_seen = gain * outer_print;
+  // A pixel nearer the plate than the outer colour is further than half their distance.
+  const float half = 0.25f * (gain * plate_print - outer_seen).squaredNorm();
+  return probe.scan(kPlateCircle * outer_ratio, kPlateCircle * outer_ratio, [&](const cv::Vec3b& px) {
+    return (linear_colour(px) - outer_seen).squaredNorm() > half;
+  });
+}
+
+/// The ring test at the measured size and place (`probe`, inner side `inner_side` [px]):
+/// the fraction of the ring's directions at the band radius `ring_r` of class `outer`. A
+/// small marker's ring is only a few pixels wide and its samples lie within a pixel of an
+/// edge, where blur mixes the colours: a thin one is scanned across its width, mixes
+/// included.
+double measured_ring(const SquareProbe& probe, double ring_r, std::uint8_t outer, double inner_side,
+                     const OuterLike& outer_like) {
+  const double ring = probe.ring(ring_r, outer, nullptr);
+  if (inner_side < kThinMeasuredSide && ring < kMinRing) {
+    return std::max(ring, probe.scan(kMeasuredScanFrom, kMeasuredScanTo, outer_like));
+  }
+  return ring;
+}
+
+/// The weighted sums over one row of the measuring ellipse, about the old centre.
+struct RowSums {
+  float w = 0, u = 0, uu = 0, uv = 0;
+};
+
+/// Sums pixels u0..u1 (every `stride`-th) of a row at `dv` from the old centre: each weighs
+/// by how much of the inner colour it holds, its place on `line` clamped to 0..1.
+RowSums sum_row(const cv::Vec3b* row, int u0, int u1, int stride, double centre_u, float dv,
+                const MixingLine& line) {
+  RowSums s;
+  for (int u = u0; u <= u1; u += stride) {
+    const Eigen::Vector3f p = linear_colour(row[u]);
+    const float mix = line.mix(p);
+    // Only colours on the way from the outer to the inner colour count: the plate, a
+    // finger or glare in the window are off that line, and would weigh as inner.
+    if (!line.near(p, mix)) continue;
+    const float a = std::clamp(mix, 0.0f, 1.0f);
+    const float du = static_cast<float>(u - centre_u);
+    s.w += a;
+    s.u += a * static_cast<float>(u);
+    s.uu += a * du * du;
+    s.uv += a * du * dv;
+  }
+  return s;
+}
+
+/// The weighted sums over an ellipse of pixels.
+struct EllipseSums {
+  double w = 0, u = 0, v = 0;
+  Eigen::Matrix2d second = Eigen::Matrix2d::Zero();  // weighted moments about the old centre
+  int stride = 1;                                    // the grid's step [px]
+};
+
+/// The weighted sums over the ellipse `centre` + `r` L (unit circle) of `bgr`; nullopt when
+/// the ellipse is degenerate.
+std::optional<EllipseSums> sum_ellipse(const cv::Mat& bgr, const MixingLine& line,
+                                       const Eigen::Vector2d& centre, const Eigen::Matrix2d& L,
+                                       double r) {
+  const Eigen::Matrix2d Q = (L * L.transpose()).inverse() / (r * r);
+  const double qa = Q(0, 0), qb = Q(0, 1), qc = Q(1, 1);
+  const double det_q = qa * qc - qb * qb;
+  if (!(det_q > 0)) return std::nullopt;
+  const double half_h = std::sqrt(qa / det_q);
+  EllipseSums s;
+  // A marker close to the camera covers thousands of pixels; a sparser grid of them
+  // measures its centre as well, at a bounded cost.
+  s.stride = std::max(1, static_cast<int>(half_h / kDenseHalfHeight));
+  const int v0 = std::max(0, static_cast<int>(std::ceil(centre.y() - half_h)));
+  const int v1 = std::min(bgr.rows - 1, static_cast<int>(std::floor(centre.y() + half_h)));
+  for (int v = v0; v <= v1; v += s.stride) {
+    const double dy = v - centre.y();
+    const double disc = qb * qb * dy * dy - qa * (qc * dy * dy - 1.0);
+    if (disc < 0) continue;
+    const double root = std::sqrt(disc);
+    const int u0 = std::max(0, static_cast<int>(std::ceil(centre.x() + (-qb * dy - root) / qa)));
+    const int u1 = std::min(bgr.cols - 1, static_cast<int>(std::floor(centre.x() + (-qb * dy + root) / qa)));
+    const float dv = static_cast<float>(v - centre.y());
+    const RowSums row = sum_row(bgr.ptr<cv::Vec3b>(v), u0, u1, s.stride, centre.x(), dv, line);
+    s.w += row.w;
+    s.u += row.u;
+    s.v += static_cast<double>(row.w) * v;
+    s.second(0, 0) += row.uu;
+    s.second(0, 1) += row.uv;
+    s.second(1, 1) += static_cast<double>(row.w) * dv * dv;
+  }
+  return s;
+}
+
+/// A square's image as measured from its pixels' weights.
+struct MeasuredSquare {
+  Eigen::Vector2d centre;        // sub-pixel centre [px]
+  Eigen::Matrix2d L;             // maps the unit square to pixels, scaled to the measured area
+  Eigen::Matrix2d weighted_cov;  // the weights' covariance about the centre [px^2]
+};
+
+/// Sub-pixel centre: each pixel of an ellipse around the square (inside the ring) weighs
+/// by how much of the inner colour it holds, its linear colour placed between the outer
+/// and the inner colour. The optics mix colours linearly, so this centroid is the
+/// centroid of the square's image and the sum of the weights its area. The classified
+/// blob (`centre`, `L`) only seeds it: sampled on a grid without its mixed edge pixels, its
+/// size and position are a pixel or so off, which the ellipse's margin absorbs.
+/// A second pass re-centres the ellipse on the first estimate; it matters for strongly
+/// tilted or blurred squares, whose blob is furthest from the truth.
+/// The ellipse must end inside the ring. A blob that a colour cast widened (warm light
+/// makes the white plate a dim yellow, on the line between a yellow square and its black
+/// ring) would otherwise take in the plate and measure the square that much too large: the
+/// ring's darkest pixels, in each direction, bound it.
+std::optional<MeasuredSquare> measure_square(const cv::Mat& bgr, const SquareProbe& probe,
+                                             const MixingLine& line, Eigen::Vector2d centre,
+                                             Eigen::Matrix2d L, double ring_r) {
+  double measure_r = ring_r;
+  const auto darkest = probe.least_radius(kDarkestFrom, kDarkestTo, [&](const cv::Vec3b& px) {
+    const Eigen::Vector3f p = linear_colour(px);
+    const float mix = line.mix(p);
+    return line.near(p, mix) ? std::max(mix, 0.0f) : -1.0f;
+  });
+  // The second pass, at the measured size, takes in the blurred edge again.
+  if (darkest) measure_r = std::min(ring_r, *darkest);
+  Eigen::Matrix2d weighted_cov = Eigen::Matrix2d::Zero();
+  for (int pass = 0; pass < 2; ++pass) {
+    const double r_pass = pass == 0 ? measure_r : ring_r;
+    std::optional<EllipseSums> s = sum_ellipse(bgr, line, centre, L, r_pass);
+    if (!s || !(s->w > kMinWeight)) return std::nullopt;
+    const Eigen::Vector2d moved = Eigen::Vector2d(s->u / s->w, s->v / s->w) - centre;
+    // The weights' own spread about the centroid: the shape of the square's image, blur
+    // included (a blur adds its own variance along the motion, about centre as
+    // much as a square of the blur's length).
+    s->second(1, 0) = s->second(0, 1);
+    weighted_cov = s->second / s->w - moved * moved.transpose();
+    centre += moved;
+    L *= std::sqrt(s->w * s->stride * s->stride / std::abs(L.determinant()));
+    if (moved.norm() < kSettled && r_pass == ring_r) break;
+  }
+  return MeasuredSquare{centre, L, weighted_cov};
+}
+
+/// The candidate's shape from the weights rather than the classified blob, whose outline a
+/// blur or a colour cast moves; scaled to the measured area, as L is.
+Eigen::Matrix2d shape_from_weights(const MeasuredSquare& m) {
+  const Eigen::LLT<Eigen::Matrix2d> shape(kUnitSquareCovariance * m.weighted_cov);
+  if (shape.info() != Eigen::Success) return m.L;
+  const Eigen::Matrix2d S = shape.matrixL();
+  if (!(std::abs(S.determinant()) > kMinShapeDet)) return m.L;
+  return S * std::sqrt(std::abs(m.L.determinant() / S.determinant()));
+}
+
 }  // namespace
 
 std::vector<MarkerCandidate> MarkerFinder::find(const cv::Mat& bgr, const std::vector<Blob>& blobs,
@@ -262,227 +634,66 @@ std::vector<MarkerCandidate> MarkerFinder::find(const cv::Mat& bgr, const std::v
 
 bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind,
                           MarkerCandidate& c) const {
-  // The blob's moments give the affine image of the unit square: a square of side 1 has
-  // covariance I / 12, so L L^T = 12 * covariance maps unit-square coordinates to pixels.
-  const Eigen::LLT<Eigen::Matrix2d> llt(12.0 * blob.covariance);
-  if (llt.info() != Eigen::Success) return false;
-  Eigen::Matrix2d L = llt.matrixL();
-  if (!(std::abs(L.determinant()) > 1.0)) return false;
-  Eigen::Vector2d centre = blob.centroid;
+  const std::optional<Eigen::Matrix2d> L = unit_square_map(blob);
+  if (!L) return false;
   const double ring_r = band_radius(1.0, outer_ratio_);
-  // Colours are mixed in linear light, the way the optics mix them (linear_colour).
-
   // The ring: most of a circle between the inner square and the outer one (in the square's
   // own affine frame, whatever its rotation) must be of the outer colour, and so for the
-  // filter ring. A blob of the inner colour elsewhere has no such ring.
-  const SquareProbe first(bgr, lut_, centre, L);
-  // A few cells misplace a small blob's moments by a pixel or two, and JPEG's halved
-  // chroma bleeds its colour a pixel outwards: the first look tries a few radii for it;
-  // the test at the measured size below decides.
-  const bool small = blob.area < 100.0;
+  // filter ring. A blob of the inner colour elsewhere has no such ring. The first look is a
+  // generous one; the test at the measured size below decides. Colours are mixed in linear
+  // light, the way the optics mix them (linear_colour).
+  const SquareProbe first(bgr, lut_, blob.centroid, *L);
+  const bool small = blob.area < kSmallBlobArea;
   const bool relaxed = small && blob.area >= kMinScannedArea;
   Eigen::Vector3f outer_colour = Eigen::Vector3f::Zero();
-  double first_look = first.ring(ring_r * 0.9, kind.outer, &outer_colour);
-  if (small && first_look < 0.5) {
-    for (double f : {0.75, 0.6}) {
-      Eigen::Vector3f colour = Eigen::Vector3f::Zero();
-      const double hits = first.ring(ring_r * f, kind.outer, &colour);
-      if (hits > first_look) {
-        first_look = hits;
-        outer_colour = colour;
-      }
-    }
-  }
-  // A far marker's ring is a pixel or two wide, where no circle stays inside it: any sample
-  // of the outer colour on the way out counts for its direction. (Its colour is taken
-  // below, from the same samples.)
-  if (relaxed && first_look < 0.5) {
-    first_look = std::max(first_look, first.scan(0.3, 1.0, [&](const cv::Vec3b& px) {
-      return lut_.classify(px[0], px[1], px[2]) == kind.outer;
-    }));
-  }
+  double first_look = first_ring_look(first, lut_, kind.outer, ring_r, small, relaxed, outer_colour);
   if (!(first_look > 0)) return false;
-  // A thin ring's mean colour is mostly its mixes with the plate and the inner square;
-  // for the mixing line below, its sample nearest the printed colour is the better guess.
-  if (relaxed) {
-    float nearest = std::numeric_limits<float>::max();
-    first.visit(0.3, 1.0, [&](const cv::Vec3b& px) {
-      if (lut_.classify(px[0], px[1], px[2]) != kind.outer) return;
-      const Eigen::Vector3f p = linear_colour(px);
-      const float d2 = (p - kind.outer_print).squaredNorm();
-      if (d2 < nearest) {
-        nearest = d2;
-        outer_colour = p;
-      }
-    });
-  }
-
-  // The inner colour, from a few samples in the middle of the square.
-  Eigen::Vector3f inner_colour = Eigen::Vector3f::Zero();
-  int inner_n = 0;
-  for (double a : {-0.2, 0.0, 0.2}) {
-    for (double b : {-0.2, 0.0, 0.2}) {
-      const cv::Vec3b* px = first.at(Eigen::Vector2d(a, b));
-      if (px == nullptr || lut_.classify((*px)[0], (*px)[1], (*px)[2]) != kind.inner) continue;
-      inner_colour += linear_colour(*px);
-      ++inner_n;
-    }
-  }
-  if (inner_n == 0) return false;
-  inner_colour /= static_cast<float>(inner_n);
-  const Eigen::Vector3f d = inner_colour - outer_colour;
-  const float d2 = d.squaredNorm();
-  if (!(d2 > 1e-6f)) return false;
+  if (relaxed) nearest_to_print(first, lut_, kind.outer, kind.outer_print, outer_colour);
+  const std::optional<Eigen::Vector3f> inner_colour = mean_inner_colour(first, lut_, kind.inner);
+  if (!inner_colour) return false;
+  const std::optional<MixingLine> line = mixing_line(outer_colour, *inner_colour);
+  if (!line) return false;
   // The inner square and the ring differ as their prints do, if by less: noise on a grey
   // wall makes blobs of colour in rings of grey that are nearly the same colour.
-  if (colour_contrast(inner_colour, outer_colour) < kMinContrast * kind.print_contrast) return false;
-  const Eigen::Vector3f w = d / d2;
-  const float w0 = -outer_colour.dot(w);
-  // Where the ring is thinner than the blur, and JPEG lends it the inner colour's chroma,
-  // its pixels are mixes classified as neither: a pixel on the line between the two
-  // colours, nearer the outer one, is outer for the ring test of a small marker.
-  const auto outer_like = [&](const cv::Vec3b& px) {
-    if (lut_.classify(px[0], px[1], px[2]) == kind.outer) return true;
-    const Eigen::Vector3f p = linear_colour(px);
-    const float mix = p.dot(w) + w0;
-    return mix < 0.5f && (p - outer_colour - mix * d).squaredNorm() <= kOffLine * d2;
-  };
-  if (relaxed && first_look < 0.5) first_look = std::max(first_look, first.scan(0.3, 1.0, outer_like));
+  if (colour_contrast(*inner_colour, outer_colour) < kMinContrast * kind.print_contrast) return false;
+  const OuterLike outer_like{lut_, kind.outer, *line};
+  if (relaxed && first_look < kMinRing) {
+    first_look = std::max(first_look, first.scan(kThinRingFrom, kThinRingTo, outer_like));
+  }
   // A square cut by the image's edge has no measurable centre: a pixel on the edge that is
   // mostly of the inner colour says it is cut.
-  if (blob.touches_border && cut_by_edge(bgr, blob, [&](const cv::Vec3b& px) {
-        const Eigen::Vector3f p = linear_colour(px);
-        const float mix = p.dot(w) + w0;
-        return mix > 0.5f && (p - outer_colour - mix * d).squaredNorm() <= kOffLine * d2;
-      })) {
+  if (blob.touches_border &&
+      cut_by_edge(bgr, blob, [&](const cv::Vec3b& px) { return line->inner_like(px); })) {
     return false;
   }
-  if (first_look < 0.5) return false;
-  // And the outer square ends in the plate. A blob on a wall of the outer colour, or in a
-  // dark room where every dark pixel passes for black, has no plate around it. A plate in
-  // the shade may be dark enough for the outer colour's range: what counts is that it is
-  // nearer the plate's printed colour than the outer's, both under the light the inner
-  // square shows. A circle just outside the outer square's sides stays on the plate
-  // (markers sit a few millimetres from its edge) and crosses the square's corners on about
-  // an eighth of its length, whatever the rotation.
+  if (first_look < kMinRing) return false;
+  // And the outer square ends in the plate (or, on a board with filter squares, in no more
+  // of the filter colour): a blob on a wall of the outer colour has no plate around it.
   if (filter_ratio_ > 0) {
-    const double beyond = 0.5 * std::numbers::sqrt2 * filter_ratio_ + 0.3;
-    if (first.ring(beyond, kind.filter, nullptr) > 0.75) return false;
-  } else if (kind.inner_print_luma > 0.05f) {
-    // Glare on the inner square can make it brighter than its print under the plate's
-    // light; the plate is never seen brighter than white.
-    const float gain = std::min(luminance(inner_colour) / kind.inner_print_luma,
-                                1.0f / std::max(kind.plate_print.maxCoeff(), 1e-3f));
-    const Eigen::Vector3f outer_seen = gain * kind.outer_print;
-    const float half = 0.25f * (gain * kind.plate_print - outer_seen).squaredNorm();
-    const double plate = first.scan(0.65 * outer_ratio_, 0.65 * outer_ratio_, [&](const cv::Vec3b& px) {
-      return (linear_colour(px) - outer_seen).squaredNorm() > half;
-    });
-    if (plate < kMinPlate) return false;
-  }
-
-  // Sub-pixel centre: each pixel of an ellipse around the square (inside the ring) weighs
-  // by how much of the inner colour it holds, its linear colour placed between the outer
-  // and the inner colour. The optics mix colours linearly, so this centroid is the
-  // centroid of the square's image and the sum of the weights its area. The classified
-  // blob only seeds it: sampled on a grid without its mixed edge pixels, its size and
-  // position are a pixel or so off, which the ellipse's margin absorbs.
-  // A second pass re-centres the ellipse on the first estimate; it matters for strongly
-  // tilted or blurred squares, whose blob is furthest from the truth.
-  // The ellipse must end inside the ring. A blob that a colour cast widened (warm light
-  // makes the white plate a dim yellow, on the line between a yellow square and its black
-  // ring) would otherwise take in the plate and measure the square that much too large: the
-  // ring's darkest pixels, in each direction, bound it.
-  double measure_r = ring_r;
-  const auto darkest = first.least_radius(0.3, 1.3, [&](const cv::Vec3b& px) {
-    const Eigen::Vector3f p = linear_colour(px);
-    const float mix = p.dot(w) + w0;
-    return (p - outer_colour - mix * d).squaredNorm() <= kOffLine * d2 ? std::max(mix, 0.0f) : -1.0f;
-  });
-  // The second pass, at the measured size, takes in the blurred edge again.
-  if (darkest) measure_r = std::min(ring_r, *darkest);
-  Eigen::Matrix2d weighted_cov = Eigen::Matrix2d::Zero();
-  for (int pass = 0; pass < 2; ++pass) {
-    const double r_pass = pass == 0 ? measure_r : ring_r;
-    const Eigen::Matrix2d Q = (L * L.transpose()).inverse() / (r_pass * r_pass);
-    const double qa = Q(0, 0), qb = Q(0, 1), qc = Q(1, 1);
-    const double det_q = qa * qc - qb * qb;
-    if (!(det_q > 0)) return false;
-    const double half_h = std::sqrt(qa / det_q);
-    // A marker close to the camera covers thousands of pixels; a sparser grid of them
-    // measures its centre as well, at a bounded cost.
-    const int stride = std::max(1, static_cast<int>(half_h / 24.0));
-    const int v0 = std::max(0, static_cast<int>(std::ceil(centre.y() - half_h)));
-    const int v1 = std::min(bgr.rows - 1, static_cast<int>(std::floor(centre.y() + half_h)));
-    double sw = 0, su = 0, sv = 0;
-    Eigen::Matrix2d second = Eigen::Matrix2d::Zero();  // weighted moments about the old centre
-    for (int v = v0; v <= v1; v += stride) {
-      const double dy = v - centre.y();
-      const double disc = qb * qb * dy * dy - qa * (qc * dy * dy - 1.0);
-      if (disc < 0) continue;
-      const double root = std::sqrt(disc);
-      const int u0 = std::max(0, static_cast<int>(std::ceil(centre.x() + (-qb * dy - root) / qa)));
-      const int u1 = std::min(bgr.cols - 1, static_cast<int>(std::floor(centre.x() + (-qb * dy + root) / qa)));
-      const auto* row = bgr.ptr<cv::Vec3b>(v);
-      const float dv = static_cast<float>(v - centre.y());
-      float row_w = 0, row_u = 0, row_uu = 0, row_uv = 0;
-      for (int u = u0; u <= u1; u += stride) {
-        const Eigen::Vector3f p = linear_colour(row[u]);
-        const float mix = p.dot(w) + w0;
-        // Only colours on the way from the outer to the inner colour count: the plate, a
-        // finger or glare in the window are off that line, and would weigh as inner.
-        if ((p - outer_colour - mix * d).squaredNorm() > kOffLine * d2) continue;
-        const float a = std::clamp(mix, 0.0f, 1.0f);
-        const float du = static_cast<float>(u - centre.x());
-        row_w += a;
-        row_u += a * static_cast<float>(u);
-        row_uu += a * du * du;
-        row_uv += a * du * dv;
-      }
-      sw += row_w;
-      su += row_u;
-      sv += static_cast<double>(row_w) * v;
-      second(0, 0) += row_uu;
-      second(0, 1) += row_uv;
-      second(1, 1) += static_cast<double>(row_w) * dv * dv;
-    }
-    if (!(sw > 0.5)) return false;
-    const Eigen::Vector2d moved = Eigen::Vector2d(su / sw, sv / sw) - centre;
-    // The weights' own spread about the centroid: the shape of the square's image, blur
-    // included (a blur adds its own variance along the motion, about centre as
-    // much as a square of the blur's length).
-    second(1, 0) = second(0, 1);
-    weighted_cov = second / sw - moved * moved.transpose();
-    centre += moved;
-    L *= std::sqrt(sw * stride * stride / std::abs(L.determinant()));
-    if (moved.norm() < 0.25 && r_pass == ring_r) break;
-  }
-
-  // The same ring test at the measured size and place.
-  // A small marker's ring is only a few pixels wide and its samples lie within a pixel of
-  // an edge, where blur mixes the colours: it needs fewer of them in the outer colour, and
-  // below 8 px the ring is scanned across its width, mixes included.
-  const SquareProbe measured(bgr, lut_, centre, L);
-  c.ring = measured.ring(ring_r, kind.outer, nullptr);
-  const double inner_side = std::sqrt(std::abs(L.determinant()));
-  if (inner_side < 8.0 && c.ring < 0.5) c.ring = std::max(c.ring, measured.scan(0.55, 1.05, outer_like));
-  // Motion blur smears the inner colour over the ring along the motion: the ring then
-  // holds on the sides only. The board model, not the ring, rejects what gets through.
-  if (c.ring < (inner_side >= 10.0 ? 0.6 : 0.5)) return false;
-  if (kind.filter != 0 &&
-      measured.ring(band_radius(outer_ratio_, filter_ratio_), kind.filter, nullptr) < 0.6) {
+    const double beyond = 0.5 * std::numbers::sqrt2 * filter_ratio_ + kBeyondFilter;
+    if (first.ring(beyond, kind.filter, nullptr) > kMaxFilterBeyond) return false;
+  } else if (kind.inner_print_luma > kMinInnerPrintLuma &&
+             plate_fraction(first, outer_ratio_, *inner_colour, kind.inner_print_luma,
+                            kind.plate_print, kind.outer_print) < kMinPlate) {
     return false;
   }
-  c.uv = centre;
-  c.size_px = outer_ratio_ * std::sqrt(std::abs(L.determinant()));
-  // The shape from the weights rather than the classified blob, whose outline a blur or a
-  // colour cast moves; scaled to the measured area, as L is.
-  const Eigen::LLT<Eigen::Matrix2d> shape(12.0 * weighted_cov);
-  c.shape = L;
-  if (shape.info() == Eigen::Success) {
-    const Eigen::Matrix2d S = shape.matrixL();
-    if (std::abs(S.determinant()) > 1e-9) c.shape = S * std::sqrt(std::abs(L.determinant() / S.determinant()));
+  const std::optional<MeasuredSquare> m = measure_square(bgr, first, *line, blob.centroid, *L, ring_r);
+  if (!m) return false;
+  // The same ring test at the measured size and place.
+  const SquareProbe measured(bgr, lut_, m->centre, m->L);
+  const double inner_side = std::sqrt(std::abs(m->L.determinant()));
+  c.ring = measured_ring(measured, ring_r, kind.outer, inner_side, outer_like);
+  // A small marker's ring needs fewer directions in the outer colour. Motion blur smears
+  // the inner colour over the ring along the motion: the ring then holds on the sides
+  // only. The board model, not the ring, rejects what gets through.
+  if (c.ring < (inner_side >= kLargeSide ? kMinRingLarge : kMinRing)) return false;
+  if (kind.filter != 0 &&
+      measured.ring(band_radius(outer_ratio_, filter_ratio_), kind.filter, nullptr) < kMinFilterRing) {
+    return false;
   }
+  c.uv = m->centre;
+  c.size_px = outer_ratio_ * std::sqrt(std::abs(m->L.determinant()));
+  c.shape = shape_from_weights(*m);
   return true;
 }
 
