@@ -6,6 +6,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 
 #include "markerservo/synth/hand.hpp"
 
@@ -57,10 +58,25 @@ const SrgbEncoder& encoder() {
   return e;
 }
 
-}  // namespace
+// The nearest to the camera's plane [m] a point of the board's or the hand's outline may
+// come and still bound the image box: nearer, its projection runs off towards infinity.
+constexpr double kMinOutlineDepth = 0.02;
+
+// Pixels of margin around the projected outline, for distortion between its points.
+constexpr int kBoxMargin = 2;
+
+// Most samples per pixel along each axis (8 -> 64 rays).
+constexpr int kMaxSupersample = 8;
+
+// The step through the shutter instants from one sample to the next: a prime, so prime to
+// every N = S * S (S <= 8), which makes s -> s * 11 mod N a permutation of the samples.
+constexpr int kShutterStride = 11;
+
+// Where a uniform pixel's one ray passes, as a fraction of the pixel: its centre.
+constexpr float kPixelCentre = 0.5f;
 
 /// One instant of the shutter, in the float form the inner loop wants.
-struct SceneRenderer::Exposure {
+struct Exposure {
   Eigen::Matrix3f R;  // board to camera
   Eigen::Vector3f t;  // board centre in the camera frame [m]
   Eigen::Vector3f n;  // board z axis in the camera frame
@@ -84,6 +100,230 @@ struct SceneRenderer::Exposure {
     return true;
   }
 };
+
+/// Where the board's squares are, in the float form the inner loop wants [m].
+struct BoardLayout {
+  explicit BoardLayout(const BoardModel& board, bool hand)
+      : hw(static_cast<float>(0.5 * board.width)),
+        hh(static_cast<float>(0.5 * board.height)),
+        half_inner(static_cast<float>(0.5 * board.inner_size)),
+        half_outer(static_cast<float>(0.5 * board.outer_size)),
+        half_filter(static_cast<float>(0.5 * board.filter_size)),
+        draw_hand(hand) {
+    for (std::size_t k = 0; k < 4; ++k) centres[k] = board.markers[k].position.cast<float>();
+  }
+  float hw, hh;                              // half the board's width and height
+  float half_inner, half_outer, half_filter;  // half the squares' sides
+  std::array<Eigen::Vector2f, 4> centres;     // the markers' centres
+  bool draw_hand;
+};
+
+/// The instant of the shutter at `state`, lit by `lighting`.
+Exposure exposure_at(const SceneState& state, const Lighting& lighting, const BoardModel& board) {
+  const Eigen::Vector3f L = lighting.light_position.cast<float>();
+  const Eigen::Isometry3d& T = state.T_camera_board;
+  Exposure e;
+  e.R = T.linear().cast<float>();
+  e.t = T.translation().cast<float>();
+  e.n = e.R.col(2);
+  e.n_dot_t = e.n.dot(e.t);
+  const Eigen::Vector3f front = e.n_dot_t > 0 ? Eigen::Vector3f(-e.n) : e.n;
+  const float cos_in = std::max(0.0f, front.dot((L - e.t).normalized()));
+  e.light = static_cast<float>(lighting.ambient + lighting.diffuse * cos_in);
+  // The highlight sits where the ray from the camera's mirror image to the light meets the
+  // board; it exists only when light and camera are on the same side.
+  const float nl = e.n.dot(L);
+  const float s = -e.n_dot_t / (nl - 2.0f * e.n_dot_t);
+  if (lighting.specular > 0 && s > 0 && s < 1) {
+    const Eigen::Vector3f mirror = 2.0f * e.n_dot_t * e.n;
+    const Eigen::Vector3f p = mirror + s * (L - mirror) - e.t;
+    e.spec_xy = {e.R.col(0).dot(p), e.R.col(1).dot(p)};
+    e.spec_peak = static_cast<float>(lighting.specular) * cos_in;
+  }
+  e.hand = HandShape(state.hand, board);
+  for (const Capsule& c : e.hand.fingers) {
+    for (const Eigen::Vector2f& end : {c.a, c.b}) {
+      e.fingers_box.extend(end - Eigen::Vector2f::Constant(c.radius));
+      e.fingers_box.extend(end + Eigen::Vector2f::Constant(c.radius));
+    }
+  }
+  for (const Eigen::Vector2f& end : {e.hand.forearm.a, e.hand.forearm.b}) {
+    e.forearm_box.extend(end - Eigen::Vector2f::Constant(e.hand.forearm.radius));
+    e.forearm_box.extend(end + Eigen::Vector2f::Constant(e.hand.forearm.radius));
+  }
+  return e;
+}
+
+/// Board-plane points [m] whose image bounds everything of the board and, with
+/// `with_hand`, of the hand.
+std::vector<Eigen::Vector2f> outline(const BoardModel& board, const HandShape& hand, bool with_hand) {
+  std::vector<Eigen::Vector2f> points;
+  const auto hw = static_cast<float>(0.5 * board.width);
+  const auto hh = static_cast<float>(0.5 * board.height);
+  for (const auto& c : {Eigen::Vector2f(-hw, -hh), Eigen::Vector2f(hw, -hh),
+                        Eigen::Vector2f(hw, hh), Eigen::Vector2f(-hw, hh)}) {
+    points.push_back(c);
+  }
+  if (!with_hand) return points;
+  for (const Capsule& c : hand.fingers) {
+    for (const auto& end : {c.a, c.b}) {
+      points.push_back(end + Eigen::Vector2f(-c.radius, -c.radius));
+      points.push_back(end + Eigen::Vector2f(c.radius, c.radius));
+    }
+  }
+  const Capsule& f = hand.forearm;
+  for (const auto& end : {f.a, f.b}) {
+    for (const auto& o : {Eigen::Vector2f(-1, -1), Eigen::Vector2f(1, -1),
+                          Eigen::Vector2f(1, 1), Eigen::Vector2f(-1, 1)}) {
+      points.push_back(end + f.radius * o);
+    }
+  }
+  return points;
+}
+
+/// The pixel bounds of projected points, or unbounded when one lies too near the camera.
+struct ImageBounds {
+  double umin, vmin, umax = -1, vmax = -1;
+  bool unbounded = false;
+
+  void extend(const CameraModel& camera, const Eigen::Isometry3d& T_camera_board,
+              const std::vector<Eigen::Vector2f>& points) {
+    for (const Eigen::Vector2f& q : points) {
+      const Eigen::Vector3d p = T_camera_board * Eigen::Vector3d(q.x(), q.y(), 0.0);
+      if (p.z() < kMinOutlineDepth) {
+        unbounded = true;
+        continue;
+      }
+      const Eigen::Vector2d uv = camera.project(p);
+      umin = std::min(umin, uv.x());
+      umax = std::max(umax, uv.x());
+      vmin = std::min(vmin, uv.y());
+      vmax = std::max(vmax, uv.y());
+    }
+  }
+
+  /// The pixels inside the bounds, with a margin, clipped to a w x h image; the whole
+  /// image when unbounded; nullopt when none.
+  [[nodiscard]] std::optional<cv::Rect> pixels(int w, int h) const {
+    int u0 = 0, v0 = 0, u1 = w - 1, v1 = h - 1;
+    if (!unbounded) {
+      u0 = std::max(0, static_cast<int>(std::floor(umin)) - kBoxMargin);
+      v0 = std::max(0, static_cast<int>(std::floor(vmin)) - kBoxMargin);
+      u1 = std::min(w - 1, static_cast<int>(std::ceil(umax)) + kBoxMargin);
+      v1 = std::min(h - 1, static_cast<int>(std::ceil(vmax)) + kBoxMargin);
+    }
+    if (u0 > u1 || v0 > v1) return std::nullopt;
+    return cv::Rect(u0, v0, u1 - u0 + 1, v1 - v0 + 1);
+  }
+};
+
+/// Region of a board-plane point, and the hand's rim shading where the hand is hit.
+int region(const Exposure& e, const BoardLayout& b, const Eigen::Vector2f& q, float& shade) {
+  if (b.draw_hand && e.fingers_box.contains(q)) {
+    shade = e.hand.front(q);
+    if (shade > 0) return kHandFront;
+  }
+  if (std::abs(q.x()) <= b.hw && std::abs(q.y()) <= b.hh) {
+    for (int k = 0; k < 4; ++k) {
+      const float m = std::max(std::abs(q.x() - b.centres[static_cast<std::size_t>(k)].x()),
+                               std::abs(q.y() - b.centres[static_cast<std::size_t>(k)].y()));
+      if (m <= b.half_inner) return kMarkerBase + 3 * k;
+      if (m <= b.half_outer) return kMarkerBase + 3 * k + 1;
+      if (m <= b.half_filter) return kMarkerBase + 3 * k + 2;
+    }
+    return kPlate;
+  }
+  if (b.draw_hand && e.forearm_box.contains(q)) {
+    shade = e.hand.back(q);
+    if (shade > 0) return kHandBack;
+  }
+  return kBackground;
+}
+
+/// What a ray sees, drawn from the board for the instants of the shutter.
+class BoardShader {
+ public:
+  BoardShader(const std::vector<Exposure>& ex, const BoardLayout& layout,
+              const std::vector<Eigen::Vector2f>& corner_rays, int w,
+              const std::vector<Eigen::Vector3f>& albedo, float sigma2, int supersample)
+      : ex_(ex), layout_(layout), corner_rays_(corner_rays), w_(w), albedo_(albedo),
+        sigma2_(sigma2), S_(std::clamp(supersample, 1, kMaxSupersample)), N_(S_ * S_),
+        T_(static_cast<int>(ex.size())) {}
+
+  /// The region ids the first instant shows at the corners of the pixels in `box`,
+  /// (box.width + 1) x (box.height + 1), row by row.
+  [[nodiscard]] std::vector<std::int8_t> corner_regions(const cv::Rect& box) const {
+    const int bw = box.width, bh = box.height;
+    std::vector<std::int8_t> ids(static_cast<std::size_t>((bw + 1) * (bh + 1)));
+    for (int j = 0; j <= bh; ++j) {
+      for (int i = 0; i <= bw; ++i) {
+        const Eigen::Vector2f& r =
+            corner_rays_[static_cast<std::size_t>((box.y + j) * (w_ + 1) + (box.x + i))];
+        Eigen::Vector2f q;
+        float shade = 0;
+        const int id = ex_[0].hit(r.x(), r.y(), q) ? region(ex_[0], layout_, q, shade) : kBackground;
+        ids[static_cast<std::size_t>(j * (bw + 1) + i)] = static_cast<std::int8_t>(id);
+      }
+    }
+    return ids;
+  }
+
+  /// The mean radiance of pixel (u, v) over its samples (one through its centre when
+  /// `uniform`), under the light field `illum` in front of the room's `bg`.
+  [[nodiscard]] Eigen::Vector3f pixel(int u, int v, bool uniform, float illum, const cv::Vec3f& bg) const {
+    Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+    const int samples = uniform ? 1 : N_;
+    for (int s = 0; s < samples; ++s) {
+      // Stratified and jittered: a regular grid would quantise the coverage of every pixel
+      // along a straight edge alike, and bias the centroid of a square by up to 1/(2S) px.
+      const float a = uniform ? kPixelCentre : (static_cast<float>(s % S_) + jitter(u, v, 2 * s)) / static_cast<float>(S_);
+      const float b = uniform ? kPixelCentre : (static_cast<float>(s / S_) + jitter(u, v, 2 * s + 1)) / static_cast<float>(S_);
+      // A fixed permutation of the samples over the shutter instants.
+      const Exposure& e = ex_[static_cast<std::size_t>(((s * kShutterStride) % N_) * T_ / N_)];
+      const Eigen::Vector2f r = ray_at(u, v, a, b);
+      Eigen::Vector2f q;
+      float shade = 0;
+      const int id = e.hit(r.x(), r.y(), q) ? region(e, layout_, q, shade) : kBackground;
+      sum += radiance(e, id, q, shade, illum, bg);
+    }
+    sum /= static_cast<float>(samples);
+    return sum;
+  }
+
+ private:
+  /// Bilinear between the four corner rays of pixel (i, j): exact for a pinhole camera.
+  [[nodiscard]] Eigen::Vector2f ray_at(int i, int j, float a, float b) const {
+    const std::size_t stride = static_cast<std::size_t>(w_ + 1);
+    const std::size_t k = static_cast<std::size_t>(j) * stride + static_cast<std::size_t>(i);
+    const Eigen::Vector2f& r00 = corner_rays_[k];
+    const Eigen::Vector2f& r10 = corner_rays_[k + 1];
+    const Eigen::Vector2f& r01 = corner_rays_[k + stride];
+    const Eigen::Vector2f& r11 = corner_rays_[k + stride + 1];
+    return (1 - b) * ((1 - a) * r00 + a * r10) + b * ((1 - a) * r01 + a * r11);
+  }
+
+  [[nodiscard]] Eigen::Vector3f radiance(const Exposure& e, int id, const Eigen::Vector2f& q,
+                                         float shade, float illum, const cv::Vec3f& bg) const {
+    if (id == kBackground) return {bg[0], bg[1], bg[2]};
+    Eigen::Vector3f c = albedo_[static_cast<std::size_t>(id)] * (e.light * illum);
+    if (id == kHandFront || id == kHandBack) return c * shade;
+    if (e.spec_peak > 0) {
+      const float g = e.spec_peak * std::exp(-(q - e.spec_xy).squaredNorm() / sigma2_) * illum;
+      c.array() += g;
+    }
+    return c;
+  }
+
+  const std::vector<Exposure>& ex_;
+  const BoardLayout& layout_;
+  const std::vector<Eigen::Vector2f>& corner_rays_;
+  int w_;
+  const std::vector<Eigen::Vector3f>& albedo_;
+  float sigma2_;
+  int S_, N_, T_;  // samples per axis, per pixel, shutter instants
+};
+
+}  // namespace
 
 SceneRenderer::SceneRenderer(const CameraModel& camera, const BoardModel& board,
                              const Lighting& lighting, const RenderOptions& options,
@@ -169,199 +409,41 @@ cv::Mat SceneRenderer::render(const std::vector<SceneState>& shutter,
 void SceneRenderer::render_board(const std::vector<SceneState>& shutter, cv::Mat& linear) const {
   const int w = camera_.width;
   const int h = camera_.height;
-  const auto L = lighting_.light_position.cast<float>();
   const auto sigma2 = static_cast<float>(2.0 * lighting_.specular_sigma * lighting_.specular_sigma);
 
-  std::vector<Exposure> ex(shutter.size());
-  double umin = w, vmin = h, umax = -1, vmax = -1;
-  bool unbounded = false;
-  for (std::size_t k = 0; k < shutter.size(); ++k) {
-    const Eigen::Isometry3d& T = shutter[k].T_camera_board;
-    Exposure& e = ex[k];
-    e.R = T.linear().cast<float>();
-    e.t = T.translation().cast<float>();
-    e.n = e.R.col(2);
-    e.n_dot_t = e.n.dot(e.t);
-    const Eigen::Vector3f front = e.n_dot_t > 0 ? Eigen::Vector3f(-e.n) : e.n;
-    const float cos_in = std::max(0.0f, front.dot((L - e.t).normalized()));
-    e.light = static_cast<float>(lighting_.ambient + lighting_.diffuse * cos_in);
-    // The highlight sits where the ray from the camera's mirror image to the light meets the
-    // board; it exists only when light and camera are on the same side.
-    const float nl = e.n.dot(L);
-    const float s = -e.n_dot_t / (nl - 2.0f * e.n_dot_t);
-    if (lighting_.specular > 0 && s > 0 && s < 1) {
-      const Eigen::Vector3f mirror = 2.0f * e.n_dot_t * e.n;
-      const Eigen::Vector3f p = mirror + s * (L - mirror) - e.t;
-      e.spec_xy = {e.R.col(0).dot(p), e.R.col(1).dot(p)};
-      e.spec_peak = static_cast<float>(lighting_.specular) * cos_in;
-    }
-    e.hand = HandShape(shutter[k].hand, board_);
-    for (const Capsule& c : e.hand.fingers) {
-      for (const Eigen::Vector2f& end : {c.a, c.b}) {
-        e.fingers_box.extend(end - Eigen::Vector2f::Constant(c.radius));
-        e.fingers_box.extend(end + Eigen::Vector2f::Constant(c.radius));
-      }
-    }
-    for (const Eigen::Vector2f& end : {e.hand.forearm.a, e.hand.forearm.b}) {
-      e.forearm_box.extend(end - Eigen::Vector2f::Constant(e.hand.forearm.radius));
-      e.forearm_box.extend(end + Eigen::Vector2f::Constant(e.hand.forearm.radius));
-    }
-
-    // The image box that can show anything of the board or the hand.
-    std::vector<Eigen::Vector2f> outline;
-    const auto hw = static_cast<float>(0.5 * board_.width);
-    const auto hh = static_cast<float>(0.5 * board_.height);
-    for (const auto& c : {Eigen::Vector2f(-hw, -hh), Eigen::Vector2f(hw, -hh),
-                          Eigen::Vector2f(hw, hh), Eigen::Vector2f(-hw, hh)}) {
-      outline.push_back(c);
-    }
-    if (options_.hand) {
-      for (const Capsule& c : e.hand.fingers) {
-        for (const auto& end : {c.a, c.b}) {
-          outline.push_back(end + Eigen::Vector2f(-c.radius, -c.radius));
-          outline.push_back(end + Eigen::Vector2f(c.radius, c.radius));
-        }
-      }
-      const Capsule& f = e.hand.forearm;
-      for (const auto& end : {f.a, f.b}) {
-        for (const auto& o : {Eigen::Vector2f(-1, -1), Eigen::Vector2f(1, -1),
-                              Eigen::Vector2f(1, 1), Eigen::Vector2f(-1, 1)}) {
-          outline.push_back(end + f.radius * o);
-        }
-      }
-    }
-    for (const Eigen::Vector2f& q : outline) {
-      const Eigen::Vector3d p = T * Eigen::Vector3d(q.x(), q.y(), 0.0);
-      if (p.z() < 0.02) {
-        unbounded = true;
-        continue;
-      }
-      const Eigen::Vector2d uv = camera_.project(p);
-      umin = std::min(umin, uv.x());
-      umax = std::max(umax, uv.x());
-      vmin = std::min(vmin, uv.y());
-      vmax = std::max(vmax, uv.y());
-    }
+  std::vector<Exposure> ex;
+  ex.reserve(shutter.size());
+  // The image box that can show anything of the board or the hand.
+  ImageBounds bounds{static_cast<double>(w), static_cast<double>(h)};
+  for (const SceneState& state : shutter) {
+    ex.push_back(exposure_at(state, lighting_, board_));
+    bounds.extend(camera_, state.T_camera_board, outline(board_, ex.back().hand, options_.hand));
   }
-  int u0 = 0, v0 = 0, u1 = w - 1, v1 = h - 1;
-  if (!unbounded) {
-    // Two pixels of margin for distortion between the outline points.
-    u0 = std::max(0, static_cast<int>(std::floor(umin)) - 2);
-    v0 = std::max(0, static_cast<int>(std::floor(vmin)) - 2);
-    u1 = std::min(w - 1, static_cast<int>(std::ceil(umax)) + 2);
-    v1 = std::min(h - 1, static_cast<int>(std::ceil(vmax)) + 2);
-  }
-  if (u0 > u1 || v0 > v1) return;
+  const std::optional<cv::Rect> box = bounds.pixels(w, h);
+  if (!box) return;
 
-  const auto hw = static_cast<float>(0.5 * board_.width);
-  const auto hh = static_cast<float>(0.5 * board_.height);
-  const auto half_inner = static_cast<float>(0.5 * board_.inner_size);
-  const auto half_outer = static_cast<float>(0.5 * board_.outer_size);
-  const auto half_filter = static_cast<float>(0.5 * board_.filter_size);
-  std::array<Eigen::Vector2f, 4> centres;
-  for (std::size_t k = 0; k < 4; ++k) centres[k] = board_.markers[k].position.cast<float>();
-  const bool draw_hand = options_.hand;
-
-  // Region of a board-plane point, and the hand's rim shading where the hand is hit.
-  auto classify = [&](const Exposure& e, const Eigen::Vector2f& q, float& shade) -> int {
-    if (draw_hand && e.fingers_box.contains(q)) {
-      shade = e.hand.front(q);
-      if (shade > 0) return kHandFront;
-    }
-    if (std::abs(q.x()) <= hw && std::abs(q.y()) <= hh) {
-      for (int k = 0; k < 4; ++k) {
-        const float m = std::max(std::abs(q.x() - centres[static_cast<std::size_t>(k)].x()),
-                                 std::abs(q.y() - centres[static_cast<std::size_t>(k)].y()));
-        if (m <= half_inner) return kMarkerBase + 3 * k;
-        if (m <= half_outer) return kMarkerBase + 3 * k + 1;
-        if (m <= half_filter) return kMarkerBase + 3 * k + 2;
-      }
-      return kPlate;
-    }
-    if (draw_hand && e.forearm_box.contains(q)) {
-      shade = e.hand.back(q);
-      if (shade > 0) return kHandBack;
-    }
-    return kBackground;
-  };
-
-  auto ray_at = [&](int i, int j, float a, float b) -> Eigen::Vector2f {
-    // Bilinear between the four corner rays of pixel (i, j): exact for a pinhole camera.
-    const std::size_t stride = static_cast<std::size_t>(w + 1);
-    const std::size_t k = static_cast<std::size_t>(j) * stride + static_cast<std::size_t>(i);
-    const Eigen::Vector2f& r00 = corner_rays_[k];
-    const Eigen::Vector2f& r10 = corner_rays_[k + 1];
-    const Eigen::Vector2f& r01 = corner_rays_[k + stride];
-    const Eigen::Vector2f& r11 = corner_rays_[k + stride + 1];
-    return (1 - b) * ((1 - a) * r00 + a * r10) + b * ((1 - a) * r01 + a * r11);
-  };
-
-  auto radiance = [&](const Exposure& e, int id, const Eigen::Vector2f& q, float shade,
-                      float illum, const cv::Vec3f& bg) -> Eigen::Vector3f {
-    if (id == kBackground) return {bg[0], bg[1], bg[2]};
-    Eigen::Vector3f c = albedo_[static_cast<std::size_t>(id)] * (e.light * illum);
-    if (id == kHandFront || id == kHandBack) return c * shade;
-    if (e.spec_peak > 0) {
-      const float g = e.spec_peak * std::exp(-(q - e.spec_xy).squaredNorm() / sigma2) * illum;
-      c.array() += g;
-    }
-    return c;
-  };
-
-  const int S = std::clamp(options_.supersample, 1, 8);
-  const int N = S * S;
-  const int T = static_cast<int>(ex.size());
-  const bool still = T == 1;
-
+  const BoardLayout layout(board_, options_.hand);
+  const BoardShader shader(ex, layout, corner_rays_, w, albedo_, sigma2, options_.supersample);
   // For a still frame, a pixel whose four corners see the same region is uniform enough for
   // one ray; only edge pixels get the full supersampling.
-  const int bw = u1 - u0 + 1;
-  const int bh = v1 - v0 + 1;
+  const bool still = ex.size() == 1;
+  const int bw = box->width;
   std::vector<std::int8_t> corner_id;
-  if (still) {
-    corner_id.resize(static_cast<std::size_t>((bw + 1) * (bh + 1)));
-    for (int j = 0; j <= bh; ++j) {
-      for (int i = 0; i <= bw; ++i) {
-        const Eigen::Vector2f& r =
-            corner_rays_[static_cast<std::size_t>((v0 + j) * (w + 1) + (u0 + i))];
-        Eigen::Vector2f q;
-        float shade = 0;
-        const int id = ex[0].hit(r.x(), r.y(), q) ? classify(ex[0], q, shade) : kBackground;
-        corner_id[static_cast<std::size_t>(j * (bw + 1) + i)] = static_cast<std::int8_t>(id);
-      }
-    }
-  }
+  if (still) corner_id = shader.corner_regions(*box);
 
-  for (int v = v0; v <= v1; ++v) {
+  for (int v = box->y; v < box->y + box->height; ++v) {
     auto* row = linear.ptr<cv::Vec3f>(v);
     const auto* light_row = illumination_.ptr<float>(v);
-    for (int u = u0; u <= u1; ++u) {
-      const cv::Vec3f bg = row[u];
-      const float illum = light_row[u];
+    for (int u = box->x; u < box->x + box->width; ++u) {
       bool uniform = false;
       if (still) {
-        const std::size_t k = static_cast<std::size_t>((v - v0) * (bw + 1) + (u - u0));
+        const std::size_t k = static_cast<std::size_t>((v - box->y) * (bw + 1) + (u - box->x));
         const std::int8_t id = corner_id[k];
         uniform = id == corner_id[k + 1] && id == corner_id[k + static_cast<std::size_t>(bw) + 1] &&
                   id == corner_id[k + static_cast<std::size_t>(bw) + 2];
         if (uniform && id == kBackground) continue;
       }
-      Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-      const int samples = uniform ? 1 : N;
-      for (int s = 0; s < samples; ++s) {
-        // Stratified and jittered: a regular grid would quantise the coverage of every pixel
-        // along a straight edge alike, and bias the centroid of a square by up to 1/(2S) px.
-        const float a = uniform ? 0.5f : (static_cast<float>(s % S) + jitter(u, v, 2 * s)) / static_cast<float>(S);
-        const float b = uniform ? 0.5f : (static_cast<float>(s / S) + jitter(u, v, 2 * s + 1)) / static_cast<float>(S);
-        // A fixed permutation of the samples over the shutter instants: 11 is prime to N.
-        const Exposure& e = ex[static_cast<std::size_t>(((s * 11) % N) * T / N)];
-        const Eigen::Vector2f r = ray_at(u, v, a, b);
-        Eigen::Vector2f q;
-        float shade = 0;
-        const int id = e.hit(r.x(), r.y(), q) ? classify(e, q, shade) : kBackground;
-        sum += radiance(e, id, q, shade, illum, bg);
-      }
-      sum /= static_cast<float>(samples);
+      const Eigen::Vector3f sum = shader.pixel(u, v, uniform, light_row[u], row[u]);
       row[u] = {sum.x(), sum.y(), sum.z()};
     }
   }

@@ -39,7 +39,6 @@ class SceneRenderer {
   [[nodiscard]] const Lighting& lighting() const { return lighting_; }
 
  private:
-  struct Exposure;
   void render_board(const std::vector<SceneState>& shutter, cv::Mat& linear) const;
   void finish(const cv::Mat& linear, std::uint64_t frame_index, cv::Mat& out) const;
 
