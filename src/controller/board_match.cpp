@@ -182,44 +182,157 @@ std::optional<double> BoardMatcher::fit_cost(const std::vector<MarkerCandidate>&
   return cost;
 }
 
-BoardMatch BoardMatcher::match(const std::vector<MarkerCandidate>& cands,
-                               const MarkerPrior& prior) const {
-  // Options per marker: compatible candidates, at most four, the likeliest first. With a
-  // prior, the nearest to it. Without, the ones that sit where the board would put them
-  // relative to the marker with the fewest candidates (the anchor): at the model's distance
-  // in units of marker size, and of about the anchor's size. A room full of blobs of one
-  // inner colour then cannot crowd the real marker out of the four.
+namespace {
+
+// At most this many candidates per marker go into the search (4^4 sets at most).
+constexpr std::size_t kMaxOptions = 4;
+
+// Without an anchor to measure against, larger candidates rank first among equal rings, by
+// this much per pixel of size [1/px].
+constexpr double kSizeTieBreak = 1e-3;
+
+// Against the anchor, distances shorter than the model's count this fraction of their log
+// ratio: foreshortening shortens distances more than sizes.
+constexpr double kShortDistanceWeight = 0.5;
+
+// How much a full ring (1) lowers a candidate's anchor score [same units as the squared
+// log ratios].
+constexpr double kRingWeight = 0.1;
+
+// Floor of a distance in marker sizes before its logarithm [1].
+constexpr double kMinDistanceRatio = 1e-6;
+
+// The cost of a set falls by this per marker: more markers first, whatever their fit.
+constexpr double kMarkerReward = 1000.0;
+
+// How far from where tracking expects it [px, beyond the marker's own size] a marker of a
+// two-marker set may be.
+constexpr double kPairSlack_px = 2.0;
+
+// Weights of the board fit's cost and of the squared turn from upright [1/rad^2].
+constexpr double kFitWeight = 10.0;
+constexpr double kTurnWeight = 0.5;
+
+// The cost of leaving out a marker that tracking expects: kept only if the rest is clearly
+// better.
+constexpr double kDroppedCost = 300.0;
+
+// A marker that moved unlike the others by more than this many marker sizes since the
+// last frame is taken for a look-alike: it costs kJumpCost, more than leaving it out.
+constexpr double kMaxOddJump = 3.0;
+constexpr double kJumpCost = 1500.0;
+
+/// Candidates per marker: those with its colours, in the candidates' order.
+std::array<std::vector<int>, 4> compatible(const std::vector<MarkerCandidate>& cands) {
   std::array<std::vector<int>, 4> options;
   for (std::size_t k = 0; k < 4; ++k) {
     for (std::size_t i = 0; i < cands.size(); ++i) {
       if (cands[i].markers & (1u << k)) options[k].push_back(static_cast<int>(i));
     }
   }
+  return options;
+}
+
+/// The marker with the fewest candidates, but at least one; 4 when none has any.
+std::size_t anchor_of(const std::array<std::vector<int>, 4>& options) {
   std::size_t anchor = 4;
   for (std::size_t k = 0; k < 4; ++k) {
     if (!options[k].empty() && (anchor == 4 || options[k].size() < options[anchor].size())) anchor = k;
   }
+  return anchor;
+}
+
+/// How likely candidate `i` is marker `k`, lower the likelier: with a prior, its distance
+/// from it; without, how well it sits where the board would put it relative to one of the
+/// anchor's candidates, at the model's distance in units of marker size and of about the
+/// anchor's size; without a usable anchor, its ring.
+double option_score(const BoardModel& board, const std::vector<MarkerCandidate>& cands,
+                    const MarkerPrior& prior, const std::array<std::vector<int>, 4>& options,
+                    std::size_t anchor, std::size_t k, int i) {
+  const MarkerCandidate& c = cands[static_cast<std::size_t>(i)];
+  if (prior[k]) return (c.uv - *prior[k]).squaredNorm();
+  if (anchor == 4 || anchor == k || options[anchor].size() > kMaxOptions) return -c.ring - kSizeTieBreak * c.size_px;
+  const double model = (board.markers[k].position - board.markers[anchor].position).norm() /
+                       board.outer_size;
+  double best_fit = std::numeric_limits<double>::infinity();
+  for (int a : options[anchor]) {
+    const MarkerCandidate& m = cands[static_cast<std::size_t>(a)];
+    if (a == i) continue;
+    const double mean = 0.5 * (m.size_px + c.size_px);
+    const double distance = std::log(std::max(kMinDistanceRatio, (c.uv - m.uv).norm() / mean) / model);
+    const double size = std::log(c.size_px / m.size_px);
+    // Foreshortening shortens distances more than sizes: shorter is allowed more.
+    best_fit = std::min(best_fit, std::pow(std::max(distance, kShortDistanceWeight * distance), 2) + size * size);
+  }
+  return best_fit - kRingWeight * c.ring;
+}
+
+/// Markers in `pick` (-1: none).
+int picked(const std::array<int, 4>& pick) {
+  int count = 0;
+  for (int p : pick) count += p >= 0 ? 1 : 0;
+  return count;
+}
+
+/// Whether every picked marker lies where tracking expects it, within its size.
+bool where_tracked(const std::vector<MarkerCandidate>& cands, const std::array<int, 4>& pick,
+                   const MarkerPrior& prior) {
   for (std::size_t k = 0; k < 4; ++k) {
-    const auto score = [&](int i) {
-      const MarkerCandidate& c = cands[static_cast<std::size_t>(i)];
-      if (prior[k]) return (c.uv - *prior[k]).squaredNorm();
-      if (anchor == 4 || anchor == k || options[anchor].size() > 4) return -c.ring - 1e-3 * c.size_px;
-      const double model = (board_.markers[k].position - board_.markers[anchor].position).norm() /
-                           board_.outer_size;
-      double best_fit = std::numeric_limits<double>::infinity();
-      for (int a : options[anchor]) {
-        const MarkerCandidate& m = cands[static_cast<std::size_t>(a)];
-        if (a == i) continue;
-        const double mean = 0.5 * (m.size_px + c.size_px);
-        const double distance = std::log(std::max(1e-6, (c.uv - m.uv).norm() / mean) / model);
-        const double size = std::log(c.size_px / m.size_px);
-        // Foreshortening shortens distances more than sizes: shorter is allowed more.
-        best_fit = std::min(best_fit, std::pow(std::max(distance, 0.5 * distance), 2) + size * size);
-      }
-      return best_fit - 0.1 * c.ring;
-    };
+    if (pick[k] < 0) continue;
+    const MarkerCandidate& c = cands[static_cast<std::size_t>(pick[k])];
+    if (!prior[k] || (c.uv - *prior[k]).norm() > c.size_px + kPairSlack_px) return false;
+  }
+  return true;
+}
+
+/// Adds to `cost` what tracking makes a set cost: a marker that moved unlike the others
+/// since the last frame costs more than leaving it out (the board moves as a whole, a
+/// look-alike does not move with it), and a tracked marker left out costs too.
+void add_tracking_cost(const std::vector<MarkerCandidate>& cands, const std::array<int, 4>& pick,
+                       const MarkerPrior& prior, double& cost) {
+  std::array<double, 4> jx{}, jy{};
+  long jumps = 0;
+  for (std::size_t k = 0; k < 4; ++k) {
+    if (pick[k] < 0 || !prior[k]) continue;
+    const Eigen::Vector2d jump = cands[static_cast<std::size_t>(pick[k])].uv - *prior[k];
+    jx[static_cast<std::size_t>(jumps)] = jump.x();
+    jy[static_cast<std::size_t>(jumps)] = jump.y();
+    ++jumps;
+  }
+  const auto median = [jumps](std::array<double, 4> v) {
+    std::nth_element(v.begin(), v.begin() + jumps / 2, v.begin() + jumps);
+    return v[static_cast<std::size_t>(jumps / 2)];
+  };
+  const Eigen::Vector2d common =
+      jumps == 0 ? Eigen::Vector2d::Zero() : Eigen::Vector2d(median(jx), median(jy));
+  for (std::size_t k = 0; k < 4; ++k) {
+    if (!prior[k]) continue;
+    if (pick[k] < 0) {
+      cost += kDroppedCost;
+      continue;
+    }
+    const MarkerCandidate& c = cands[static_cast<std::size_t>(pick[k])];
+    const double odd = (c.uv - *prior[k] - common).norm() / std::max(1.0, c.size_px);
+    cost += odd > kMaxOddJump ? kJumpCost : odd * odd;
+  }
+}
+
+}  // namespace
+
+BoardMatch BoardMatcher::match(const std::vector<MarkerCandidate>& cands,
+                               const MarkerPrior& prior) const {
+  // Options per marker: compatible candidates, at most four, the likeliest first. With a
+  // prior, the nearest to it. Without, the ones that sit where the board would put them
+  // relative to the marker with the fewest candidates (the anchor). A room full of blobs of
+  // one inner colour then cannot crowd the real marker out of the four. (The markers are
+  // ranked in turn: once the anchor's own options are cut to four, the later markers are
+  // scored against those.)
+  std::array<std::vector<int>, 4> options = compatible(cands);
+  const std::size_t anchor = anchor_of(options);
+  for (std::size_t k = 0; k < 4; ++k) {
+    const auto score = [&](int i) { return option_score(board_, cands, prior, options, anchor, k, i); };
     std::sort(options[k].begin(), options[k].end(), [&](int a, int b) { return score(a) < score(b); });
-    if (options[k].size() > 4) options[k].resize(4);
+    if (options[k].size() > kMaxOptions) options[k].resize(kMaxOptions);
   }
 
   const bool has_prior = std::any_of(prior.begin(), prior.end(), [](const auto& p) { return p.has_value(); });
@@ -227,57 +340,22 @@ BoardMatch BoardMatcher::match(const std::vector<MarkerCandidate>& cands,
   best.cost = std::numeric_limits<double>::infinity();
   std::array<int, 4> pick{-1, -1, -1, -1};
   const auto evaluate = [&]() {
-    int count = 0;
-    for (int p : pick) count += p >= 0 ? 1 : 0;
+    const int count = picked(pick);
     // No fit can make a set cost less than its count alone: skip what cannot win.
-    if (count == 0 || -1000.0 * count >= best.cost) return;
+    if (count == 0 || -kMarkerReward * count >= best.cost) return;
     // One or two markers cannot be checked against the board: any blob pair of the right
     // colours would do, a look-alike included. The board is found with three or more; two
     // are kept only right where tracking expects both (as when the others leave the image).
-    if (count < 2) return;
-    if (count == 2) {
-      for (std::size_t k = 0; k < 4; ++k) {
-        if (pick[k] < 0) continue;
-        const MarkerCandidate& c = cands[static_cast<std::size_t>(pick[k])];
-        if (!prior[k] || (c.uv - *prior[k]).norm() > c.size_px + 2.0) return;
-      }
-    }
+    if (count < 2 || (count == 2 && !where_tracked(cands, pick, prior))) return;
     const std::optional<double> fit = fit_cost(cands, pick);
     if (!fit) return;
-    // More markers first; but a marker that moved unlike the others since the last frame
-    // costs more than leaving it out: the board moves as a whole, a look-alike does not
-    // move with it.
-    double cost = -1000.0 * count + 10.0 * *fit;
+    double cost = -kMarkerReward * count + kFitWeight * *fit;
     // Without a prior, markers alike in colour leave the board's symmetries open (four
     // identical markers look the same turned half a turn): of those, the board nearest
     // upright in the image. Distinct colours never tie, and tracking keeps the identities
     // once found, whatever the turn.
-    if (!has_prior) cost += 0.5 * std::pow(in_plane_angle(cands, pick), 2);
-    std::array<double, 4> jx{}, jy{};
-    long jumps = 0;
-    for (std::size_t k = 0; k < 4; ++k) {
-      if (pick[k] < 0 || !prior[k]) continue;
-      const Eigen::Vector2d jump = cands[static_cast<std::size_t>(pick[k])].uv - *prior[k];
-      jx[static_cast<std::size_t>(jumps)] = jump.x();
-      jy[static_cast<std::size_t>(jumps)] = jump.y();
-      ++jumps;
-    }
-    const auto median = [jumps](std::array<double, 4> v) {
-      std::nth_element(v.begin(), v.begin() + jumps / 2, v.begin() + jumps);
-      return v[static_cast<std::size_t>(jumps / 2)];
-    };
-    const Eigen::Vector2d common =
-        jumps == 0 ? Eigen::Vector2d::Zero() : Eigen::Vector2d(median(jx), median(jy));
-    for (std::size_t k = 0; k < 4; ++k) {
-      if (!prior[k]) continue;
-      if (pick[k] < 0) {
-        cost += 300.0;  // a tracked marker dropped: kept only if the rest is clearly better
-        continue;
-      }
-      const MarkerCandidate& c = cands[static_cast<std::size_t>(pick[k])];
-      const double odd = (c.uv - *prior[k] - common).norm() / std::max(1.0, c.size_px);
-      cost += odd > 3.0 ? 1500.0 : odd * odd;
-    }
+    if (!has_prior) cost += kTurnWeight * std::pow(in_plane_angle(cands, pick), 2);
+    add_tracking_cost(cands, pick, prior, cost);
     if (cost < best.cost) best = {pick, count, cost};
   };
   const auto search = [&](auto&& self, std::size_t k) -> void {
