@@ -86,13 +86,28 @@ class StoppableSource final : public FrameSource {
   std::chrono::steady_clock::time_point read_at_;
 };
 
-/// True when the user closed the window (a backend that cannot tell answers -1: not closed).
-int run_run(const RunArgs& a) {
-  const bool window = !a.headless;
-  KeyScript keys;
-  std::optional<ScreenshotSpec> screenshot;
-  if (!a.keys.empty()) keys = parse_key_script(a.keys);
-  if (!a.screenshot.empty()) screenshot = parse_screenshot_spec(a.screenshot);
+// The key code cv::waitKey reports for Esc.
+constexpr int kEscKey = 27;
+
+// The frame rate [frames/s] a run paces a source at that does not tell its own.
+constexpr double kDefaultFps = 30.0;
+
+// The live view's frame rate is a running mean: this much of its last value, and this much
+// of the newest frame's rate (about the last ten frames).
+constexpr double kFpsKeep = 0.9;
+constexpr double kFpsNew = 0.1;
+
+/// Wraps the setup's source in a StoppableSource; returns it.
+StoppableSource* make_stoppable(DetectionSetup& setup) {
+  auto stoppable = std::make_unique<StoppableSource>(std::move(setup.source));
+  StoppableSource* source = stoppable.get();
+  setup.source = std::move(stoppable);
+  return source;
+}
+
+/// Checks the options that go together, before anything opens (`screenshot`: --screenshot
+/// is given); throws Error naming them. The enabling device's key code with --enable-device.
+std::optional<unsigned> check_run_args(const RunArgs& a, bool window, bool screenshot) {
   if (!window && (!a.keys.empty() || screenshot)) {
     throw Error("--keys/--screenshot: act on the live window; drop --headless");
   }
@@ -108,29 +123,371 @@ int run_run(const RunArgs& a) {
   if (!a.enable_key.empty() && a.enable_device.empty()) {
     throw Error(fmt::format("--enable-key = {}: needs --enable-device", a.enable_key));
   }
-  std::optional<unsigned> enable_code;
-  if (!a.enable_device.empty()) {
-    if (a.enable_key.empty()) {
-      throw Error(fmt::format(
-          "--enable-device = {}: needs --enable-key, the code name of its key (e.g. KEY_B for "
-          "a foot pedal, BTN_TRIGGER for a joystick; evtest shows them)",
-          a.enable_device));
-    }
-    if (a.enable) {
-      throw Error(
-          "--enable and --enable-device: choose one (--enable holds the dead-man for "
-          "the whole run)");
-    }
-    if (a.sinks.empty()) {
-      throw Error(fmt::format("--enable-device = {}: drives the sinks' dead-man; add a --sink",
-                              a.enable_device));
-    }
-    enable_code = enable_key_code(a.enable_key);
+  if (a.enable_device.empty()) return std::nullopt;
+  if (a.enable_key.empty()) {
+    throw Error(fmt::format(
+        "--enable-device = {}: needs --enable-key, the code name of its key (e.g. KEY_B for "
+        "a foot pedal, BTN_TRIGGER for a joystick; evtest shows them)",
+        a.enable_device));
   }
+  if (a.enable) {
+    throw Error(
+        "--enable and --enable-device: choose one (--enable holds the dead-man for "
+        "the whole run)");
+  }
+  if (a.sinks.empty()) {
+    throw Error(fmt::format("--enable-device = {}: drives the sinks' dead-man; add a --sink",
+                            a.enable_device));
+  }
+  return enable_key_code(a.enable_key);
+}
+
+/// The sinks of a run, in the order of their --sink options.
+struct RunSinks {
+  std::vector<std::unique_ptr<Sink>> sinks;
+  std::vector<std::reference_wrapper<Sink>> refs;
+  SimArmSink* sim = nullptr;  // the simulated arm among them, if any
+};
+
+/// Opens the sinks; names the socket of a space-mouse server on stderr.
+RunSinks open_sinks(const std::vector<std::string>& specs, const Config& config) {
+  RunSinks r;
+  for (const std::string& spec : specs) {
+    r.sinks.push_back(make_sink(spec, config));
+    r.refs.emplace_back(*r.sinks.back());
+    if (auto* s = dynamic_cast<SimArmSink*>(r.sinks.back().get())) r.sim = s;
+    if (const auto* s = dynamic_cast<const SpnavServer*>(r.sinks.back().get())) {
+      fmt::print(stderr,
+                 "run: space-mouse socket {}: start libspnav programs with SPNAV_SOCKET={}\n",
+                 s->path(), s->path());
+    }
+  }
+  return r;
+}
+
+/// Whether the control loop runs on the scene's clock. A synthetic scene renders its frames
+/// in batches, slower than real time on a small machine: on the steady clock the watchdog
+/// halts the simulated arm between batches. For the simulated arm alone the scene's own
+/// clock (frame i at i / fps) is the honest one; a real sink keeps the steady clock, where a
+/// slow render is a stall and is halted.
+bool runs_on_scene_clock(const RunArgs& a) {
+  return a.detector.input.rfind("synth:", 0) == 0 && !a.sinks.empty() &&
+         std::all_of(a.sinks.begin(), a.sinks.end(), [](const std::string& s) { return s == "sim"; });
+}
+
+/// Starts the control loop over the sinks, on the scene's clock or the steady one.
+void start_loop(const Config& config, RunSinks& sinks, bool scene_clock,
+                std::optional<ControlLoop>& loop) {
+  loop.emplace(config.limits, sinks.refs, config.robot.rate_hz,
+               scene_clock ? ControlLoop::LoopClock::simulated : ControlLoop::LoopClock::steady);
+  if (scene_clock) {
+    fmt::print(stderr, "run: synth input: the control loop runs in the scene's time\n");
+  }
+}
+
+/// Gives the loop's dead-man to what holds it: --enable, the enabling device (opened into
+/// `device`), or nothing (the window's space key, or zero commands); says which on stderr.
+void hand_dead_man(const RunArgs& a, bool window, std::optional<unsigned> enable_code,
+                   ControlLoop& loop, std::optional<EnablingDevice>& device) {
+  loop.set_enabled(a.enable);
+  if (enable_code) {
+    device.emplace(a.enable_device, *enable_code, loop);
+    fmt::print(stderr, "run: enabling device: {}: motion only while it is held\n",
+               device->description());
+    if (device->status().down_at_start) {
+      fmt::print(stderr, "run: {} is down at the start: release it and press it again\n",
+                 a.enable_key);
+    }
+  } else if (a.enable) {
+    std::vector<std::string> real;
+    for (const std::string& spec : a.sinks) {
+      if (spec != "sim") real.push_back(spec);
+    }
+    if (!real.empty()) {
+      fmt::print(stderr,
+                 "run: --enable: motion is enabled for the whole run without an enabling "
+                 "device ({}); use --enable-device to hold it\n",
+                 fmt::join(real, ", "));
+    }
+  } else {
+    fmt::print(stderr, "run: the dead-man is released ({}): the sinks get zero commands\n",
+               window ? "hold space in the window to move" : "no --enable, no --enable-device");
+  }
+}
+
+/// The control loop a signal stops, once it is there and while it lives: the signal's
+/// watcher thread and the frame loop share it.
+class LoopStopper {
+ public:
+  /// The loop to stop from now on; nullptr: none (a late signal must not reach a loop
+  /// that is being destroyed).
+  void set(ControlLoop* loop) {
+    const std::lock_guard lock(mutex_);
+    loop_ = loop;
+  }
+  /// Stops the loop, if there is one.
+  void stop() {
+    const std::lock_guard lock(mutex_);
+    if (loop_ != nullptr) loop_->stop();
+  }
+
+ private:
+  std::mutex mutex_;
+  ControlLoop* loop_ = nullptr;
+};
+
+/// What the frame loop of a run works with.
+struct RunWiring {
+  const RunArgs& a;
+  const Config& config;
+  ServoController& controller;
+  StoppableSource& source;
+  std::optional<TwistCsvWriter>& csv;
+  std::optional<ControlLoop>& loop;
+  std::optional<EnablingDevice>& device;
+  const KeyScript& keys;
+  const std::optional<ScreenshotSpec>& screenshot;
+  bool window;       // the live window is open
+  bool window_key;   // its space key enables
+  bool scene_clock;  // the loop runs on the scene's clock (runs_on_scene_clock)
+  bool realtime;     // frames are paced at the source's rate
+  double fps;        // the source's rate [frames/s]
+};
+
+/// The run's frame loop: arms, updates the controller, feeds the control loop and the live
+/// view, and counts what it did.
+class RunFrames {
+ public:
+  explicit RunFrames(const RunWiring& w) : w_(w), enabled_(w.a.enable) {}
+
+  /// Handles frame `i` and its detection `d`.
+  void on_frame(int i, const cv::Mat& frame, const Detection& d);
+
+  int armed_at = -1, valid = 0, frames = 0;
+  std::array<int, 4> statuses{};  // frames per LawStatus
+
+ private:
+  void handle_key(int i, int key, const Detection& d);
+  void update_enabled(int i);
+  [[nodiscard]] std::string enable_source() const;
+  void show(int i, const cv::Mat& frame, const Detection& d, const ServoOutput& out,
+            const Vector6d& robot);
+
+  const RunWiring& w_;
+  // The live window's space key: each of its events enables until this time (steady clock);
+  // the loop holds the same deadline and judges it itself.
+  std::chrono::steady_clock::time_point key_until_{};
+  bool enabled_;
+  std::optional<EnableKeyState> device_state_;
+  double shown_fps_ = 0;
+  std::chrono::steady_clock::time_point last_shown_ = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+void RunFrames::on_frame(int i, const cv::Mat& frame, const Detection& d) {
+  update_enabled(i);
+  // Arm at the first frame (from --arm-frame on) that shows the whole board.
+  if (!w_.a.no_auto_arm && armed_at < 0 && i >= std::max(0, w_.a.arm_frame) && w_.controller.arm(d)) {
+    armed_at = i;
+  }
+  const ServoOutput out = w_.controller.update(d);
+  ++frames;
+  valid += out.valid() ? 1 : 0;
+  ++statuses[static_cast<std::size_t>(out.status)];
+  const Vector6d robot = w_.controller.to_robot(out.twist);
+  if (w_.csv) w_.csv->write(i, out, robot);
+  if (w_.loop) {
+    // The watchdog judges the frame's age from its capture, not from now: a camera that
+    // buffers or a pipeline that falls behind is halted. In the scene's time, the frame is
+    // due at i / fps.
+    w_.loop->submit(out.valid() ? std::optional<Vector6d>(robot) : std::nullopt,
+                    w_.scene_clock ? i / w_.fps : w_.loop->to_loop_time(w_.source.capture_time()));
+  }
+  if (w_.window) show(i, frame, d, out, robot);
+  if (w_.realtime) {
+    std::this_thread::sleep_until(start_ + std::chrono::duration<double>((i + 1) / w_.fps));
+  }
+}
+
+// The live view's keys: a arms on this frame's detection, space held enables, q or
+// Esc (or closing the window) quits.
+void RunFrames::handle_key(int i, int key, const Detection& d) {
+  if (key == 'a') {
+    if (w_.controller.arm(d)) {
+      if (armed_at < 0) armed_at = i;
+      fmt::print("run: frame {}: armed (key a)\n", i);
+    } else {
+      fmt::print("run: frame {}: key a: not armed, {}/4 markers found (all four needed)\n", i,
+                 d.found());
+    }
+  } else if (key == ' ') {
+    if (!w_.window_key) {
+      fmt::print("run: frame {}: space does nothing: {} enables\n", i,
+                 w_.a.enable ? "--enable" : w_.a.enable_key);
+      return;
+    }
+    key_until_ = std::chrono::steady_clock::now() +
+                 std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                     std::chrono::duration<double>(kWindowKeyLease_s));
+    if (w_.loop) w_.loop->set_enabled_until(w_.loop->now_s() + kWindowKeyLease_s);
+    if (!enabled_) fmt::print("run: frame {}: ENABLED (space held)\n", i);
+    enabled_ = true;
+  } else if (key == 'q' || key == kEscKey) {
+    fmt::print("run: frame {}: quit (key {})\n", i, key == kEscKey ? "Esc" : "q");
+    w_.source.stop();
+  }
+}
+
+// What enables now, for the status line and the messages on a change.
+void RunFrames::update_enabled(int i) {
+  if (w_.window_key && enabled_ && std::chrono::steady_clock::now() >= key_until_) {
+    enabled_ = false;
+    fmt::print("run: frame {}: disabled (space released)\n", i);
+  }
+  if (!w_.device) return;
+  const EnablingDeviceStatus st = w_.device->status();
+  if (device_state_ != st.state) {
+    if (st.state == EnableKeyState::failed) {
+      fmt::print(stderr, "run: frame {}: halted: the enabling device failed ({}); retrying\n", i,
+                 st.last_error);
+    } else {
+      fmt::print("run: frame {}: {} ({} {})\n", i,
+                 st.state == EnableKeyState::held ? "ENABLED" : "disabled", w_.a.enable_key,
+                 to_string(st.state));
+    }
+    device_state_ = st.state;
+  }
+  enabled_ = st.state == EnableKeyState::held;
+}
+
+std::string RunFrames::enable_source() const {
+  if (w_.device) return enabled_ ? w_.a.enable_key : "hold " + w_.a.enable_key;
+  if (w_.a.enable) return std::string("--enable");
+  return std::string(enabled_ ? "space" : "hold space");
+}
+
+// The live window: the frame with its status, a screenshot when asked, and its keys.
+void RunFrames::show(int i, const cv::Mat& frame, const Detection& d, const ServoOutput& out,
+                     const Vector6d& robot) {
+  const auto now = std::chrono::steady_clock::now();
+  const double dt = std::chrono::duration<double>(now - last_shown_).count();
+  last_shown_ = now;
+  if (dt > 0) shown_fps_ = shown_fps_ > 0 ? kFpsKeep * shown_fps_ + kFpsNew / dt : 1 / dt;
+  LiveStatus status;
+  status.armed = w_.controller.armed();
+  status.enabled = enabled_;
+  status.enable_source = enable_source();
+  status.found = d.found();
+  status.fps = shown_fps_;
+  status.latency_ms = std::chrono::duration<double, std::milli>(now - w_.source.read_at()).count();
+  status.law_status = status_name(out.status);
+  // What the robot is sent: the safety layer's output with a sink, else the law's twist.
+  const Vector6d shown =
+      w_.loop ? w_.loop->last_command().twist : (out.valid() ? robot : Vector6d::Zero().eval());
+  const cv::Mat image =
+      compose_live_view(frame, d, w_.controller.armed_detection(), shown, w_.config.limits, status);
+  cv::imshow(kWindow, image);
+  if (w_.screenshot && w_.screenshot->frame == i) {
+    if (!cv::imwrite(w_.screenshot->file, image)) {
+      throw Error(fmt::format("--screenshot = {}: cannot write this image", w_.a.screenshot));
+    }
+    fmt::print("run: screenshot of frame {}: {}\n", i, w_.screenshot->file);
+  }
+  int key = cv::waitKey(1);
+  if (const auto it = w_.keys.find(i); it != w_.keys.end()) key = it->second;
+  if (key >= 0) handle_key(i, key & 0xff, d);
+  if (!w_.source.stopped() && window_closed(kWindow)) {
+    fmt::print("run: frame {}: quit (window closed)\n", i);
+    w_.source.stop();
+  }
+}
+
+/// Says on stderr when a live camera stopped delivering frames before the run's end.
+void warn_if_camera_lost(const StoppableSource& source, const RunArgs& a, int frames) {
+  if (source.live() && !source.stopped() && (a.detector.frames == 0 || frames < a.detector.frames)) {
+    fmt::print(stderr,
+               "run: the camera delivered no frame after {} (unplugged?): the sinks were "
+               "halted\n",
+               frames);
+  }
+}
+
+/// The run's summary on stdout: frames, arming and the commands.
+void print_run_summary(const RunArgs& a, const Config& config, const RunFrames& f) {
+  fmt::print("run: {} frames, law {} (L at {}, {} depth), ", f.frames, config.servo.law,
+             config.servo.interaction, config.servo.depth);
+  if (f.armed_at < 0 && a.no_auto_arm) {
+    fmt::print(
+        "never armed: --no-auto-arm left arming to the window's key a, and it did not arm\n");
+  } else if (f.armed_at < 0) {
+    fmt::print("never armed: no frame{} showed all four markers\n",
+               a.arm_frame > 0 ? fmt::format(" from --arm-frame {} on", a.arm_frame) : "");
+  } else {
+    fmt::print("armed at frame {}; a command in {} frames ({:.1f} %)\n", f.armed_at, f.valid,
+               f.frames ? 100.0 * f.valid / f.frames : 0.0);
+    fmt::print("run: no command: {} not armed, {} with fewer than three markers, {} singular\n",
+               f.statuses[static_cast<std::size_t>(LawStatus::not_armed)],
+               f.statuses[static_cast<std::size_t>(LawStatus::too_few_markers)],
+               f.statuses[static_cast<std::size_t>(LawStatus::singular)]);
+  }
+  if (!a.csv.empty()) fmt::print("run: csv {}\n", a.csv);
+}
+
+/// Each sink's state at the end, and the control loop's sink errors and slow sends.
+void print_sinks(const RunSinks& r, const std::optional<ControlLoop>& loop) {
+  for (const auto& s : r.sinks) {
+    if (const auto* melfa = dynamic_cast<const MelfaSink*>(s.get())) {
+      const MelfaStatus status = melfa->status();
+      fmt::print("run: sink {}\n", describe(status, s->name()));
+      if (status.cycle_mismatch) fmt::print(stderr, "run: warning: {}\n", status.cycle_message);
+    } else {
+      fmt::print("run: sink {}\n", s->name());
+    }
+  }
+  if (!loop) return;
+  for (const std::string& e : loop->sink_errors()) fmt::print(stderr, "run: sink error: {}\n", e);
+  for (const SlowSends& s : loop->slow_sends()) {
+    fmt::print(stderr,
+               "run: slow sink {}: {} sends over {:.0f} % of the {:.1f} ms period, the longest "
+               "{:.1f} ms, {} commands superseded\n",
+               s.sink, s.count, 100 * ControlLoop::kSlowSendFraction, 1000 * loop->period_s(),
+               1000 * s.worst_s, s.superseded);
+  }
+}
+
+/// The simulated arm's motion, and its tool path and plot when asked.
+void report_sim_arm(const SimArmSink& sim, const RunArgs& a) {
+  const std::vector<ToolPoseSample> path = sim.pose_log();
+  if (!path.empty()) {
+    const ToolPathSummary t = summarise_tool_path(path);
+    fmt::print(
+        "run: simulated arm: {} commands, tool moved ({:+.1f}, {:+.1f}, {:+.1f}) mm, "
+        "{:.1f} mm travelled\n",
+        sim.commands(), 1000 * t.moved.x(), 1000 * t.moved.y(), 1000 * t.moved.z(),
+        1000 * sim.travelled_m());
+  }
+  if (!a.tool_csv.empty()) {
+    write_tool_path_csv(path, a.tool_csv);
+    fmt::print("run: tool path {}\n", a.tool_csv);
+  }
+  if (!a.tool_plot.empty()) {
+    write_tool_path_plot(path, a.tool_plot, "Simulated RV-6S: tool centre from its start");
+    fmt::print("run: tool plot {}\n", a.tool_plot);
+  }
+}
+
+/// `markerservo run`: the options checked, the input, the controller, the sinks behind the
+/// control loop and the live window wired up, the frames run, and the summary printed.
+/// Returns the exit code a signal asks for, 0 without one.
+int run_run(const RunArgs& a) {
+  const bool window = !a.headless;
+  KeyScript keys;
+  std::optional<ScreenshotSpec> screenshot;
+  if (!a.keys.empty()) keys = parse_key_script(a.keys);
+  if (!a.screenshot.empty()) screenshot = parse_screenshot_spec(a.screenshot);
+  const std::optional<unsigned> enable_code = check_run_args(a, window, screenshot.has_value());
   DetectionSetup setup = open_detection(a.detector, "run");
-  auto stoppable = std::make_unique<StoppableSource>(std::move(setup.source));
-  StoppableSource* source = stoppable.get();
-  setup.source = std::move(stoppable);
+  StoppableSource* source = make_stoppable(setup);
   if (window) open_window_or_throw(kWindow);
   const Config& config = setup.config;
   ServoController controller(config, nullptr);
@@ -140,273 +497,44 @@ int run_run(const RunArgs& a) {
   // From here on SIGINT and SIGTERM stop in order: the watcher stops the control loop at
   // once (its last zero, the sinks' stop: MELFA's END, the spnav socket removed), whatever the
   // frame loop is doing, and the frame loop ends at its next frame.
-  std::mutex loop_mutex;
-  ControlLoop* loop_to_stop = nullptr;
+  LoopStopper loop_stopper;
   StopOnSignal stop_signal([&](int sig) {
     fmt::print(stderr, "run: {}: stopping; the sinks get their last zero command\n",
                sig == SIGINT ? "SIGINT" : "SIGTERM");
     source->stop();
-    const std::lock_guard lock(loop_mutex);
-    if (loop_to_stop != nullptr) loop_to_stop->stop();
+    loop_stopper.stop();
   });
-  std::vector<std::unique_ptr<Sink>> sinks;
-  std::vector<std::reference_wrapper<Sink>> refs;
-  SimArmSink* sim = nullptr;
-  for (const std::string& spec : a.sinks) {
-    sinks.push_back(make_sink(spec, config));
-    refs.emplace_back(*sinks.back());
-    if (auto* s = dynamic_cast<SimArmSink*>(sinks.back().get())) sim = s;
-    if (const auto* s = dynamic_cast<const SpnavServer*>(sinks.back().get())) {
-      fmt::print(stderr,
-                 "run: space-mouse socket {}: start libspnav programs with SPNAV_SOCKET={}\n",
-                 s->path(), s->path());
-    }
-  }
+  RunSinks sinks = open_sinks(a.sinks, config);
   std::optional<ControlLoop> loop;
   std::optional<EnablingDevice> device;  // after the loop: ends before it
-  // A synthetic scene renders its frames in batches, slower than real time on a small
-  // machine: on the steady clock the watchdog halts the simulated arm between batches. For
-  // the simulated arm alone the scene's own clock (frame i at i / fps) is the honest one; a
-  // real sink keeps the steady clock, where a slow render is a stall and is halted.
-  const bool scene_clock =
-      a.detector.input.rfind("synth:", 0) == 0 && !a.sinks.empty() &&
-      std::all_of(a.sinks.begin(), a.sinks.end(), [](const std::string& s) { return s == "sim"; });
-  if (!sinks.empty()) {
-    loop.emplace(config.limits, refs, config.robot.rate_hz,
-                 scene_clock ? ControlLoop::LoopClock::simulated : ControlLoop::LoopClock::steady);
-    if (scene_clock) {
-      fmt::print(stderr, "run: synth input: the control loop runs in the scene's time\n");
-    }
-    {
-      const std::lock_guard lock(loop_mutex);
-      loop_to_stop = &*loop;
-    }
+  const bool scene_clock = runs_on_scene_clock(a);
+  if (!sinks.sinks.empty()) {
+    start_loop(config, sinks, scene_clock, loop);
+    loop_stopper.set(&*loop);
     if (stop_signal.signal() != 0) loop->stop();  // a signal came before the loop was there
-    loop->set_enabled(a.enable);
-    if (enable_code) {
-      device.emplace(a.enable_device, *enable_code, *loop);
-      fmt::print(stderr, "run: enabling device: {}: motion only while it is held\n",
-                 device->description());
-      if (device->status().down_at_start) {
-        fmt::print(stderr, "run: {} is down at the start: release it and press it again\n",
-                   a.enable_key);
-      }
-    } else if (a.enable) {
-      std::vector<std::string> real;
-      for (const std::string& spec : a.sinks) {
-        if (spec != "sim") real.push_back(spec);
-      }
-      if (!real.empty()) {
-        fmt::print(stderr,
-                   "run: --enable: motion is enabled for the whole run without an enabling "
-                   "device ({}); use --enable-device to hold it\n",
-                   fmt::join(real, ", "));
-      }
-    } else {
-      fmt::print(stderr, "run: the dead-man is released ({}): the sinks get zero commands\n",
-                 window ? "hold space in the window to move" : "no --enable, no --enable-device");
-    }
+    hand_dead_man(a, window, enable_code, *loop, device);
   }
-  // The live window's space key: each of its events enables until this time (steady clock);
-  // the loop holds the same deadline and judges it itself.
-  const bool window_key = window && !a.enable && !enable_code;
-  std::chrono::steady_clock::time_point key_until{};
-  bool enabled = a.enable;
-  std::optional<EnableKeyState> device_state;
   const bool realtime = a.pace == "realtime" || (a.pace == "auto" && (loop.has_value() || window));
-  const double fps = setup.source->fps() > 0 ? setup.source->fps() : 30.0;
-  const auto start = std::chrono::steady_clock::now();
-
-  int armed_at = -1, valid = 0, frames = 0;
-  std::array<int, 4> statuses{};
-  double shown_fps = 0;
-  auto last_shown = std::chrono::steady_clock::now();
-  // The live view's keys: a arms on this frame's detection, space held enables, q or
-  // Esc (or closing the window) quits.
-  const auto handle_key = [&](int i, int key, const Detection& d) {
-    if (key == 'a') {
-      if (controller.arm(d)) {
-        if (armed_at < 0) armed_at = i;
-        fmt::print("run: frame {}: armed (key a)\n", i);
-      } else {
-        fmt::print("run: frame {}: key a: not armed, {}/4 markers found (all four needed)\n", i,
-                   d.found());
-      }
-    } else if (key == ' ') {
-      if (!window_key) {
-        fmt::print("run: frame {}: space does nothing: {} enables\n", i,
-                   a.enable ? "--enable" : a.enable_key);
-        return;
-      }
-      key_until = std::chrono::steady_clock::now() +
-                  std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                      std::chrono::duration<double>(kWindowKeyLease_s));
-      if (loop) loop->set_enabled_until(loop->now_s() + kWindowKeyLease_s);
-      if (!enabled) fmt::print("run: frame {}: ENABLED (space held)\n", i);
-      enabled = true;
-    } else if (key == 'q' || key == 27) {
-      fmt::print("run: frame {}: quit (key {})\n", i, key == 27 ? "Esc" : "q");
-      source->stop();
-    }
-  };
-  // What enables now, for the status line and the messages on a change.
-  const auto update_enabled = [&](int i) {
-    if (window_key && enabled && std::chrono::steady_clock::now() >= key_until) {
-      enabled = false;
-      fmt::print("run: frame {}: disabled (space released)\n", i);
-    }
-    if (!device) return;
-    const EnablingDeviceStatus st = device->status();
-    if (device_state != st.state) {
-      if (st.state == EnableKeyState::failed) {
-        fmt::print(stderr, "run: frame {}: halted: the enabling device failed ({}); retrying\n", i,
-                   st.last_error);
-      } else {
-        fmt::print("run: frame {}: {} ({} {})\n", i,
-                   st.state == EnableKeyState::held ? "ENABLED" : "disabled", a.enable_key,
-                   to_string(st.state));
-      }
-      device_state = st.state;
-    }
-    enabled = st.state == EnableKeyState::held;
-  };
-  const auto enable_source = [&] {
-    if (device) return enabled ? a.enable_key : "hold " + a.enable_key;
-    if (a.enable) return std::string("--enable");
-    return std::string(enabled ? "space" : "hold space");
-  };
-  const auto on_frame = [&](int i, const cv::Mat& frame, const Detection& d) {
-    update_enabled(i);
-    // Arm at the first frame (from --arm-frame on) that shows the whole board.
-    if (!a.no_auto_arm && armed_at < 0 && i >= std::max(0, a.arm_frame) && controller.arm(d)) {
-      armed_at = i;
-    }
-    const ServoOutput out = controller.update(d);
-    ++frames;
-    valid += out.valid() ? 1 : 0;
-    ++statuses[static_cast<std::size_t>(out.status)];
-    const Vector6d robot = controller.to_robot(out.twist);
-    if (csv) csv->write(i, out, robot);
-    if (loop) {
-      // The watchdog judges the frame's age from its capture, not from now: a camera that
-      // buffers or a pipeline that falls behind is halted. In the scene's time, the frame is
-      // due at i / fps.
-      loop->submit(out.valid() ? std::optional<Vector6d>(robot) : std::nullopt,
-                   scene_clock ? i / fps : loop->to_loop_time(source->capture_time()));
-    }
-    if (window) {
-      const auto now = std::chrono::steady_clock::now();
-      const double dt = std::chrono::duration<double>(now - last_shown).count();
-      last_shown = now;
-      if (dt > 0) shown_fps = shown_fps > 0 ? 0.9 * shown_fps + 0.1 / dt : 1 / dt;
-      LiveStatus status;
-      status.armed = controller.armed();
-      status.enabled = enabled;
-      status.enable_source = enable_source();
-      status.found = d.found();
-      status.fps = shown_fps;
-      status.latency_ms =
-          std::chrono::duration<double, std::milli>(now - source->read_at()).count();
-      status.law_status = status_name(out.status);
-      // What the robot is sent: the safety layer's output with a sink, else the law's twist.
-      const Vector6d shown =
-          loop ? loop->last_command().twist : (out.valid() ? robot : Vector6d::Zero().eval());
-      const cv::Mat image =
-          compose_live_view(frame, d, controller.armed_detection(), shown, config.limits, status);
-      cv::imshow(kWindow, image);
-      if (screenshot && screenshot->frame == i) {
-        if (!cv::imwrite(screenshot->file, image)) {
-          throw Error(fmt::format("--screenshot = {}: cannot write this image", a.screenshot));
-        }
-        fmt::print("run: screenshot of frame {}: {}\n", i, screenshot->file);
-      }
-      int key = cv::waitKey(1);
-      if (const auto it = keys.find(i); it != keys.end()) key = it->second;
-      if (key >= 0) handle_key(i, key & 0xff, d);
-      if (!source->stopped() && window_closed(kWindow)) {
-        fmt::print("run: frame {}: quit (window closed)\n", i);
-        source->stop();
-      }
-    }
-    if (realtime) {
-      std::this_thread::sleep_until(start + std::chrono::duration<double>((i + 1) / fps));
-    }
-  };
-  (void)run_with_progress(setup, a.detector, "run", on_frame);
+  const double fps = setup.source->fps() > 0 ? setup.source->fps() : kDefaultFps;
+  const RunWiring wiring{.a = a, .config = config, .controller = controller, .source = *source,
+                         .csv = csv, .loop = loop, .device = device, .keys = keys,
+                         .screenshot = screenshot, .window = window,
+                         .window_key = window && !a.enable && !enable_code,
+                         .scene_clock = scene_clock, .realtime = realtime, .fps = fps};
+  RunFrames run(wiring);
+  (void)run_with_progress(setup, a.detector, "run",
+                          [&](int i, const cv::Mat& frame, const Detection& d) { run.on_frame(i, frame, d); });
   stop_signal.frames_done();
   device.reset();
   if (loop) loop->stop();
-  {
-    const std::lock_guard lock(loop_mutex);
-    loop_to_stop = nullptr;  // a late signal must not reach the loop while it is destroyed
-  }
+  loop_stopper.set(nullptr);  // a late signal must not reach the loop while it is destroyed
   if (window) cv::destroyAllWindows();
-  if (source->live() && !source->stopped() &&
-      (a.detector.frames == 0 || frames < a.detector.frames)) {
-    fmt::print(stderr,
-               "run: the camera delivered no frame after {} (unplugged?): the sinks were "
-               "halted\n",
-               frames);
-  }
-
-  fmt::print("run: {} frames, law {} (L at {}, {} depth), ", frames, config.servo.law,
-             config.servo.interaction, config.servo.depth);
-  if (armed_at < 0 && a.no_auto_arm) {
-    fmt::print(
-        "never armed: --no-auto-arm left arming to the window's key a, and it did not arm\n");
-  } else if (armed_at < 0) {
-    fmt::print("never armed: no frame{} showed all four markers\n",
-               a.arm_frame > 0 ? fmt::format(" from --arm-frame {} on", a.arm_frame) : "");
-  } else {
-    fmt::print("armed at frame {}; a command in {} frames ({:.1f} %)\n", armed_at, valid,
-               frames ? 100.0 * valid / frames : 0.0);
-    fmt::print("run: no command: {} not armed, {} with fewer than three markers, {} singular\n",
-               statuses[static_cast<std::size_t>(LawStatus::not_armed)],
-               statuses[static_cast<std::size_t>(LawStatus::too_few_markers)],
-               statuses[static_cast<std::size_t>(LawStatus::singular)]);
-  }
-  if (csv) fmt::print("run: csv {}\n", a.csv);
-  for (const auto& s : sinks) {
-    if (const auto* melfa = dynamic_cast<const MelfaSink*>(s.get())) {
-      const MelfaStatus status = melfa->status();
-      fmt::print("run: sink {}\n", describe(status, s->name()));
-      if (status.cycle_mismatch) fmt::print(stderr, "run: warning: {}\n", status.cycle_message);
-    } else {
-      fmt::print("run: sink {}\n", s->name());
-    }
-  }
-  if (loop) {
-    for (const std::string& e : loop->sink_errors()) fmt::print(stderr, "run: sink error: {}\n", e);
-    for (const SlowSends& s : loop->slow_sends()) {
-      fmt::print(stderr,
-                 "run: slow sink {}: {} sends over {:.0f} % of the {:.1f} ms period, the longest "
-                 "{:.1f} ms, {} commands superseded\n",
-                 s.sink, s.count, 100 * ControlLoop::kSlowSendFraction, 1000 * loop->period_s(),
-                 1000 * s.worst_s, s.superseded);
-    }
-  }
-  if (sim) {
-    const std::vector<ToolPoseSample> path = sim->pose_log();
-    if (!path.empty()) {
-      const ToolPathSummary t = summarise_tool_path(path);
-      fmt::print(
-          "run: simulated arm: {} commands, tool moved ({:+.1f}, {:+.1f}, {:+.1f}) mm, "
-          "{:.1f} mm travelled\n",
-          sim->commands(), 1000 * t.moved.x(), 1000 * t.moved.y(), 1000 * t.moved.z(),
-          1000 * sim->travelled_m());
-    }
-    if (!a.tool_csv.empty()) {
-      write_tool_path_csv(path, a.tool_csv);
-      fmt::print("run: tool path {}\n", a.tool_csv);
-    }
-    if (!a.tool_plot.empty()) {
-      write_tool_path_plot(path, a.tool_plot, "Simulated RV-6S: tool centre from its start");
-      fmt::print("run: tool plot {}\n", a.tool_plot);
-    }
-  }
+  warn_if_camera_lost(*source, a, run.frames);
+  print_run_summary(a, config, run);
+  print_sinks(sinks, loop);
+  if (sinks.sim != nullptr) report_sim_arm(*sinks.sim, a);
   if (stop_signal.signal() != 0) {
-    fmt::print(stderr, "run: stopped by {}\n",
-               stop_signal.signal() == SIGINT ? "SIGINT" : "SIGTERM");
+    fmt::print(stderr, "run: stopped by {}\n", stop_signal.signal() == SIGINT ? "SIGINT" : "SIGTERM");
   }
   return stop_signal.exit_code();
 }
