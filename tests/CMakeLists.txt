@@ -8,12 +8,19 @@ add_test(NAME footage.axes_clean
                  -o ${MARKERSERVO_TEST_FOOTAGE} --truth ${CMAKE_CURRENT_BINARY_DIR}/footage/axes_clean.csv)
 set_tests_properties(footage.axes_clean PROPERTIES FIXTURES_SETUP footage TIMEOUT 300)
 
+# What the tests share (tests/support/: scratch directories, file reading, error messages),
+# included as "support/<name>.hpp".
+add_library(markerservo_test_support INTERFACE)
+target_include_directories(markerservo_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(markerservo_test_support INTERFACE GTest::gtest)
+
 # One test program per library folder, mirroring src/. Options: LABELS (e.g. slow: the
 # programs that render much footage or run the real program for seconds) and FIXTURES.
 function(markerservo_test name)
   cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "LABELS;FIXTURES")
   add_executable(${name} ${arg_UNPARSED_ARGUMENTS})
-  target_link_libraries(${name} PRIVATE markerservo::markerservo markerservo_warnings
+  target_link_libraries(${name} PRIVATE markerservo::markerservo markerservo_test_support
+                                        markerservo_warnings
                                         GTest::gtest GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE
     MARKERSERVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -17,27 +17,16 @@
 #include "markerservo/board_print/board_print.hpp"
 #include "markerservo/config/config.hpp"
 #include "markerservo/core/error.hpp"
+#include "support/temp_dir.hpp"
 
 namespace markerservo {
 namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using test::read_text;
 
 constexpr double kMetresPerInch = 0.0254;
-
-fs::path scratch_dir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  std::string name = std::string(info->test_suite_name()) + "_" + info->name();
-  for (char& c : name) {
-    if (c == '/') c = '_';
-  }
-  const fs::path dir = fs::temp_directory_path() / "markerservo_test_board_print" / name;
-  // Fresh each run: a file left by an earlier run must not make a test pass.
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
 
 struct Phys {
   png_uint_32 x = 0;
@@ -97,13 +86,6 @@ BoardModel filter_board() {
   return board;
 }
 
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 // The first page's /MediaBox [0 0 w h] in points.
 bool media_box(const std::string& pdf, double& w, double& h) {
   static const std::regex box(R"(/MediaBox\s*\[\s*0\s+0\s+([0-9.]+)\s+([0-9.]+)\s*\])");
@@ -118,7 +100,7 @@ class BoardPng : public ::testing::TestWithParam<double> {};
 
 TEST_P(BoardPng, PhysChunkCarriesTheDpi) {
   const double dpi = GetParam();
-  const fs::path path = scratch_dir() / "board.png";
+  const fs::path path = test::test_dir("board_print") / "board.png";
   write_board_png(default_config().board, path, {.dpi = dpi});
   Phys phys;
   ASSERT_TRUE(read_phys(path.c_str(), phys));
@@ -132,7 +114,7 @@ TEST_P(BoardPng, MarkersAreAtTrueScaleOnAnA4LandscapePage) {
   const double dpi = GetParam();
   const double px_per_m = dpi / kMetresPerInch;
   const BoardModel board = default_config().board;
-  const fs::path path = scratch_dir() / "board.png";
+  const fs::path path = test::test_dir("board_print") / "board.png";
   write_board_png(board, path, {.dpi = dpi});
   const cv::Mat image = cv::imread(path.string(), cv::IMREAD_COLOR);
   ASSERT_FALSE(image.empty());
@@ -200,7 +182,7 @@ void expect_names_beside_squares(const BoardModel& board, const cv::Mat& image, 
 
 TEST(BoardPng, NamesArePrintedBesideTheMarkersNotOverThem) {
   const BoardModel board = default_config().board;
-  const fs::path path = scratch_dir() / "board.png";
+  const fs::path path = test::test_dir("board_print") / "board.png";
   write_board_png(board, path, {.dpi = 300});
   const cv::Mat image = cv::imread(path.string(), cv::IMREAD_COLOR);
   ASSERT_FALSE(image.empty());
@@ -211,7 +193,7 @@ TEST(BoardPng, FilterSquaresAreDrawnAroundTheOuterSquares) {
   const BoardModel board = filter_board();
   const double dpi = 150;
   const double px_per_m = dpi / kMetresPerInch;
-  const fs::path path = scratch_dir() / "filter.png";
+  const fs::path path = test::test_dir("board_print") / "filter.png";
   write_board_png(board, path, {.dpi = dpi});
   const cv::Mat image = cv::imread(path.string(), cv::IMREAD_COLOR);
   ASSERT_FALSE(image.empty());
@@ -240,7 +222,7 @@ TEST(BoardPng, FilterSquaresAreDrawnAroundTheOuterSquares) {
 }
 
 TEST(BoardPdf, IsAnA4PdfForTheDefaultBoard) {
-  const fs::path path = scratch_dir() / "board.pdf";
+  const fs::path path = test::test_dir("board_print") / "board.pdf";
   write_board_pdf(default_config().board, path);
   const std::string pdf = read_text(path);
   ASSERT_GE(pdf.size(), 4u);
@@ -259,7 +241,7 @@ TEST(BoardPdf, ABoardLargerThanA4GetsItsOwnPageWithMargins) {
   BoardModel board = filter_board();
   board.width = 0.40;
   board.height = 0.30;
-  const fs::path path = scratch_dir() / "large.pdf";
+  const fs::path path = test::test_dir("board_print") / "large.pdf";
   write_board_pdf(board, path);
   double w = 0;
   double h = 0;
@@ -269,7 +251,7 @@ TEST(BoardPdf, ABoardLargerThanA4GetsItsOwnPageWithMargins) {
 }
 
 TEST(BoardPrint, DpiOutOfRangeIsRejectedWithTheAllowedRange) {
-  const fs::path path = scratch_dir() / "board.png";
+  const fs::path path = test::test_dir("board_print") / "board.png";
   try {
     write_board_png(default_config().board, path, {.dpi = 20});
     FAIL() << "no Error thrown";
@@ -278,13 +260,13 @@ TEST(BoardPrint, DpiOutOfRangeIsRejectedWithTheAllowedRange) {
     EXPECT_THAT(e.what(), HasSubstr("[50, 2400]"));
   }
   EXPECT_FALSE(fs::exists(path));
-  EXPECT_THROW(write_board_pdf(default_config().board, scratch_dir() / "b.pdf", {.dpi = 5000}),
+  EXPECT_THROW(write_board_pdf(default_config().board, test::test_dir("board_print") / "b.pdf", {.dpi = 5000}),
                Error);
 }
 
 TEST(BoardPrint, ScaleBarOutOfRangeIsRejectedWithTheAllowedRange) {
   try {
-    write_board_pdf(default_config().board, scratch_dir() / "board.pdf",
+    write_board_pdf(default_config().board, test::test_dir("board_print") / "board.pdf",
                     {.dpi = 300, .scale_bar_mm = 5});
     FAIL() << "no Error thrown";
   } catch (const Error& e) {
@@ -294,7 +276,7 @@ TEST(BoardPrint, ScaleBarOutOfRangeIsRejectedWithTheAllowedRange) {
 }
 
 TEST(BoardPrint, UnwritablePathIsNamedInTheError) {
-  const fs::path dir = scratch_dir() / "missing_dir";
+  const fs::path dir = test::test_dir("board_print") / "missing_dir";
   const fs::path png = dir / "board.png";
   const fs::path pdf = dir / "board.pdf";
   try {

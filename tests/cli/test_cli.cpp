@@ -10,20 +10,16 @@
 #include <string>
 
 #include "run_cli.hpp"
+#include "support/temp_dir.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
+using markerservo::test::temp_dir;
 
 using Result = markerservo::test::CliResult;
 
 Result run(const std::string& args) { return markerservo::test::run_cli(args); }
-
-fs::path temp_dir() {
-  const fs::path p = fs::temp_directory_path() / ("markerservo_cli_" + std::to_string(::getpid()));
-  fs::create_directories(p);
-  return p;
-}
 
 TEST(Cli, HelpOnEveryCommandSucceeds) {
   for (const char* cmd : {"", "board", "synth"}) {
@@ -66,7 +62,7 @@ TEST(Cli, ParserMessagesNameTheBadWordAndTheAllowedRange) {
 }
 
 TEST(Cli, BadConfigExitsWithTwoAndNamesTheKey) {
-  const fs::path dir = temp_dir();
+  const fs::path dir = temp_dir("cli");
   const fs::path cfg = dir / "bad.yaml";
   std::ofstream(cfg) << "camera:\n  width: -5\n";
   const Result r = run("synth --config " + cfg.string() + " --frames 1 -o '' --truth ''");
@@ -87,7 +83,7 @@ TEST(Cli, BadConfigExitsWithTwoAndNamesTheKey) {
 }
 
 TEST(Cli, SynthWritesWhatItSays) {
-  const fs::path dir = temp_dir();
+  const fs::path dir = temp_dir("cli");
   const Result r = run("synth --scenario tilt --lighting morning --frames 5 --size 320x240 -o " +
                        (dir / "t.avi").string() + " --truth " + (dir / "t.csv").string());
   EXPECT_EQ(r.code, 0) << r.output;
@@ -103,7 +99,7 @@ TEST(Cli, SynthWritesWhatItSays) {
 // The README's formats: .avi (Motion JPEG), .mkv (FFV1), .mp4, written by synth -o and by
 // detect --annotated, and read back with their frame count and size.
 TEST(Cli, SynthAndDetectWriteEveryVideoFormat) {
-  const fs::path dir = temp_dir() / "formats";
+  const fs::path dir = temp_dir("cli") / "formats";
   fs::create_directories(dir);
   const auto expect_video = [](const fs::path& file, int frames) {
     cv::VideoCapture capture(file.string());
@@ -141,7 +137,7 @@ TEST(Cli, BenchOutputNamesNoIssue) {
 }
 
 TEST(Cli, BoardWritesPngAndPdf) {
-  const fs::path dir = temp_dir();
+  const fs::path dir = temp_dir("cli");
   const Result r =
       run("board --png " + (dir / "b.png").string() + " --pdf " + (dir / "b.pdf").string());
   EXPECT_EQ(r.code, 0) << r.output;

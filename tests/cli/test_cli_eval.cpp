@@ -15,6 +15,7 @@
 #include <string>
 
 #include "run_cli.hpp"
+#include "support/temp_dir.hpp"
 
 namespace {
 
@@ -23,22 +24,16 @@ using ::testing::HasSubstr;
 using ::testing::Not;
 
 using Result = markerservo::test::CliResult;
+using markerservo::test::read_text;
+using markerservo::test::temp_dir;
 
 Result run(const std::string& args) { return markerservo::test::run_cli(args); }
-
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 // Footage rendered once for all tests: 24 frames of the board held still, 320x240.
 class CliEval : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / ("markerservo_cli_eval_" + std::to_string(::getpid()));
-    fs::create_directories(dir_);
+    dir_ = temp_dir("cli_eval");
     const Result r = run("synth --scenario still --lighting clean --frames 24 --size 320x240 -o " +
                          video().string() + " --truth " + truth().string());
     ASSERT_EQ(r.code, 0) << r.output;
@@ -228,15 +223,14 @@ TEST(CliClosedLoop, ArmAndFreeCamerasPrintTheirFigures) {
   EXPECT_THAT(r.output, ::testing::Not(HasSubstr("eval: arm:")));
 
   // The configured identity map drives the camera away: every trial listed with its outcome.
-  const fs::path json =
-      fs::temp_directory_path() / ("markerservo_cli_loop_" + std::to_string(::getpid()) + ".json");
+  const fs::path json = markerservo::test::test_dir("cli_eval") / "loop.json";
   r = run("eval --closed-loop --trials 2 --closed-loop-axes config --json " + json.string());
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("axes [x, y, z, rx, ry, rz] from the config): 0 of 2"));
   EXPECT_THAT(r.output, HasSubstr("eval: trial 0: "));
   EXPECT_THAT(r.output, HasSubstr("eval: trial 1: "));
   const nlohmann::json j = nlohmann::json::parse(read_text(json));
-  fs::remove(json);
+  fs::remove_all(json.parent_path());
   EXPECT_EQ(j["converged"], 0);
   ASSERT_EQ(j["trials"].size(), 2u);
   EXPECT_NE(j["trials"][0]["outcome"], "converged");

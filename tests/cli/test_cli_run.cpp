@@ -27,19 +27,15 @@
 #include "markerservo/sinks/udp_sink.hpp"
 #include "markerservo/source/frame_source.hpp"
 #include "run_cli.hpp"
+#include "support/temp_dir.hpp"
 #include "udp_receiver.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
+using markerservo::test::read_text;
+using markerservo::test::temp_dir;
 using markerservo::test::run_cli;
-
-fs::path temp_dir() {
-  const fs::path p =
-      fs::temp_directory_path() / ("markerservo_cli_run_" + std::to_string(::getpid()));
-  fs::create_directories(p);
-  return p;
-}
 
 std::vector<std::vector<std::string>> read_csv(const fs::path& path) {
   std::ifstream in(path);
@@ -58,7 +54,7 @@ std::vector<std::vector<std::string>> read_csv(const fs::path& path) {
 // The axes scenario moves the board right first (peak +12 cm at about 2.5 s): the twist is
 // +vx, and little else.
 TEST(CliRun, WritesTheTwistCsvWithTheProductsSigns) {
-  const fs::path csv = temp_dir() / "twist.csv";
+  const fs::path csv = temp_dir("cli_run") / "twist.csv";
   const auto r =
       run_cli("run --input synth:axes:clean --frames 80 --headless --csv " + csv.string());
   ASSERT_EQ(r.code, 0) << r.output;
@@ -120,7 +116,7 @@ TEST(CliRun, SendsThroughTheSafetyLayerToAUdpReceiver) {
 // keep coming, and the safety layer halts the sink for the rest of the run. (Judged by the
 // time a frame was handed over instead of its capture, every command would move.)
 TEST(CliRun, FramesOlderThanTheWatchdogHaltTheSinksThoughTheyKeepComing) {
-  const fs::path video = temp_dir() / "behind.avi";
+  const fs::path video = temp_dir("cli_run") / "behind.avi";
   {
     const std::unique_ptr<markerservo::FrameSource> synth =
         markerservo::open_source("synth:still:clean");
@@ -254,11 +250,6 @@ std::optional<int> wait_for(pid_t pid, double timeout_s) {
   return std::nullopt;
 }
 
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
 /// Runs the axes footage (long: it would run for many seconds) to a UDP receiver with the
 /// dead-man held, sends `sig` once the robot moves, and returns what followed.
 struct SignalRun {
@@ -271,7 +262,7 @@ struct SignalRun {
 
 SignalRun run_and_signal(int sig, const std::string& name, int second_sig = 0) {
   UdpReceiver udp;
-  const fs::path log = temp_dir() / (name + ".log");
+  const fs::path log = temp_dir("cli_run") / (name + ".log");
   const pid_t pid =
       spawn_cli({"run", "--input", markerservo::test::test_footage(), "--headless", "--pace",
                  "realtime", "--enable", "--sink", "udp:127.0.0.1:" + std::to_string(udp.port)},
@@ -294,7 +285,7 @@ SignalRun run_and_signal(int sig, const std::string& name, int second_sig = 0) {
             .count();
   }
   out.status = wait_for(pid, 20);
-  out.output = read_file(log);
+  out.output = read_text(log);
   return out;
 }
 
@@ -318,10 +309,10 @@ TEST(CliRunSignals, SigintStopsInOrderWithALastZeroAndExitCode130) {
 
 // SIGTERM (systemd, docker stop) the same, 143; the space-mouse socket file is removed.
 TEST(CliRunSignals, SigtermStopsInOrderRemovesTheSpnavSocketAndExits143) {
-  const fs::path socket = temp_dir() / "spnav_sigterm.sock";
+  const fs::path socket = temp_dir("cli_run") / "spnav_sigterm.sock";
   fs::remove(socket);
   UdpReceiver udp;
-  const fs::path log = temp_dir() / "sigterm.log";
+  const fs::path log = temp_dir("cli_run") / "sigterm.log";
   const pid_t pid =
       spawn_cli({"run", "--input", markerservo::test::test_footage(), "--headless", "--pace",
                  "realtime", "--enable", "--sink", "spnav:" + socket.string(), "--sink",
@@ -333,13 +324,13 @@ TEST(CliRunSignals, SigtermStopsInOrderRemovesTheSpnavSocketAndExits143) {
     const auto c = udp.next(200);
     moving = c && c->valid && c->twist.norm() > 0;
   }
-  ASSERT_TRUE(moving) << read_file(log);
-  EXPECT_TRUE(fs::exists(socket)) << read_file(log);
+  ASSERT_TRUE(moving) << read_text(log);
+  EXPECT_TRUE(fs::exists(socket)) << read_text(log);
   ::kill(pid, SIGTERM);
   std::optional<markerservo::TwistCommand> last;
   while (const auto c = udp.next(1000)) last = c;
   const std::optional<int> status = wait_for(pid, 20);
-  const std::string output = read_file(log);
+  const std::string output = read_text(log);
   ASSERT_TRUE(status.has_value()) << output;
   ASSERT_TRUE(WIFEXITED(*status)) << output;
   EXPECT_EQ(WEXITSTATUS(*status), 143) << output;
@@ -352,7 +343,7 @@ TEST(CliRunSignals, SigtermStopsInOrderRemovesTheSpnavSocketAndExits143) {
 // the stop from the sinks: the signal's watcher stops the loop at once (last zero, socket
 // removed) and, when the frames do not end, the program after its grace period.
 TEST(CliRunSignals, ABlockedFrameSourceDoesNotDelayTheStopOfTheSinks) {
-  const fs::path dir = temp_dir() / "blocked";
+  const fs::path dir = temp_dir("cli_run") / "blocked";
   fs::remove_all(dir);
   auto r = run_cli("synth --scenario axes --lighting clean --frames 10 -o '' --images " +
                    (dir / "f").string() + " --truth " + (dir / "t.csv").string());
@@ -368,16 +359,16 @@ TEST(CliRunSignals, ABlockedFrameSourceDoesNotDelayTheStopOfTheSinks) {
   // The ten frames take a third of a second (longer on a loaded machine); then the frame
   // loop hangs in the eleventh. Its progress line for the tenth says when.
   const auto start = std::chrono::steady_clock::now();
-  while (read_file(log).find("run: 10/11 frames") == std::string::npos &&
+  while (read_text(log).find("run: 10/11 frames") == std::string::npos &&
          std::chrono::steady_clock::now() - start < std::chrono::seconds(30)) {
     (void)udp.next(50);
   }
-  ASSERT_NE(read_file(log).find("run: 10/11 frames"), std::string::npos) << read_file(log);
+  ASSERT_NE(read_text(log).find("run: 10/11 frames"), std::string::npos) << read_text(log);
   const auto settle = std::chrono::steady_clock::now();
   while (std::chrono::steady_clock::now() - settle < std::chrono::milliseconds(300)) {
     (void)udp.next(50);
   }
-  ASSERT_TRUE(fs::exists(socket)) << read_file(log);
+  ASSERT_TRUE(fs::exists(socket)) << read_text(log);
   ASSERT_TRUE(udp.next(500).has_value()) << "the loop ticks while the frames hang";
   const auto signalled = std::chrono::steady_clock::now();
   ::kill(pid, SIGINT);
@@ -394,7 +385,7 @@ TEST(CliRunSignals, ABlockedFrameSourceDoesNotDelayTheStopOfTheSinks) {
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - signalled)
           .count();
   const std::optional<int> status = wait_for(pid, 20);
-  const std::string output = read_file(log);
+  const std::string output = read_text(log);
   std::printf("blocked source: SIGINT -> last datagram %.1f ms, socket gone by %.0f ms\n", last_ms,
               gone_ms);
   EXPECT_TRUE(socket_gone) << "within " << gone_ms << " ms: " << output;
@@ -429,7 +420,7 @@ namespace {
 // The README's first command on a short piece of footage: every file it promises, and the
 // summary.
 TEST(CliDemo, WritesTheVideoTheReportAndTheToolPath) {
-  const fs::path out = temp_dir() / "demo";
+  const fs::path out = temp_dir("cli_run") / "demo";
   const auto r = markerservo::test::run_cli("demo --frames 60 --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.output;
   for (const char* f :

@@ -13,18 +13,13 @@
 #include <vector>
 
 #include "run_cli.hpp"
+#include "support/temp_dir.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
+using markerservo::test::temp_dir;
 using markerservo::test::run_cli;
-
-fs::path temp_dir() {
-  const fs::path p =
-      fs::temp_directory_path() / ("markerservo_cli_summaries_" + std::to_string(::getpid()));
-  fs::create_directories(p);
-  return p;
-}
 
 /// The tool path CSV of `run --tool-path`: time_s, valid and x per row.
 struct ToolSample {
@@ -53,7 +48,7 @@ std::vector<ToolSample> read_tool_path(const fs::path& csv) {
 // wall clock the watchdog halted the arm between batches (a stair-stepped path). In the
 // scene's own time every control period after arming moves the arm.
 TEST(CliRunSynth, TheSimulatedArmMovesInEveryPeriodWithoutWatchdogHalts) {
-  const fs::path csv = temp_dir() / "synth_tool.csv";
+  const fs::path csv = temp_dir("cli_summaries") / "synth_tool.csv";
   const auto r = run_cli(
       "run --input synth:combined --headless --sink sim --enable --frames 60 "
       "--tool-path " +
@@ -80,7 +75,7 @@ TEST(CliRunSynth, TheSimulatedArmMovesInEveryPeriodWithoutWatchdogHalts) {
 // 40, 1.33 s) and ends where the tool starts to move; it did reach 0.5 s further, under the
 // moving tool (every tick drawn one second wide).
 TEST(CliRunSynth, TheToolPlotsHaltedBandEndsWhereTheToolStartsToMove) {
-  const fs::path csv = temp_dir() / "band.csv", png = temp_dir() / "band.png";
+  const fs::path csv = temp_dir("cli_summaries") / "band.csv", png = temp_dir("cli_summaries") / "band.png";
   const auto r = run_cli(
       "run --input synth:axes:clean --headless --sink sim --enable --frames 90 --arm-frame 40 "
       "--tool-path " +
@@ -120,7 +115,7 @@ TEST(CliRunSynth, TheToolPlotsHaltedBandEndsWhereTheToolStartsToMove) {
 
 // Too few frames: the twist figure cannot be computed, and says so instead of printing numbers.
 TEST(CliDemoSummary, TheTwistFigureNeedsFramesAndMotion) {
-  const fs::path out = temp_dir() / "demo20";
+  const fs::path out = temp_dir("cli_summaries") / "demo20";
   const auto r = run_cli("demo --frames 20 --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.output;
   // Arming takes frames 0..9 (servo.arm_frames), so 11 of the 20 command.
@@ -141,7 +136,7 @@ TEST(CliDemoSummary, TheTwistFigureNeedsFramesAndMotion) {
 // All six axes at once: the axes that moved on their own are measured, and the lowest trace
 // (rz) stays inside the plot's axes instead of running off the bottom.
 TEST(CliDemoSummary, TheTwistPlotHoldsEveryAxis) {
-  const fs::path out = temp_dir() / "demo_combined";
+  const fs::path out = temp_dir("cli_summaries") / "demo_combined";
   const auto r = run_cli("demo --scenario combined --frames 120 --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.output;
   // In 4 s (less the 10 frames of arming) the sinusoids are not yet apart: y, rx and ry moved

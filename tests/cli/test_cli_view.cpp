@@ -22,19 +22,14 @@
 #include "markerservo/config/config_edit.hpp"
 #include "markerservo/sinks/udp_sink.hpp"
 #include "run_cli.hpp"
+#include "support/temp_dir.hpp"
 #include "udp_receiver.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
+using markerservo::test::temp_dir;
 using markerservo::test::run_cli;
-
-fs::path temp_dir() {
-  const fs::path p =
-      fs::temp_directory_path() / ("markerservo_cli_view_" + std::to_string(::getpid()));
-  fs::create_directories(p);
-  return p;
-}
 
 bool have_xvfb() { return std::system("command -v xvfb-run >/dev/null 2>&1") == 0; }
 
@@ -60,7 +55,7 @@ struct RenderedFrame {
 const RenderedFrame& rendered_frame() {
   static const RenderedFrame frame = [] {
     RenderedFrame f;
-    f.folder = temp_dir() / "frame";
+    f.folder = temp_dir("cli_view") / "frame";
     fs::create_directories(f.folder);
     const fs::path truth = f.folder.parent_path() / "truth.csv";
     const auto r = run_cli("synth --scenario axes --lighting clean --frames 1 -o '' --images " +
@@ -96,7 +91,7 @@ std::string red_roi() {
 
 /// The config file the tests calibrate: the default, with its comments.
 fs::path default_config_file() {
-  const fs::path p = temp_dir() / "config.yaml";
+  const fs::path p = temp_dir("cli_view") / "config.yaml";
   std::ofstream(p) << markerservo::default_config_text();
   return p;
 }
@@ -110,7 +105,7 @@ void expect_only_red_changed(const markerservo::Config& c) {
 }
 
 TEST(CalibrateHeadless, TheRedMarkersRectangleGivesARangeHoldingItsColour) {
-  const fs::path config = default_config_file(), out = temp_dir() / "calibrated.yaml";
+  const fs::path config = default_config_file(), out = temp_dir("cli_view") / "calibrated.yaml";
   const auto r = run_cli("calibrate --headless --config " + config.string() + " --input " +
                          rendered_frame().folder.string() + " --colour red --roi " + red_roi() +
                          " --output " + out.string());
@@ -136,7 +131,7 @@ TEST(CalibrateHeadless, APlateRectangleIsRefusedUnlessForced) {
   const RenderedFrame& f = rendered_frame();
   const std::string plate = std::to_string(static_cast<int>(f.a_u) + 30) + "," +
                             std::to_string(static_cast<int>(f.a_v) - 4) + ",9,9";
-  const fs::path config = default_config_file(), out = temp_dir() / "plate.yaml";
+  const fs::path config = default_config_file(), out = temp_dir("cli_view") / "plate.yaml";
   fs::remove(out);
   const std::string args = "calibrate --headless --config " + config.string() + " --input " +
                            f.folder.string() + " --colour red --roi " + plate + " --output " +
@@ -223,7 +218,7 @@ TEST(RunCamera, ACameraThatCannotBeOpenedIsAClearError) {
 
 TEST(RunWindow, KeysArmEnableAndQuitAndTheScreenshotShowsIt) {
   if (!have_xvfb()) GTEST_SKIP() << "xvfb-run is not installed (Debian packages xvfb, xauth)";
-  const fs::path shot = temp_dir() / "run.png";
+  const fs::path shot = temp_dir("cli_view") / "run.png";
   const auto r = run_in_xvfb(
       "run --input synth:axes:clean --frames 60 --sink sim --no-auto-arm "
       "--keys 'a@10, @20-45,q@50' --screenshot " +
@@ -294,8 +289,8 @@ TEST(RunWindow, SpaceEnablesOnlyWhileItsEventsKeepComing) {
 
 TEST(CalibrateWindow, TheRectanglesRangeIsAcceptedWithNAndWritten) {
   if (!have_xvfb()) GTEST_SKIP() << "xvfb-run is not installed (Debian packages xvfb, xauth)";
-  const fs::path config = default_config_file(), out = temp_dir() / "window.yaml";
-  const fs::path shot = temp_dir() / "calibrate.png";
+  const fs::path config = default_config_file(), out = temp_dir("cli_view") / "window.yaml";
+  const fs::path shot = temp_dir("cli_view") / "calibrate.png";
   const auto r = run_in_xvfb("calibrate --config " + config.string() + " --input " +
                              rendered_frame().folder.string() + " --colour red --roi " + red_roi() +
                              " --keys 'n@6' --screenshot " + shot.string() + "@3" + " --output " +
@@ -330,7 +325,7 @@ TEST(CalibrateWindow, APlateRectanglesRangeIsNotAcceptedUnlessForced) {
   const RenderedFrame& f = rendered_frame();
   const std::string plate = std::to_string(static_cast<int>(f.a_u) + 30) + "," +
                             std::to_string(static_cast<int>(f.a_v) - 4) + ",9,9";
-  const fs::path config = default_config_file(), out = temp_dir() / "window_plate.yaml";
+  const fs::path config = default_config_file(), out = temp_dir("cli_view") / "window_plate.yaml";
   fs::remove(out);
   const std::string args = "calibrate --config " + config.string() + " --input " +
                            f.folder.string() + " --colour red --roi " + plate + " --output " +

@@ -11,7 +11,8 @@
 #include "markerservo/core/error.hpp"
 #include "markerservo/eval/plot.hpp"
 
-#include "../error_of.hpp"
+#include "support/error_of.hpp"
+#include "support/temp_dir.hpp"
 
 namespace markerservo {
 namespace {
@@ -21,7 +22,7 @@ using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 
 fs::path temp_png(const std::string& name) {
-  return fs::temp_directory_path() / fmt::format("markerservo_plot_{}_{}.png", ::getpid(), name);
+  return test::temp_dir("plot") / (name + ".png");
 }
 
 using markerservo::test::error_of;

@@ -10,6 +10,7 @@
 #include "../sinks/melfa_test_util.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/robot/melfa_sim.hpp"
+#include "support/temp_dir.hpp"
 
 namespace markerservo {
 namespace {
@@ -263,11 +264,8 @@ TEST(MelfaSim, OptionErrorsNameTheOption) {
 }
 
 TEST(MelfaSim, CommandLineWritesThePathCsvAndPlot) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "melfa_sim_cli_test";
-  std::filesystem::create_directories(dir);
+  const std::filesystem::path dir = test::test_dir("melfa_sim");
   const auto csv = dir / "path.csv", png = dir / "path.png";
-  std::filesystem::remove(csv);
-  std::filesystem::remove(png);
   const test::CliResult r = test::run_cli("melfa-sim --port 0 --seconds 0.3 --csv " + csv.string() +
                                           " --path-png " + png.string());
   ASSERT_EQ(r.code, 0) << r.output;

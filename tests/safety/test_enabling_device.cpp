@@ -16,7 +16,7 @@
 #include <thread>
 #include <vector>
 
-#include "../error_of.hpp"
+#include "support/error_of.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/safety/control_loop.hpp"
 #include "markerservo/safety/enabling_device.hpp"

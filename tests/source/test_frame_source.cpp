@@ -15,6 +15,7 @@
 #include "markerservo/core/error.hpp"
 #include "markerservo/source/frame_source.hpp"
 #include "markerservo/synth/footage.hpp"
+#include "support/temp_dir.hpp"
 
 namespace markerservo {
 namespace {
@@ -25,11 +26,7 @@ using ::testing::HasSubstr;
 class FrameSourceTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           fmt::format("markerservo_source_{}_{}", ::getpid(),
-                       ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = test::test_dir("source");
   }
   void TearDown() override { fs::remove_all(dir_); }
 

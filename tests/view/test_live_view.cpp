@@ -1,7 +1,7 @@
 // The live view's image and its test hooks (view/live_view.hpp).
 #include <gtest/gtest.h>
 
-#include "../error_of.hpp"
+#include "support/error_of.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/view/live_view.hpp"
 
