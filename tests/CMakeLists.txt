@@ -71,7 +71,11 @@ add_test(NAME package.install_and_consume
                  ${PROJECT_SOURCE_DIR} ${MARKERSERVO_SANITIZE})
 set_tests_properties(package.install_and_consume PROPERTIES LABELS package TIMEOUT 300)
 markerservo_test(test_detect detect/test_detector.cpp LABELS slow)
-markerservo_test(test_classify classify/test_hsv.cpp classify/test_auto_range.cpp)
+markerservo_test(test_classify classify/test_hsv.cpp classify/test_auto_range.cpp
+                              classify/test_colour_lut.cpp)
+markerservo_test(test_blobs blobs/test_run_blobs.cpp)
+markerservo_test(test_markers markers/test_marker_finder.cpp)
+markerservo_test(test_controller controller/test_board_match.cpp)
 markerservo_test(test_view view/test_live_view.cpp)
 markerservo_test(test_servo servo/test_interaction.cpp servo/test_control_law.cpp
                             servo/test_twist_shaping.cpp servo/test_servo_controller.cpp)
