@@ -6,7 +6,7 @@ file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/footage)
 add_test(NAME footage.axes_clean
          COMMAND markerservo_cli synth --scenario axes --lighting clean --frames 300
                  -o ${MARKERSERVO_TEST_FOOTAGE} --truth ${CMAKE_CURRENT_BINARY_DIR}/footage/axes_clean.csv)
-set_tests_properties(footage.axes_clean PROPERTIES FIXTURES_SETUP footage TIMEOUT 300)
+set_tests_properties(footage.axes_clean PROPERTIES FIXTURES_SETUP footage TIMEOUT 300 LABELS slow)
 
 # What the tests share (tests/support/: scratch directories, file reading, error messages),
 # included as "support/<name>.hpp".
@@ -15,9 +15,13 @@ target_include_directories(markerservo_test_support INTERFACE ${CMAKE_CURRENT_SO
 target_link_libraries(markerservo_test_support INTERFACE GTest::gtest)
 
 # One test program per library folder, mirroring src/. Options: LABELS (e.g. slow: the
-# programs that render much footage or run the real program for seconds) and FIXTURES.
+# programs that render much footage or run the real program for seconds; more than about
+# 5 s a test, measured with ctest on the release build), SLOW (gtest patterns, ':' between
+# them, of the program's tests that are slow when the rest are not) and FIXTURES.
+# Slow tests start first (COST): a fresh build has no timings yet, and the last minutes of a
+# parallel run should not leave a core idle behind one of them.
 function(markerservo_test name)
-  cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "LABELS;FIXTURES")
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "SLOW" "LABELS;FIXTURES")
   add_executable(${name} ${arg_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE markerservo::markerservo markerservo_test_support
                                         markerservo_warnings
@@ -27,18 +31,25 @@ function(markerservo_test name)
     MARKERSERVO_CLI="$<TARGET_FILE:markerservo_cli>"
     MARKERSERVO_TEST_FOOTAGE="${MARKERSERVO_TEST_FOOTAGE}")
   set(properties TIMEOUT 300)
-  if(arg_LABELS)
-    list(APPEND properties LABELS "${arg_LABELS}")
-  endif()
-  if("slow" IN_LIST arg_LABELS)
-    # A fresh build has no timings yet: start the long tests first, so that the last minutes
-    # of a parallel run do not leave a core idle behind one of them.
-    list(APPEND properties COST 100)
-  endif()
   if(arg_FIXTURES)
     list(APPEND properties FIXTURES_REQUIRED "${arg_FIXTURES}")
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
+  set(fast ${properties})
+  if(arg_LABELS)
+    list(APPEND fast LABELS ${arg_LABELS})
+  endif()
+  set(slow_labels ${arg_LABELS})
+  list(APPEND slow_labels slow)
+  list(REMOVE_DUPLICATES slow_labels)
+  set(slow ${properties} LABELS ${slow_labels} COST 100)
+  if(arg_SLOW)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${arg_SLOW}" PROPERTIES ${fast})
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${arg_SLOW}" PROPERTIES ${slow})
+  elseif("slow" IN_LIST arg_LABELS)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${slow})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${fast})
+  endif()
 endfunction()
 
 markerservo_test(test_core core/test_camera.cpp core/test_pose.cpp core/test_colour.cpp)
@@ -47,14 +58,15 @@ markerservo_test(test_config config/test_config.cpp config/test_config_melfa.cpp
 markerservo_test(test_board_print board_print/test_board_print.cpp)
 target_link_libraries(test_board_print PRIVATE PNG::PNG)
 markerservo_test(test_synth synth/test_renderer.cpp synth/test_scenario.cpp synth/test_truth.cpp
-                            synth/test_footage.cpp)
+                            synth/test_footage.cpp
+                 SLOW "Footage.SameSeedSameBytesWhateverTheThreadCount:Renderer.AnyResolutionShowsTheSameScene")
 markerservo_test(test_source source/test_frame_source.cpp)
 markerservo_test(test_eval eval/test_detection_eval.cpp eval/test_plot.cpp eval/test_detection_run.cpp
                            eval/test_twist_eval.cpp eval/test_closed_loop.cpp
                            eval/test_sim_run.cpp)
 target_link_libraries(test_source PRIVATE fmt::fmt)
 target_link_libraries(test_eval PRIVATE fmt::fmt)
-markerservo_test(test_cli cli/test_cli.cpp)
+markerservo_test(test_cli cli/test_cli.cpp LABELS slow)
 add_dependencies(test_cli markerservo_cli)
 markerservo_test(test_cli_eval cli/test_cli_eval.cpp LABELS slow)
 add_dependencies(test_cli_eval markerservo_cli)
@@ -69,7 +81,7 @@ add_dependencies(test_cli_summaries markerservo_cli)
 add_test(NAME package.install_and_consume
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/check_install.sh ${PROJECT_BINARY_DIR}
                  ${PROJECT_SOURCE_DIR} ${MARKERSERVO_SANITIZE})
-set_tests_properties(package.install_and_consume PROPERTIES LABELS package TIMEOUT 300)
+set_tests_properties(package.install_and_consume PROPERTIES LABELS "package;slow" COST 100 TIMEOUT 300)
 markerservo_test(test_detect detect/test_detector.cpp LABELS slow)
 markerservo_test(test_classify classify/test_hsv.cpp classify/test_auto_range.cpp
                               classify/test_colour_lut.cpp)
@@ -78,7 +90,8 @@ markerservo_test(test_markers markers/test_marker_finder.cpp)
 markerservo_test(test_controller controller/test_board_match.cpp)
 markerservo_test(test_view view/test_live_view.cpp)
 markerservo_test(test_servo servo/test_interaction.cpp servo/test_control_law.cpp
-                            servo/test_twist_shaping.cpp servo/test_servo_controller.cpp)
+                            servo/test_twist_shaping.cpp servo/test_servo_controller.cpp
+                 SLOW "ServoController.AStillBoardOverRenderedFramesCommandsNothing")
 markerservo_test(test_safety safety/test_safety_filter.cpp safety/test_control_loop.cpp
                              safety/test_enabling_device.cpp)
 target_link_libraries(test_safety PRIVATE fmt::fmt PkgConfig::EVDEV)
