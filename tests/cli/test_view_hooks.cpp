@@ -2,7 +2,7 @@
 // (tools/markerservo/view_hooks.hpp).
 #include <gtest/gtest.h>
 
-#include "../error_of.hpp"
+#include "support/error_of.hpp"
 #include "view_hooks.hpp"
 
 namespace {
