@@ -272,7 +272,7 @@ std::unique_ptr<Detector> make_detector(const BoardModel& board, const CameraMod
                                         const DetectorOptions& options) {
   if (options.kind == "fast") return std::make_unique<FastDetector>(board, options);
   if (options.kind == "reference") return std::make_unique<ReferenceDetector>(board);
-  throw Error(fmt::format("--detector = \"{}\": must be fast or reference", options.kind));
+  throw Error(fmt::format("\"{}\": unknown detector; must be fast or reference", options.kind));
 }
 
 }  // namespace markerservo

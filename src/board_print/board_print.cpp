@@ -75,8 +75,8 @@ void check_options(const BoardPrintOptions& options) {
       throw Error(fmt::format("{} = {:g}: must be a number in [{:g}, {:g}]", key, value, lo, hi));
     }
   };
-  check("--dpi", options.dpi, 50.0, 2400.0);
-  check("--scale-bar-mm", options.scale_bar_mm, 10.0, 250.0);
+  check("dpi", options.dpi, 50.0, 2400.0);
+  check("scale_bar_mm", options.scale_bar_mm, 10.0, 250.0);
 }
 
 // A length in metres as millimetres rounded to 0.1 mm, without a trailing ".0".
@@ -284,14 +284,13 @@ using FilePtr = std::unique_ptr<std::FILE, FileCloser>;
 using SurfacePtr = std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)>;
 using ContextPtr = std::unique_ptr<cairo_t, decltype(&cairo_destroy)>;
 
-[[noreturn]] void throw_unwritable(const char* key, const std::filesystem::path& path,
-                                   const std::string& why) {
-  throw Error(fmt::format("{} = {}: cannot write this file ({})", key, path.string(), why));
+[[noreturn]] void throw_unwritable(const std::filesystem::path& path, const std::string& why) {
+  throw Failure(fmt::format("{}: cannot write this file ({})", path.string(), why));
 }
 
-FilePtr open_for_writing(const char* key, const std::filesystem::path& path) {
+FilePtr open_for_writing(const std::filesystem::path& path) {
   FilePtr file(std::fopen(path.c_str(), "wb"));
-  if (!file) throw_unwritable(key, path, std::strerror(errno));
+  if (!file) throw_unwritable(path, std::strerror(errno));
   return file;
 }
 
@@ -368,7 +367,7 @@ void write_board_png(const BoardModel& board, const std::filesystem::path& path,
                        static_cast<int>(std::lround(page.height * px_per_mm))),
                    cairo_surface_destroy);
   if (cairo_surface_status(image.get()) != CAIRO_STATUS_SUCCESS) {
-    throw Error(fmt::format("--dpi = {:g}: a {:g} x {:g} mm page is too large an image ({})",
+    throw Error(fmt::format("dpi = {:g}: a {:g} x {:g} mm page is too large an image ({})",
                             options.dpi, page.width, page.height,
                             cairo_status_to_string(cairo_surface_status(image.get()))));
   }
@@ -379,7 +378,7 @@ void write_board_png(const BoardModel& board, const std::filesystem::path& path,
   }
   cairo_surface_flush(image.get());
 
-  FilePtr file = open_for_writing("--png", path);
+  FilePtr file = open_for_writing(path);
   PngFailure failure;
   const auto ppm = static_cast<png_uint_32>(std::lround(options.dpi / (kMmPerInch / 1e3)));
   const bool written = write_png_rows(file.get(), image.get(), ppm, failure);
@@ -387,7 +386,7 @@ void write_board_png(const BoardModel& board, const std::filesystem::path& path,
   if (!written || !closed) {
     std::error_code ignored;
     std::filesystem::remove(path, ignored);
-    throw_unwritable("--png", path, written ? std::strerror(errno) : failure.message.data());
+    throw_unwritable(path, written ? std::strerror(errno) : failure.message.data());
   }
 }
 
@@ -395,7 +394,7 @@ void write_board_pdf(const BoardModel& board, const std::filesystem::path& path,
                      const BoardPrintOptions& options) {
   check_options(options);
   const Page page = choose_page(board, options);
-  FilePtr file = open_for_writing("--pdf", path);
+  FilePtr file = open_for_writing(path);
   cairo_status_t status = CAIRO_STATUS_SUCCESS;
   {
     SurfacePtr pdf(
@@ -418,9 +417,8 @@ void write_board_pdf(const BoardModel& board, const std::filesystem::path& path,
   if (status != CAIRO_STATUS_SUCCESS || !closed) {
     std::error_code ignored;
     std::filesystem::remove(path, ignored);
-    throw_unwritable(
-        "--pdf", path,
-        status != CAIRO_STATUS_SUCCESS ? cairo_status_to_string(status) : std::strerror(errno));
+    throw_unwritable(path, status != CAIRO_STATUS_SUCCESS ? cairo_status_to_string(status)
+                                                          : std::strerror(errno));
   }
 }
 

@@ -533,7 +533,7 @@ Config parse_config(const std::string& yaml_text, const std::string& origin) try
 Config load_config(const std::filesystem::path& path) {
   std::ifstream in(path);
   if (!in) {
-    throw Error(fmt::format("--config = {}: cannot read this file", path.string()));
+    throw Error(fmt::format("{}: cannot read this file", path.string()));
   }
   std::stringstream ss;
   ss << in.rdbuf();

@@ -68,7 +68,7 @@ ConfigEdit set_colour_range(const std::string& yaml_text, const std::string& nam
     if (c.name == name) target = &c;
   }
   if (target == nullptr) {
-    throw Error(fmt::format("--colour = {}: must be one of the configured colours ({})", name,
+    throw Error(fmt::format("{}: must be one of the configured colours ({})", name,
                             fmt::join(names, ", ")));
   }
   target->hsv = range;

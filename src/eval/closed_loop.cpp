@@ -198,8 +198,8 @@ ClosedLoopResult run_closed_loop(const Config& config, const ClosedLoopOptions& 
     for (int draw = 0;; ++draw) {
       if (draw == o.max_draws) {
         throw Error(fmt::format(
-            "closed loop: trial {}: no start the arm reaches in {} draws; lower --max-offset "
-            "({} m) or --max-angle ({} deg)",
+            "closed loop: trial {}: no start the arm reaches in {} draws; lower max_offset_m "
+            "({} m) or max_angle_deg ({} deg)",
             t, o.max_draws, o.max_offset_m, o.max_angle_deg));
       }
       const double offset = o.max_offset_m * std::cbrt(unit(rng));

@@ -42,7 +42,7 @@ const char* status_name(MarkerStatus s) {
 
 DetectionCsvWriter::DetectionCsvWriter(const std::filesystem::path& path)
     : path_(path), out_(path) {
-  if (!out_) throw Error(fmt::format("--csv = {}: cannot write this file", path.string()));
+  if (!out_) throw Failure(fmt::format("{}: cannot write this file", path.string()));
   out_ << "frame,marker,found,u,v,status,size_px\n";
 }
 
@@ -57,7 +57,7 @@ void DetectionCsvWriter::write(int frame, const Detection& detection) {
     out_ << fmt::format("{},{},{},{},{},{}\n", frame, kMarkerNames[k], found ? 1 : 0, uv,
                         status_name(m.status), size);
   }
-  if (!out_) throw Error(fmt::format("--csv = {}: write failed", path_.string()));
+  if (!out_) throw Failure(fmt::format("{}: write failed", path_.string()));
 }
 
 void write_detection_csv(const std::filesystem::path& path,
@@ -70,10 +70,9 @@ void write_detection_csv(const std::filesystem::path& path,
 std::vector<Detection> read_detection_csv(const std::filesystem::path& path) {
   const std::string file = path.string();
   std::ifstream in(path);
-  if (!in) throw Error(fmt::format("--detections = {}: cannot read this file", file));
+  if (!in) throw Error(fmt::format("{}: cannot read this file", file));
   std::string line;
-  if (!std::getline(in, line))
-    throw Error(fmt::format("--detections = {}: the file is empty", file));
+  if (!std::getline(in, line)) throw Error(fmt::format("{}: the file is empty", file));
   if (!line.empty() && line.back() == '\r') line.pop_back();
   const std::vector<std::string> header = split_cells(line);
   const auto column = [&](const char* name) -> std::optional<std::size_t> {
@@ -87,7 +86,7 @@ std::vector<Detection> read_detection_csv(const std::filesystem::path& path) {
     const std::optional<std::size_t> c = column(required_names[i]);
     if (!c) {
       throw Error(
-          fmt::format("--detections = {}: line 1 has no column \"{}\"; a detection CSV "
+          fmt::format("{}: line 1 has no column \"{}\"; a detection CSV "
                       "needs frame,marker,found,u,v",
                       file, required_names[i]));
     }
@@ -106,12 +105,12 @@ std::vector<Detection> read_detection_csv(const std::filesystem::path& path) {
     if (line.empty()) continue;
     const std::vector<std::string> cells = split_cells(line);
     if (cells.size() != header.size()) {
-      throw Error(fmt::format("--detections = {}: line {} has {} columns, the header {}", file,
-                              line_no, cells.size(), header.size()));
+      throw Error(fmt::format("{}: line {} has {} columns, the header {}", file, line_no,
+                              cells.size(), header.size()));
     }
     const auto bad = [&](std::size_t c, const std::string& what) {
-      return Error(fmt::format("--detections = {}: line {}, column {} ({}) = \"{}\": {}", file,
-                               line_no, c + 1, header[c], cells[c], what));
+      return Error(fmt::format("{}: line {}, column {} ({}) = \"{}\": {}", file, line_no, c + 1,
+                               header[c], cells[c], what));
     };
     const auto number = [&](std::size_t c) {
       try {
@@ -168,8 +167,8 @@ std::vector<Detection> read_detection_csv(const std::filesystem::path& path) {
 
     std::optional<MarkerObservation>& slot = rows[frame][k];
     if (slot) {
-      throw Error(fmt::format("--detections = {}: line {}: frame {} marker {} appears twice", file,
-                              line_no, frame, name));
+      throw Error(
+          fmt::format("{}: line {}: frame {} marker {} appears twice", file, line_no, frame, name));
     }
     slot = m;
   }
@@ -181,9 +180,10 @@ std::vector<Detection> read_detection_csv(const std::filesystem::path& path) {
     Detection d;
     for (std::size_t k = 0; k < 4; ++k) {
       if (it_frame == rows.end() || !it_frame->second[k]) {
-        throw Error(fmt::format("--detections = {}: no row for frame {} marker {}; every frame "
-                                "0..{} needs one row per marker A..D",
-                                file, f, kMarkerNames[k], frames - 1));
+        throw Error(
+            fmt::format("{}: no row for frame {} marker {}; every frame "
+                        "0..{} needs one row per marker A..D",
+                        file, f, kMarkerNames[k], frames - 1));
       }
       d.markers[k] = *it_frame->second[k];
     }

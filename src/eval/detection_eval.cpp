@@ -53,11 +53,11 @@ void count_frame(FrameCounts& c, const FrameEval& f) {
 
 void check_options(const EvalOptions& o) {
   if (!(o.accurate_px > 0 && o.accurate_px < 1000)) {
-    throw Error(fmt::format("--accurate-px = {}: must be in (0, 1000) px", o.accurate_px));
+    throw Error(fmt::format("accurate_px = {}: must be in (0, 1000) px", o.accurate_px));
   }
   if (!(o.wrong_px >= o.accurate_px && o.wrong_px < 1e4)) {
-    throw Error(fmt::format("--wrong-px = {}: must be in [--accurate-px = {}, 10000) px",
-                            o.wrong_px, o.accurate_px));
+    throw Error(fmt::format("wrong_px = {}: must be in [accurate_px = {}, 10000) px", o.wrong_px,
+                            o.accurate_px));
   }
   if (!(o.visible_fraction > 0 && o.visible_fraction <= 1)) {
     throw Error(fmt::format("visible_fraction = {}: must be in (0, 1]", o.visible_fraction));
@@ -326,8 +326,7 @@ std::vector<fs::path> write_detection_report(const DetectionReport& r, const fs:
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) {
-    throw Error(
-        fmt::format("--report = {}: cannot create this folder ({})", dir.string(), ec.message()));
+    throw Failure(fmt::format("{}: cannot create this folder ({})", dir.string(), ec.message()));
   }
   const fs::path md = dir / "report.md";
   const fs::path timeline = dir / "error_timeline.png";
@@ -387,7 +386,7 @@ std::vector<fs::path> write_detection_report(const DetectionReport& r, const fs:
 
   std::ofstream out(md);
   out << text;
-  if (!out) throw Error(fmt::format("--report = {}: cannot write {}", dir.string(), md.string()));
+  if (!out) throw Failure(fmt::format("{}: cannot write {}", dir.string(), md.string()));
   return {md, timeline, strip};
 }
 

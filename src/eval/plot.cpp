@@ -76,7 +76,7 @@ class Canvas {
     cairo_surface_flush(surface_);
     const cairo_status_t s = cairo_surface_write_to_png(surface_, png.string().c_str());
     if (s != CAIRO_STATUS_SUCCESS) {
-      throw Error(
+      throw Failure(
           fmt::format("{}: cannot write this PNG ({})", png.string(), cairo_status_to_string(s)));
     }
   }

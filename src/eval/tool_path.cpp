@@ -23,14 +23,14 @@ ToolPathSummary summarise_tool_path(const std::vector<ToolPoseSample>& path) {
 void write_tool_path_csv(const std::vector<ToolPoseSample>& path,
                          const std::filesystem::path& csv) {
   std::ofstream out(csv);
-  if (!out) throw Error(fmt::format("{}: cannot write this file", csv.string()));
+  if (!out) throw Failure(fmt::format("{}: cannot write this file", csv.string()));
   out << "time_s,valid,x,y,z,qw,qx,qy,qz\n";
   for (const ToolPoseSample& s : path) {
     out << fmt::format("{:.4f},{},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f}\n", s.time_s,
                        s.valid ? 1 : 0, s.p_base_tool.x(), s.p_base_tool.y(), s.p_base_tool.z(),
                        s.q_base_tool.w(), s.q_base_tool.x(), s.q_base_tool.y(), s.q_base_tool.z());
   }
-  if (!out) throw Error(fmt::format("{}: writing failed", csv.string()));
+  if (!out) throw Failure(fmt::format("{}: writing failed", csv.string()));
 }
 
 void write_tool_path_plot(const std::vector<ToolPoseSample>& path, const std::filesystem::path& png,

@@ -301,7 +301,7 @@ void append_twist_report(const std::vector<TwistEval>& evals, const std::filesys
     write_twist_plot(evals.front(), dir / "twist_timeline.png");
     md << "\n![commanded twist against the true displacement](twist_timeline.png)\n";
   }
-  if (!md) throw Error(fmt::format("{}: cannot write this file", md_path.string()));
+  if (!md) throw Failure(fmt::format("{}: cannot write this file", md_path.string()));
 }
 
 std::string twist_tables(const std::vector<TwistEval>& evals) {

@@ -495,7 +495,7 @@ double peak_speed(const std::vector<MelfaSimMove>& moves, double window_s) {
 void write_melfa_path_csv(const std::vector<MelfaSimSample>& path,
                           const std::filesystem::path& csv) {
   std::ofstream out(csv);
-  if (!out) throw Error(fmt::format("--csv = {}: cannot write this file", csv.string()));
+  if (!out) throw Failure(fmt::format("{}: cannot write this file", csv.string()));
   out << "time_s,state,target_x_mm,target_y_mm,target_z_mm,x_mm,y_mm,z_mm,a_rad,b_rad,c_rad,"
          "q1,q2,q3,q4,q5,q6\n";
   for (const MelfaSimSample& s : path) {
@@ -506,24 +506,24 @@ void write_melfa_path_csv(const std::vector<MelfaSimSample>& path,
     for (Eigen::Index i = 0; i < 6; ++i) out << fmt::format(",{:.6f}", s.q[i]);
     out << '\n';
   }
-  if (!out) throw Error(fmt::format("--csv = {}: cannot write this file", csv.string()));
+  if (!out) throw Failure(fmt::format("{}: cannot write this file", csv.string()));
 }
 
 void write_melfa_moves_csv(const std::vector<MelfaSimMove>& moves,
                            const std::filesystem::path& csv) {
   std::ofstream out(csv);
-  if (!out) throw Error(fmt::format("--moves-csv = {}: cannot write this file", csv.string()));
+  if (!out) throw Failure(fmt::format("{}: cannot write this file", csv.string()));
   out << "time_s,x_mm,y_mm,z_mm\n";
   for (const MelfaSimMove& m : moves) {
     out << fmt::format("{:.6f},{:.5f},{:.5f},{:.5f}\n", m.time_s, 1000 * m.p_target.x(),
                        1000 * m.p_target.y(), 1000 * m.p_target.z());
   }
-  if (!out) throw Error(fmt::format("--moves-csv = {}: cannot write this file", csv.string()));
+  if (!out) throw Failure(fmt::format("{}: cannot write this file", csv.string()));
 }
 
 void write_melfa_path_plot(const std::vector<MelfaSimSample>& path,
                            const std::filesystem::path& png, const std::string& title) {
-  if (path.empty()) throw Error(fmt::format("--path-png = {}: the path is empty", png.string()));
+  if (path.empty()) throw Error(fmt::format("{}: the path is empty", png.string()));
   LinePlot plot;
   plot.title = title;
   plot.x_label = "time [s]";

@@ -20,10 +20,10 @@ namespace markerservo {
 unsigned enable_key_code(const std::string& name) {
   const int code = libevdev_event_code_from_name(EV_KEY, name.c_str());
   if (code < 0) {
-    throw Error(fmt::format(
-        "--enable-key = {}: not a key or button name of linux/input-event-codes.h (e.g. "
-        "BTN_TRIGGER, BTN_SOUTH, KEY_B; `evtest` shows a device's codes)",
-        name));
+    throw Error(
+        fmt::format("{}: not a key or button name of linux/input-event-codes.h (e.g. "
+                    "BTN_TRIGGER, BTN_SOUTH, KEY_B; `evtest` shows a device's codes)",
+                    name));
   }
   return static_cast<unsigned>(code);
 }
@@ -174,11 +174,11 @@ EnablingDevice::EnablingDevice(Opener open, std::string where, unsigned code, Co
   }
   std::string error;
   if (!open_(*stream_, error)) {
-    throw Error(fmt::format("--enable-device = {}: {}", where_, error));
+    throw Failure(fmt::format("{}: {}", where_, error));
   }
   status_.open = true;
   if (::pipe2(wake_, O_CLOEXEC | O_NONBLOCK) != 0) {
-    throw Error(fmt::format("enabling device: cannot make a pipe: {}", std::strerror(errno)));
+    throw Failure(fmt::format("enabling device: cannot make a pipe: {}", std::strerror(errno)));
   }
   loop_.set_enabled(false);
   thread_ = std::thread([this] { run(); });

@@ -26,7 +26,7 @@ constexpr int kStopAckTimeoutMs = 100;
 std::string show(const std::string& text) { return "\"" + text + "\""; }
 
 [[noreturn]] void fail_dds(const char* what, dds_return_t rc) {
-  throw Error(fmt::format("DDS sink: {} failed: {}", what, dds_strretcode(rc)));
+  throw Failure(fmt::format("DDS sink: {} failed: {}", what, dds_strretcode(rc)));
 }
 
 }  // namespace

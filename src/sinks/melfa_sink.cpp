@@ -96,9 +96,7 @@ std::string describe(const MelfaStatus& s, std::string_view name) {
 }
 
 MelfaConfig melfa_config_from_spec(std::string_view spec, MelfaConfig base) {
-  const auto fail = [&](std::string_view rule) {
-    throw Error(fmt::format("--sink = {}: {}", spec, rule));
-  };
+  const auto fail = [&](std::string_view rule) { throw Error(fmt::format("{}: {}", spec, rule)); };
   if (spec.substr(0, 5) != "melfa" || (spec.size() > 5 && spec[5] != ':')) {
     fail("must be melfa, melfa:HOST or melfa:HOST:PORT");
   }

@@ -56,7 +56,7 @@ namespace {
 
 int open_socket() {
   const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-  if (fd < 0) throw Error(fmt::format("udp socket: cannot open ({})", std::strerror(errno)));
+  if (fd < 0) throw Failure(fmt::format("udp socket: cannot open ({})", std::strerror(errno)));
   return fd;
 }
 
@@ -70,7 +70,7 @@ UdpSocket::UdpSocket(const UdpAddress& local) : fd_(open_socket()) {
   if (::bind(fd_, reinterpret_cast<const sockaddr*>(&local.addr), sizeof local.addr) != 0) {
     const int err = errno;
     ::close(fd_);
-    throw Error(fmt::format("udp bind = {}: cannot bind ({})", local.text(), std::strerror(err)));
+    throw Failure(fmt::format("udp bind = {}: cannot bind ({})", local.text(), std::strerror(err)));
   }
 }
 
@@ -93,8 +93,8 @@ bool UdpSocket::send_to(std::span<const std::uint8_t> bytes, const UdpAddress& t
 
 void UdpSocket::connect(const UdpAddress& peer, const std::string& key) {
   if (::connect(fd_, reinterpret_cast<const sockaddr*>(&peer.addr), sizeof peer.addr) != 0) {
-    throw Error(fmt::format("{} = {}: cannot connect a UDP socket to it ({})", key, peer.text(),
-                            std::strerror(errno)));
+    throw Failure(fmt::format("{} = {}: cannot connect a UDP socket to it ({})", key, peer.text(),
+                              std::strerror(errno)));
   }
 }
 

@@ -276,16 +276,16 @@ SpnavServer::SpnavServer(const SpnavSinkConfig& config, const LimitsConfig& limi
     const bool live =
         probe >= 0 && ::connect(probe, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0;
     if (probe >= 0) ::close(probe);
-    if (live) throw Error(fmt::format("{}: another server is listening there", s.key));
+    if (live) throw Failure(fmt::format("{}: another server is listening there", s.key));
     ::unlink(s.path.c_str());
   }
   s.listen_fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (s.listen_fd < 0)
-    throw Error(fmt::format("{}: cannot create a socket: {}", s.key, errno_text()));
+    throw Failure(fmt::format("{}: cannot create a socket: {}", s.key, errno_text()));
   auto fail = [&](const char* what) {
     const std::string why = errno_text();
     ::close(s.listen_fd);
-    throw Error(fmt::format("{}: cannot {}: {}", s.key, what, why));
+    throw Failure(fmt::format("{}: cannot {}: {}", s.key, what, why));
   };
   if (::bind(s.listen_fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) fail("bind");
   // Owner only, set before listen(): until then nobody can connect, whatever the umask gave.

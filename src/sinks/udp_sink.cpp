@@ -121,7 +121,7 @@ UdpSink::UdpSink(const UdpSinkConfig& config) {
   addrinfo* found = nullptr;
   const std::string port = std::to_string(config.port);
   if (const int rc = ::getaddrinfo(config.host.c_str(), port.c_str(), &hints, &found); rc != 0) {
-    throw Error(fmt::format("{}: cannot resolve: {}", key, ::gai_strerror(rc)));
+    throw Failure(fmt::format("{}: cannot resolve: {}", key, ::gai_strerror(rc)));
   }
   fd_ = ::socket(found->ai_family, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   // connect() fixes the destination; ICMP "port unreachable" then shows as ECONNREFUSED on a
@@ -132,7 +132,7 @@ UdpSink::UdpSink(const UdpSinkConfig& config) {
   if (!ok) {
     if (fd_ >= 0) ::close(fd_);
     fd_ = -1;
-    throw Error(fmt::format("{}: cannot open a UDP socket to it: {}", key, why));
+    throw Failure(fmt::format("{}: cannot open a UDP socket to it: {}", key, why));
   }
   name_ = fmt::format("udp:{}:{}", config.host, config.port);
 }

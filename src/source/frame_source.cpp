@@ -133,12 +133,11 @@ class VideoSource final : public CaptureSource {
     for (const cv::VideoCaptureAPIs api : apis) {
       if (capture_.open(spec, api) && capture_.isOpened()) break;
     }
-    if (!capture_.isOpened())
-      throw Error(fmt::format("--input = {}: cannot open this video", spec));
+    if (!capture_.isOpened()) throw Error(fmt::format("{}: cannot open this video", spec));
     // The first frame is read now, so that a file which opens but holds nothing decodable
     // is an error of open_source, not an empty sequence.
     if (!prime()) {
-      throw Error(fmt::format("--input = {}: no frame of this video can be decoded", spec));
+      throw Error(fmt::format("{}: no frame of this video can be decoded", spec));
     }
     const double fps = capture_.get(cv::CAP_PROP_FPS);
     fps_ = fps > 0 && fps <= 1000 ? fps : kDefaultFps;
@@ -170,8 +169,8 @@ class CameraSource final : public CaptureSource {
     const bool opened =
         index ? capture_.open(std::stoi(spec), cv::CAP_V4L2) : capture_.open(spec, cv::CAP_V4L2);
     if (!opened || !capture_.isOpened()) {
-      throw Error(
-          fmt::format("--input = {}: cannot open this camera through V4L2 (is it plugged in, is {} "
+      throw Failure(
+          fmt::format("{}: cannot open this camera through V4L2 (is it plugged in, is {} "
                       "readable, is another program using it?)",
                       spec, index ? "/dev/video" + spec : spec));
     }
@@ -179,7 +178,7 @@ class CameraSource final : public CaptureSource {
     if (options.height > 0) capture_.set(cv::CAP_PROP_FRAME_HEIGHT, options.height);
     if (options.fps > 0) capture_.set(cv::CAP_PROP_FPS, options.fps);
     if (!prime()) {
-      throw Error(fmt::format("--input = {}: the camera opened but delivers no frame", spec));
+      throw Failure(fmt::format("{}: the camera opened but delivers no frame", spec));
     }
     stamped_ = driver_stamps_;
     const double fps = capture_.get(cv::CAP_PROP_FPS);
@@ -222,8 +221,7 @@ class ImageSequence final : public PrimedSource {
   ImageSequence(const std::string& spec, std::vector<fs::path> files)
       : spec_(spec), files_(std::move(files)) {
     if (!prime()) {
-      throw Error(
-          fmt::format("--input = {}: none of its {} images can be decoded", spec, files_.size()));
+      throw Error(fmt::format("{}: none of its {} images can be decoded", spec, files_.size()));
     }
     size_ = first_size();
   }
@@ -340,7 +338,7 @@ std::vector<std::string> split(const std::string& text, char separator) {
 std::unique_ptr<FrameSource> open_synth(const std::string& spec, const Config& config) {
   const std::vector<std::string> parts = split(spec.substr(6), ':');
   if (parts.size() > 3 || parts[0].empty()) {
-    throw Error(fmt::format("--input = {}: must be synth:SCENARIO[:LIGHTING[:SEED]]", spec));
+    throw Error(fmt::format("{}: must be synth:SCENARIO[:LIGHTING[:SEED]]", spec));
   }
   const std::string& scenario = parts[0];
   const std::string lighting = parts.size() > 1 ? parts[1] : "afternoon";
@@ -350,12 +348,12 @@ std::unique_ptr<FrameSource> open_synth(const std::string& spec, const Config& c
                    [&](const ScenarioInfo& s) { return s.name == scenario; })) {
     std::vector<std::string> names;
     for (const ScenarioInfo& s : catalogue) names.push_back(s.name);
-    throw Error(fmt::format("--input = {}: unknown scenario \"{}\"; known are {}", spec, scenario,
+    throw Error(fmt::format("{}: unknown scenario \"{}\"; known are {}", spec, scenario,
                             fmt::join(names, ", ")));
   }
   const auto& presets = lighting_names();
   if (std::find(presets.begin(), presets.end(), lighting) == presets.end()) {
-    throw Error(fmt::format("--input = {}: unknown lighting \"{}\"; known are {}", spec, lighting,
+    throw Error(fmt::format("{}: unknown lighting \"{}\"; known are {}", spec, lighting,
                             fmt::join(presets, ", ")));
   }
   if (parts.size() > 2) {
@@ -364,8 +362,7 @@ std::unique_ptr<FrameSource> open_synth(const std::string& spec, const Config& c
         !text.empty() && text.size() <= 19 &&
         std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
     if (!digits) {
-      throw Error(
-          fmt::format("--input = {}: seed \"{}\" must be a non-negative integer", spec, text));
+      throw Error(fmt::format("{}: seed \"{}\" must be a non-negative integer", spec, text));
     }
     seed = std::stoull(text);
   }
@@ -385,8 +382,7 @@ std::vector<fs::path> pattern_files(const std::string& spec) {
   if (i >= spec.size() || spec[i] != 'd' || width > 12 ||
       spec.find('%', i + 1) != std::string::npos) {
     throw Error(fmt::format(
-        "--input = {}: an image pattern needs exactly one %d, %Nd or %0Nd, e.g. frame_%06d.png",
-        spec));
+        "{}: an image pattern needs exactly one %d, %Nd or %0Nd, e.g. frame_%06d.png", spec));
   }
   const std::string prefix = spec.substr(0, percent);
   const std::string suffix = spec.substr(i + 1);
@@ -399,8 +395,8 @@ std::vector<fs::path> pattern_files(const std::string& spec) {
   std::vector<fs::path> files;
   for (; fs::exists(name(n)); ++n) files.push_back(name(n));
   if (files.empty()) {
-    throw Error(fmt::format("--input = {}: neither {} nor {} exists", spec, name(0).string(),
-                            name(1).string()));
+    throw Error(
+        fmt::format("{}: neither {} nor {} exists", spec, name(0).string(), name(1).string()));
   }
   return files;
 }
@@ -411,11 +407,10 @@ std::vector<fs::path> folder_files(const std::string& spec) {
   for (const fs::directory_entry& e : fs::directory_iterator(spec, ec)) {
     if (e.is_regular_file() && is_image_file(e.path())) files.push_back(e.path());
   }
-  if (ec)
-    throw Error(fmt::format("--input = {}: cannot list this folder ({})", spec, ec.message()));
+  if (ec) throw Error(fmt::format("{}: cannot list this folder ({})", spec, ec.message()));
   if (files.empty()) {
-    throw Error(fmt::format("--input = {}: no images in this folder ({})", spec,
-                            fmt::join(kImageExtensions, ", ")));
+    throw Error(
+        fmt::format("{}: no images in this folder ({})", spec, fmt::join(kImageExtensions, ", ")));
   }
   std::sort(files.begin(), files.end(),
             [](const fs::path& a, const fs::path& b) { return a.filename() < b.filename(); });
@@ -470,13 +465,13 @@ std::unique_ptr<FrameSource> open_source(const std::string& spec, const Config& 
                                          const CaptureOptions& capture) {
   if (spec.rfind("synth:", 0) == 0) return open_synth(spec, config);
   if (is_camera_spec(spec)) return std::make_unique<CameraSource>(spec, capture);
-  if (spec.empty()) throw Error("--input = \"\": names no video, folder, image pattern or synth:");
+  if (spec.empty()) throw Error("\"\": names no video, folder, image pattern or synth:");
   if (spec.find('%') != std::string::npos && !fs::exists(spec)) {
     return std::make_unique<ImageSequence>(spec, pattern_files(spec));
   }
   std::error_code ec;
   const fs::file_status status = fs::status(spec, ec);
-  if (!fs::exists(status)) throw Error(fmt::format("--input = {}: no such file or folder", spec));
+  if (!fs::exists(status)) throw Error(fmt::format("{}: no such file or folder", spec));
   if (fs::is_directory(status)) return std::make_unique<ImageSequence>(spec, folder_files(spec));
   if (is_image_file(spec))
     return std::make_unique<ImageSequence>(spec, std::vector<fs::path>{spec});

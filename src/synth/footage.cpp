@@ -51,13 +51,13 @@ int fourcc_for(const std::filesystem::path& path) {
   if (ext == ".mkv") return cv::VideoWriter::fourcc('F', 'F', 'V', '1');
   if (ext == ".mp4") return cv::VideoWriter::fourcc('m', 'p', '4', 'v');
   throw Error(
-      fmt::format("--output = {}: unknown video type \"{}\"; use .avi (Motion JPEG), "
+      fmt::format("{}: unknown video type \"{}\"; use .avi (Motion JPEG), "
                   ".mkv (lossless FFV1) or .mp4",
                   path.string(), ext));
 }
 
 cv::VideoWriter open_video_writer(const std::filesystem::path& path, double fps, cv::Size size,
-                                  int jpeg_quality, const std::string& option) {
+                                  int jpeg_quality) {
   const int fourcc = fourcc_for(path);
   cv::VideoWriter writer;
   if (path.extension() == ".avi") {
@@ -70,8 +70,7 @@ cv::VideoWriter open_video_writer(const std::filesystem::path& path, double fps,
     writer.open(path.string(), cv::CAP_FFMPEG, fourcc, fps, size);
   }
   if (!writer.isOpened()) {
-    throw Error(
-        fmt::format("{} = {}: cannot open a video writer for this file", option, path.string()));
+    throw Failure(fmt::format("{}: cannot open a video writer for this file", path.string()));
   }
   return writer;
 }
@@ -80,7 +79,7 @@ FootageSummary render_footage(const Config& config, const FootageOptions& option
                               const std::function<void(int, int)>& progress) {
   const auto start = std::chrono::steady_clock::now();
   if (!(options.fps > 0 && options.fps <= 1000)) {
-    throw Error(fmt::format("--fps = {}: must be a number in (0, 1000]", options.fps));
+    throw Error(fmt::format("fps = {}: must be a number in (0, 1000]", options.fps));
   }
   const Scenario scenario(options.scenario, options.seed);
   const Lighting lighting = lighting_preset(options.lighting);
@@ -90,14 +89,14 @@ FootageSummary render_footage(const Config& config, const FootageOptions& option
 
   cv::VideoWriter writer;
   if (!options.video.empty()) {
-    writer = open_video_writer(options.video, options.fps, size, 95, "--output");
+    writer = open_video_writer(options.video, options.fps, size, 95);
   }
   if (!options.images.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(options.images, ec);
     if (ec) {
-      throw Error(fmt::format("--images = {}: cannot create this folder ({})",
-                              options.images.string(), ec.message()));
+      throw Failure(
+          fmt::format("{}: cannot create this folder ({})", options.images.string(), ec.message()));
     }
   }
 
@@ -108,7 +107,7 @@ FootageSummary render_footage(const Config& config, const FootageOptions& option
     const bool writable = static_cast<bool>(std::ofstream(options.truth, std::ios::app));
     if (!existed && writable) std::filesystem::remove(options.truth);
     if (!writable) {
-      throw Error(fmt::format("--truth = {}: cannot write this file", options.truth.string()));
+      throw Failure(fmt::format("{}: cannot write this file", options.truth.string()));
     }
   }
 
@@ -154,8 +153,7 @@ FootageSummary render_footage(const Config& config, const FootageOptions& option
       if (!options.images.empty()) {
         const auto file = options.images / fmt::format("frame_{:06d}.png", first + k);
         if (!cv::imwrite(file.string(), f)) {
-          throw Error(fmt::format("--images = {}: cannot write {}", options.images.string(),
-                                  file.string()));
+          throw Failure(fmt::format("{}: cannot write {}", options.images.string(), file.string()));
         }
       }
     }

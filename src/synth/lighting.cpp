@@ -73,7 +73,7 @@ Lighting lighting_preset(const std::string& name) {
     l.ambient = 1.0;
     l.diffuse = 0.0;
   } else {
-    throw Error(fmt::format("--lighting = \"{}\": unknown preset; known are {}", name,
+    throw Error(fmt::format("\"{}\": unknown lighting preset; known are {}", name,
                             fmt::join(lighting_names(), ", ")));
   }
   return l;

@@ -176,7 +176,7 @@ std::vector<Segment> segments_of(const std::string& name) {
   for (const ScenarioInfo& info : scenario_catalogue()) {
     known += (known.empty() ? "" : ", ") + info.name;
   }
-  throw Error(fmt::format("--scenario = \"{}\": unknown scenario; known are {}", name, known));
+  throw Error(fmt::format("\"{}\": unknown scenario; known are {}", name, known));
 }
 
 double total_duration(const std::vector<Segment>& segments) {

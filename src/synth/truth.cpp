@@ -68,7 +68,7 @@ Detection ideal_detection(const CameraModel& camera, const BoardModel& board,
 
 void write_truth_csv(const std::filesystem::path& path, const std::vector<FrameTruth>& frames) {
   std::ofstream out(path);
-  if (!out) throw Error(fmt::format("--truth = {}: cannot write this file", path.string()));
+  if (!out) throw Failure(fmt::format("{}: cannot write this file", path.string()));
   out << "frame,time,phase,tx,ty,tz,qw,qx,qy,qz,dx,dy,dz,rx,ry,rz";
   for (char m : kMarkerNames) out << fmt::format(",{0}_u,{0}_v,{0}_vis", m);
   out << ",blur_px\n";
@@ -83,17 +83,16 @@ void write_truth_csv(const std::filesystem::path& path, const std::vector<FrameT
     }
     out << fmt::format(",{:.3f}\n", f.blur_px);
   }
-  if (!out) throw Error(fmt::format("--truth = {}: write failed", path.string()));
+  if (!out) throw Failure(fmt::format("{}: write failed", path.string()));
 }
 
 std::vector<FrameTruth> read_truth_csv(const std::filesystem::path& path) {
   std::ifstream in(path);
-  if (!in) throw Error(fmt::format("--truth = {}: cannot read this file", path.string()));
+  if (!in) throw Error(fmt::format("{}: cannot read this file", path.string()));
   std::string line;
   std::getline(in, line);
   if (line.rfind("frame,time,phase,", 0) != 0) {
-    throw Error(
-        fmt::format("--truth = {}: line 1 is not a markerservo truth header", path.string()));
+    throw Error(fmt::format("{}: line 1 is not a markerservo truth header", path.string()));
   }
   constexpr std::size_t kColumns = 16 + 12 + 1;
   std::vector<FrameTruth> frames;
@@ -106,8 +105,8 @@ std::vector<FrameTruth> read_truth_csv(const std::filesystem::path& path) {
     std::string cell;
     while (std::getline(ss, cell, ',')) cells.push_back(cell);
     if (cells.size() != kColumns) {
-      throw Error(fmt::format("--truth = {}: line {} has {} columns, expected {}", path.string(),
-                              line_no, cells.size(), kColumns));
+      throw Error(fmt::format("{}: line {} has {} columns, expected {}", path.string(), line_no,
+                              cells.size(), kColumns));
     }
     std::vector<double> v(kColumns, 0.0);
     for (std::size_t i = 0; i < kColumns; ++i) {
@@ -117,8 +116,8 @@ std::vector<FrameTruth> read_truth_csv(const std::filesystem::path& path) {
         v[i] = std::stod(cells[i], &used);
         if (used != cells[i].size()) throw std::invalid_argument("trailing text");
       } catch (const std::exception&) {
-        throw Error(fmt::format("--truth = {}: line {}, column {} = \"{}\": not a number",
-                                path.string(), line_no, i + 1, cells[i]));
+        throw Error(fmt::format("{}: line {}, column {} = \"{}\": not a number", path.string(),
+                                line_no, i + 1, cells[i]));
       }
     }
     FrameTruth f;

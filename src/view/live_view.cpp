@@ -228,15 +228,15 @@ bool window_closed(const std::string& name) {
 
 void open_window_or_throw(const std::string& name, double timeout_s) {
   if (!display_available()) {
-    throw Error("no display: use --headless (neither DISPLAY nor WAYLAND_DISPLAY is set)");
+    throw Error("no display (neither DISPLAY nor WAYLAND_DISPLAY is set)");
   }
   if (const std::string why = probe_window(name, timeout_s); !why.empty()) {
-    throw Error(fmt::format("no display: use --headless ({})", why));
+    throw Error(fmt::format("no display ({})", why));
   }
   try {
     cv::namedWindow(name, cv::WINDOW_AUTOSIZE);
   } catch (const cv::Exception& e) {
-    throw Error(fmt::format("no display: use --headless ({})", e.err));
+    throw Error(fmt::format("no display ({})", e.err));
   }
 }
 

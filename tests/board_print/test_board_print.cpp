@@ -23,6 +23,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using ::testing::StartsWith;
 
 constexpr double kMetresPerInch = 0.0254;
 
@@ -274,7 +275,7 @@ TEST(BoardPrint, DpiOutOfRangeIsRejectedWithTheAllowedRange) {
     write_board_png(default_config().board, path, {.dpi = 20});
     FAIL() << "no Error thrown";
   } catch (const Error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("--dpi = 20"));
+    EXPECT_THAT(e.what(), HasSubstr("dpi = 20"));
     EXPECT_THAT(e.what(), HasSubstr("[50, 2400]"));
   }
   EXPECT_FALSE(fs::exists(path));
@@ -288,7 +289,7 @@ TEST(BoardPrint, ScaleBarOutOfRangeIsRejectedWithTheAllowedRange) {
                     {.dpi = 300, .scale_bar_mm = 5});
     FAIL() << "no Error thrown";
   } catch (const Error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("--scale-bar-mm = 5"));
+    EXPECT_THAT(e.what(), HasSubstr("scale_bar_mm = 5"));
     EXPECT_THAT(e.what(), HasSubstr("[10, 250]"));
   }
 }
@@ -301,14 +302,15 @@ TEST(BoardPrint, UnwritablePathIsNamedInTheError) {
     write_board_png(default_config().board, png, {.dpi = 50});
     FAIL() << "no Error thrown";
   } catch (const Error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("--png = " + png.string()));
-    EXPECT_THAT(e.what(), HasSubstr("cannot write"));
+    EXPECT_THAT(e.what(), StartsWith(png.string() + ": cannot write this file"));
+    EXPECT_EQ(e.kind(), ErrorKind::failure);
   }
   try {
     write_board_pdf(default_config().board, pdf);
     FAIL() << "no Error thrown";
   } catch (const Error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("--pdf = " + pdf.string()));
+    EXPECT_THAT(e.what(), StartsWith(pdf.string() + ": cannot write this file"));
+    EXPECT_EQ(e.kind(), ErrorKind::failure);
   }
 }
 

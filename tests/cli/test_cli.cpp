@@ -8,6 +8,7 @@
 #include <fstream>
 #include <opencv2/videoio.hpp>
 #include <string>
+#include <vector>
 
 #include "run_cli.hpp"
 
@@ -73,6 +74,10 @@ TEST(Cli, BadConfigExitsWithTwoAndNamesTheKey) {
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find("camera.width = -5: must be an integer in [16, 8192]"), std::string::npos)
       << r.output;
+  EXPECT_NE(r.output.find("markerservo: error: --config = " + cfg.string() +
+                          ": camera.width = -5: must be an integer in [16, 8192]"),
+            std::string::npos)
+      << r.output;
   const Result missing = run("synth --config /nonexistent.yaml");
   EXPECT_EQ(missing.code, 2);
   EXPECT_NE(missing.output.find("--config = /nonexistent.yaml: cannot read this file"),
@@ -83,6 +88,49 @@ TEST(Cli, BadConfigExitsWithTwoAndNamesTheKey) {
   const Result size = run("synth --size 12 -o '' --truth ''");
   EXPECT_EQ(size.code, 2);
   EXPECT_NE(size.output.find("--size = \"12\": must be WIDTHxHEIGHT"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+// Exit code 2 is bad usage: a flag, a config value or an input that is wrong; exit code 1 is
+// a run-time failure: the request was right, an output or a device failed. Each message
+// names the flag, the value and what was wrong.
+TEST(Cli, UsageErrorsExitWithTwoAndRunTimeFailuresWithOne) {
+  const fs::path dir = temp_dir();
+  const fs::path yaml = dir / "type.yaml";
+  std::ofstream(yaml) << "servo:\n  gain_linear: fast\n";
+  const fs::path garbage = dir / "garbage.avi";
+  std::ofstream(garbage) << std::string(5000, 'x');
+  struct Case {
+    std::string args;
+    int code;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {"board --dpi 20", 2, "markerservo: error: --dpi = 20: must be a number in [50, 2400]"},
+      {"synth --bogus", 2, "markerservo: error: unknown option '--bogus' for synth"},
+      {"synth --frames 1 -o '' --truth '' --config " + yaml.string(), 2,
+       "markerservo: error: --config = " + yaml.string() +
+           ": servo.gain_linear = \"fast\": must be a number"},
+      {"detect --input " + garbage.string() + " --csv ''", 2,
+       "markerservo: error: --input = " + garbage.string() + ": cannot open this video"},
+      {"synth --scenario spin -o '' --truth ''", 2,
+       "markerservo: error: --scenario = \"spin\": unknown scenario; known are axes, combined, "
+       "shake, far, tilt, edge, occluded, still, tour"},
+      {"eval --input synth:axes:clean --frames 2 --wrong-px 1", 2,
+       "markerservo: error: --wrong-px = 1: must be in [--accurate-px = 1.5, 10000) px"},
+      {"board --png /nonexistent/dir/b.png", 1,
+       "markerservo: failed: --png = /nonexistent/dir/b.png: cannot write this file (No such "
+       "file or directory)"},
+      {"synth --frames 1 -o '' --truth /nonexistent/dir/t.csv", 1,
+       "markerservo: failed: --truth = /nonexistent/dir/t.csv: cannot write this file"},
+      {"detect --input synth:axes --frames 1 --csv /nonexistent/dir/d.csv", 1,
+       "markerservo: failed: --csv = /nonexistent/dir/d.csv: cannot write this file"},
+  };
+  for (const Case& c : cases) {
+    const Result r = run(c.args);
+    EXPECT_EQ(r.code, c.code) << c.args << ": " << r.output;
+    EXPECT_NE(r.output.find(c.message + "\n"), std::string::npos) << c.args << ": " << r.output;
+  }
   fs::remove_all(dir);
 }
 

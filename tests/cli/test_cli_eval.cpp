@@ -197,16 +197,16 @@ TEST_F(CliEval, EvalChecksTruthAndReportBeforeTheFrames) {
   std::ofstream(not_a_folder) << "x";
   r = run("eval --input " + video().string() + " --truth " + truth().string() + " --report " +
           (not_a_folder / "report").string());
-  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.code, 1);  // an output that cannot be written: a run-time failure
   EXPECT_THAT(r.output,
-              HasSubstr("markerservo: error: --report = " + (not_a_folder / "report").string() +
+              HasSubstr("markerservo: failed: --report = " + (not_a_folder / "report").string() +
                         ": cannot write into this folder"));
   EXPECT_THAT(r.output, Not(HasSubstr("frames (")));
   r = run("eval --input " + video().string() + " --truth " + truth().string() + " --json " +
           (not_a_folder / "e.json").string());
-  EXPECT_EQ(r.code, 2);
-  EXPECT_THAT(r.output, HasSubstr("--json = " + (not_a_folder / "e.json").string() +
-                                  ": cannot write this file"));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_THAT(r.output, HasSubstr("markerservo: failed: --json = " +
+                                  (not_a_folder / "e.json").string() + ": cannot write this file"));
   EXPECT_THAT(r.output, Not(HasSubstr("frames (")));
 }
 

@@ -197,9 +197,10 @@ TEST(CliRun, EnablingOptionsAreCheckedAndAnUnknownKeyNameIsAnErrorNamingIt) {
   r = run_cli(
       "run --input synth:axes --headless --frames 3 --sink sim --enable-device /dev/null "
       "--enable-key KEY_B");
-  EXPECT_EQ(r.code, 2) << r.output;
-  EXPECT_NE(r.output.find("--enable-device = /dev/null: not an evdev input device"),
-            std::string::npos)
+  EXPECT_EQ(r.code, 1) << r.output;  // a device that cannot be used: a run-time failure
+  EXPECT_NE(
+      r.output.find("markerservo: failed: --enable-device = /dev/null: not an evdev input device"),
+      std::string::npos)
       << r.output;
 }
 

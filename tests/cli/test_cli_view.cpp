@@ -195,7 +195,7 @@ TEST(RunWindow, WithoutADisplayItSaysSoAndExits2) {
     const auto r = run_with_env("-u DISPLAY -u WAYLAND_DISPLAY", args);
     EXPECT_EQ(r.code, 2) << args << ": " << r.output;
     EXPECT_NE(
-        r.output.find("no display: use --headless (neither DISPLAY nor WAYLAND_DISPLAY is set)"),
+        r.output.find("no display (neither DISPLAY nor WAYLAND_DISPLAY is set): use --headless"),
         std::string::npos)
         << args << ": " << r.output;
   }
@@ -208,16 +208,19 @@ TEST(RunWindow, AnUnreachableDisplayIsTheSameErrorNotACrash) {
        {"run --input synth:axes:clean --frames 5", "calibrate --input synth:axes"}) {
     const auto r = run_with_env("-u WAYLAND_DISPLAY DISPLAY=:5999", args);
     EXPECT_EQ(r.code, 2) << args << ": " << r.output;
-    EXPECT_NE(r.output.find("markerservo: error: no display: use --headless ("), std::string::npos)
+    EXPECT_NE(r.output.find("markerservo: error: no display ("), std::string::npos)
         << args << ": " << r.output;
+    EXPECT_NE(r.output.find("): use --headless\n"), std::string::npos) << args << ": " << r.output;
   }
 }
 
-TEST(RunCamera, ACameraThatCannotBeOpenedIsAClearError) {
+TEST(RunCamera, ACameraThatCannotBeOpenedIsAClearRunTimeFailure) {
   const auto r = run_cli("run --headless --input /dev/video97");
-  EXPECT_EQ(r.code, 2) << r.output;
-  EXPECT_NE(r.output.find("--input = /dev/video97: cannot open this camera through V4L2"),
-            std::string::npos)
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(
+      r.output.find(
+          "markerservo: failed: --input = /dev/video97: cannot open this camera through V4L2"),
+      std::string::npos)
       << r.output;
 }
 

@@ -192,7 +192,7 @@ TEST(Config, UnreadableFileNamesThePath) {
     static_cast<void>(load_config("/nonexistent/markerservo.yaml"));
     FAIL();
   } catch (const Error& e) {
-    EXPECT_STREQ(e.what(), "--config = /nonexistent/markerservo.yaml: cannot read this file");
+    EXPECT_STREQ(e.what(), "/nonexistent/markerservo.yaml: cannot read this file");
   }
 }
 

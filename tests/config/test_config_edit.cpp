@@ -42,7 +42,7 @@ TEST(ConfigEdit, AnUnknownColourNamesTheConfiguredOnes) {
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(),
-                 "--colour = purple: must be one of the configured colours (red, yellow, green, "
+                 "purple: must be one of the configured colours (red, yellow, green, "
                  "blue, black)");
   }
 }

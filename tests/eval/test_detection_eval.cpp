@@ -18,6 +18,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using ::testing::StartsWith;
 
 // Truth of n frames: the board drifting right, all markers fully visible; phase "x" for the
 // first half and "y" for the rest.
@@ -241,7 +242,7 @@ TEST(EvaluateDetections, SizeMismatchAndBadOptionsAreErrors) {
         try {
           (void)evaluate_detections(perfect(truth), truth, o);
         } catch (const Error& e) {
-          EXPECT_STREQ(e.what(), "--accurate-px = 0: must be in (0, 1000) px");
+          EXPECT_STREQ(e.what(), "accurate_px = 0: must be in (0, 1000) px");
           throw;
         }
       },
@@ -381,8 +382,9 @@ TEST(DetectionReportFiles, UnwritableFolderIsAnError) {
           (void)write_detection_report(evaluate_detections(perfect(truth), truth), file / "sub",
                                        "t");
         } catch (const Error& e) {
-          EXPECT_THAT(e.what(), HasSubstr("--report = " + (file / "sub").string() +
-                                          ": cannot create this folder"));
+          EXPECT_THAT(e.what(),
+                      StartsWith((file / "sub").string() + ": cannot create this folder"));
+          EXPECT_EQ(e.kind(), ErrorKind::failure);
           throw;
         }
       },
@@ -436,7 +438,7 @@ std::string csv_error(const std::string& text) {
     (void)read_detection_csv(path);
   } catch (const Error& e) {
     message = e.what();
-    const std::string prefix = "--detections = " + path.string() + ": ";
+    const std::string prefix = path.string() + ": ";
     if (message.rfind(prefix, 0) == 0) message = message.substr(prefix.size());
   }
   fs::remove_all(dir);

@@ -104,7 +104,7 @@ TEST(EnablingKey, NamesResolveThroughLibevdevAndAnUnknownNameIsAnErrorNamingIt) 
   EXPECT_EQ(enable_key_name(BTN_TRIGGER), "BTN_TRIGGER");
   for (const char* bad : {"BTN_NOPE", "ABS_X", "b", ""}) {
     EXPECT_EQ(test::error_of([&] { (void)enable_key_code(bad); }),
-              fmt::format("--enable-key = {}: not a key or button name of "
+              fmt::format("{}: not a key or button name of "
                           "linux/input-event-codes.h (e.g. BTN_TRIGGER, BTN_SOUTH, KEY_B; "
                           "`evtest` shows a device's codes)",
                           bad));
@@ -319,11 +319,12 @@ TEST(EnablingDevice, APathThatIsNotAnEvdevDeviceIsAnErrorNamingIt) {
   Rig rig;
   const std::string dir = std::filesystem::temp_directory_path().string();
   const std::string err = test::error_of([&] { EnablingDevice d(dir, BTN_TRIGGER, rig.loop); });
-  EXPECT_EQ(err.rfind("--enable-device = " + dir + ": not an evdev input device (", 0), 0u) << err;
+  EXPECT_EQ(err.rfind(dir + ": not an evdev input device (", 0), 0u) << err;
+  // A device that cannot be used is a run-time failure (exit 1), not bad usage.
+  EXPECT_THROW({ EnablingDevice d(dir, BTN_TRIGGER, rig.loop); }, Failure);
   const std::string missing =
       test::error_of([&] { EnablingDevice d("/dev/input/event-none", BTN_TRIGGER, rig.loop); });
-  EXPECT_EQ(missing,
-            "--enable-device = /dev/input/event-none: cannot open it: No such file or directory");
+  EXPECT_EQ(missing, "/dev/input/event-none: cannot open it: No such file or directory");
 }
 
 // A real evdev device through uinput: grabbed, read by libevdev, halted when unplugged.

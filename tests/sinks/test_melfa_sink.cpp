@@ -519,10 +519,10 @@ TEST(MelfaSink, SpecAndConfigErrors) {
     }
     return std::string();
   };
-  EXPECT_EQ(error_of("melfa:h:x"), "--sink = melfa:h:x: PORT must be an integer in [1, 65535]");
-  EXPECT_EQ(error_of("melfa:h:0"), "--sink = melfa:h:0: PORT must be an integer in [1, 65535]");
-  EXPECT_EQ(error_of("melfa::10000"), "--sink = melfa::10000: HOST must not be empty");
-  EXPECT_EQ(error_of("melfax"), "--sink = melfax: must be melfa, melfa:HOST or melfa:HOST:PORT");
+  EXPECT_EQ(error_of("melfa:h:x"), "melfa:h:x: PORT must be an integer in [1, 65535]");
+  EXPECT_EQ(error_of("melfa:h:0"), "melfa:h:0: PORT must be an integer in [1, 65535]");
+  EXPECT_EQ(error_of("melfa::10000"), "melfa::10000: HOST must not be empty");
+  EXPECT_EQ(error_of("melfax"), "melfax: must be melfa, melfa:HOST or melfa:HOST:PORT");
   MelfaConfig bad;
   bad.cycle_ms = 0.5;
   try {

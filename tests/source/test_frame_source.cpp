@@ -99,8 +99,8 @@ TEST_F(FrameSourceTest, ReadsALosslessVideoExactly) {
 
 TEST_F(FrameSourceTest, MissingFileNamesTheSpec) {
   const std::string spec = (dir_ / "nothing.avi").string();
-  EXPECT_EQ(error_of(spec), "--input = " + spec + ": no such file or folder");
-  EXPECT_EQ(error_of(""), "--input = \"\": names no video, folder, image pattern or synth:");
+  EXPECT_EQ(error_of(spec), spec + ": no such file or folder");
+  EXPECT_EQ(error_of(""), "\"\": names no video, folder, image pattern or synth:");
 }
 
 TEST_F(FrameSourceTest, GarbageVideoIsAnErrorNamingTheSpec) {
@@ -109,11 +109,11 @@ TEST_F(FrameSourceTest, GarbageVideoIsAnErrorNamingTheSpec) {
     std::ofstream out(path, std::ios::binary);
     for (int i = 0; i < 20000; ++i) out.put(static_cast<char>((i * 7919 + 13) % 251));
   }
-  EXPECT_EQ(error_of(path.string()), "--input = " + path.string() + ": cannot open this video");
+  EXPECT_EQ(error_of(path.string()), path.string() + ": cannot open this video");
   // An empty file too.
   const fs::path empty = dir_ / "empty.mp4";
   std::ofstream(empty).flush();
-  EXPECT_EQ(error_of(empty.string()), "--input = " + empty.string() + ": cannot open this video");
+  EXPECT_EQ(error_of(empty.string()), empty.string() + ": cannot open this video");
   // A real video cut short after its header: opens, but no frame decodes.
   const fs::path cut = dir_ / "cut.avi";
   {
@@ -124,9 +124,8 @@ TEST_F(FrameSourceTest, GarbageVideoIsAnErrorNamingTheSpec) {
   }
   fs::resize_file(cut, 400);
   const std::string message = error_of(cut.string());
-  EXPECT_THAT(message, ::testing::AnyOf("--input = " + cut.string() + ": cannot open this video",
-                                        "--input = " + cut.string() +
-                                            ": no frame of this video can be decoded"));
+  EXPECT_THAT(message, ::testing::AnyOf(cut.string() + ": cannot open this video",
+                                        cut.string() + ": no frame of this video can be decoded"));
 }
 
 TEST_F(FrameSourceTest, FolderIsReadInNameOrderAndOddImagesAreConvertedOrSkipped) {
@@ -161,10 +160,9 @@ TEST_F(FrameSourceTest, FolderIsReadInNameOrderAndOddImagesAreConvertedOrSkipped
 TEST_F(FrameSourceTest, EmptyFolderIsAnError) {
   std::ofstream(dir_ / "readme.txt") << "no images here";
   EXPECT_THAT(error_of(dir_.string()),
-              HasSubstr("--input = " + dir_.string() + ": no images in this folder (.png, .jpg"));
+              HasSubstr(dir_.string() + ": no images in this folder (.png, .jpg"));
   std::ofstream(dir_ / "a.png") << "broken";
-  EXPECT_EQ(error_of(dir_.string()),
-            "--input = " + dir_.string() + ": none of its 1 images can be decoded");
+  EXPECT_EQ(error_of(dir_.string()), dir_.string() + ": none of its 1 images can be decoded");
 }
 
 TEST_F(FrameSourceTest, PrintfPatternCountsUntilTheFirstGap) {
@@ -192,8 +190,8 @@ TEST_F(FrameSourceTest, PrintfPatternCountsUntilTheFirstGap) {
 TEST_F(FrameSourceTest, PatternErrorsNameTheSpec) {
   const std::string none = (dir_ / "f_%04d.png").string();
   EXPECT_EQ(error_of(none),
-            fmt::format("--input = {}: neither {} nor {} exists", none,
-                        (dir_ / "f_0000.png").string(), (dir_ / "f_0001.png").string()));
+            fmt::format("{}: neither {} nor {} exists", none, (dir_ / "f_0000.png").string(),
+                        (dir_ / "f_0001.png").string()));
   EXPECT_THAT(error_of((dir_ / "f_%s.png").string()),
               HasSubstr("an image pattern needs exactly one %d, %Nd or %0Nd"));
   EXPECT_THAT(error_of((dir_ / "f_%d_%d.png").string()), HasSubstr("exactly one %d"));
@@ -256,14 +254,14 @@ TEST_F(FrameSourceTest, SynthDefaultsToAfternoonAndSeedOne) {
 
 TEST_F(FrameSourceTest, SynthErrorsNameTheSpec) {
   EXPECT_THAT(error_of("synth:spin"),
-              HasSubstr("--input = synth:spin: unknown scenario \"spin\"; known are axes, "));
+              HasSubstr("synth:spin: unknown scenario \"spin\"; known are axes, "));
   EXPECT_THAT(error_of("synth:axes:noon"),
-              HasSubstr("--input = synth:axes:noon: unknown lighting \"noon\"; known are morning"));
+              HasSubstr("synth:axes:noon: unknown lighting \"noon\"; known are morning"));
   EXPECT_EQ(error_of("synth:axes:clean:-3"),
-            "--input = synth:axes:clean:-3: seed \"-3\" must be a non-negative integer");
-  EXPECT_EQ(error_of("synth:"), "--input = synth:: must be synth:SCENARIO[:LIGHTING[:SEED]]");
+            "synth:axes:clean:-3: seed \"-3\" must be a non-negative integer");
+  EXPECT_EQ(error_of("synth:"), "synth:: must be synth:SCENARIO[:LIGHTING[:SEED]]");
   EXPECT_EQ(error_of("synth:axes:clean:1:2"),
-            "--input = synth:axes:clean:1:2: must be synth:SCENARIO[:LIGHTING[:SEED]]");
+            "synth:axes:clean:1:2: must be synth:SCENARIO[:LIGHTING[:SEED]]");
 }
 
 using Clock = std::chrono::steady_clock;

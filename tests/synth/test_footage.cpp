@@ -85,7 +85,8 @@ TEST(Footage, BadOptionsAreErrorsThatNameTheOption) {
     static_cast<void>(render_footage(default_config(), o));
     FAIL();
   } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()).substr(0, 50), "--output = out.webm: unknown video type \".webm\"; u");
+    EXPECT_EQ(std::string(e.what()).substr(0, 50),
+              "out.webm: unknown video type \".webm\"; use .avi (");
   }
   o.video = "";
   o.fps = 0;

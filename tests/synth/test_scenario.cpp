@@ -61,7 +61,7 @@ TEST(Scenario, UnknownNameListsTheKnownOnes) {
     FAIL();
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(),
-                 "--scenario = \"spin\": unknown scenario; known are axes, combined, shake, far, "
+                 "\"spin\": unknown scenario; known are axes, combined, shake, far, "
                  "tilt, edge, occluded, still, tour");
   }
 }

@@ -51,7 +51,7 @@ TEST(Truth, BadCsvNamesTheLineAndColumn) {
     static_cast<void>(read_truth_csv(path));
     FAIL();
   } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()), "--truth = " + path.string() + ": line 3, column 27 = \"x8\": not a number");
+    EXPECT_EQ(std::string(e.what()), path.string() + ": line 3, column 27 = \"x8\": not a number");
   }
   std::filesystem::remove(path);
 }

@@ -28,8 +28,11 @@ std::string paper_name(double width_mm, double height_mm) {
 
 int run_board(const BoardArgs& args) {
   const Config config = config_or_default(args.config.path);
-  write_board_png(config.board, args.png, args.print);
-  write_board_pdf(config.board, args.pdf, args.print);
+  // The library names the option's key ("dpi = 20: ...") or the file; the user sees the flag.
+  for_keys({{"--dpi", "dpi"}, {"--scale-bar-mm", "scale_bar_mm"}}, [&] {
+    for_flags({{"--png", args.png}}, [&] { write_board_png(config.board, args.png, args.print); });
+    for_flags({{"--pdf", args.pdf}}, [&] { write_board_pdf(config.board, args.pdf, args.print); });
+  });
 
   const Eigen::Vector2d page = board_page_size_mm(config.board, args.print);
   fmt::print("wrote {} ({:g} dpi)\nwrote {}\n", args.png, args.print.dpi, args.pdf);

@@ -125,7 +125,10 @@ void write_ranges(const CalibrateArgs& a, std::string text,
   }
   std::ofstream out(target);
   out << text;
-  if (!out) throw Error(fmt::format("--output = {}: cannot write this file", target));
+  if (!out) {
+    throw Failure(fmt::format("{} = {}: cannot write this file",
+                              a.output.empty() ? "--config" : "--output", target));
+  }
   fmt::print("calibrate: wrote {} ({} colour{}; {})\n", target, ranges.size(),
              ranges.size() == 1 ? "" : "s",
              comments ? "only their lines changed, comments kept"
@@ -150,7 +153,8 @@ int run_headless(const CalibrateArgs& a, const Config& config, const std::string
     throw Error("--headless: needs --roi x,y,w,h and --colour NAME (the rectangle over a marker)");
   }
   const Colour& colour = find_colour(config, a.colour);
-  std::unique_ptr<FrameSource> source = open_source(a.input, config, a.capture);
+  std::unique_ptr<FrameSource> source =
+      for_flag("--input", a.input, [&] { return open_source(a.input, config, a.capture); });
   const cv::Mat frame = frame_at(*source, a.frame, a.input);
   const cv::Rect roi = checked_roi(a.roi, frame.size());
   const AutoRange range = auto_range(frame, roi, colour, config);
@@ -218,11 +222,12 @@ int run_window(const CalibrateArgs& a, const Config& config, const std::string& 
     colours.push_back(find_colour(config, a.colour));
   }
   if (!display_available()) {
-    throw Error("no display: use --headless (neither DISPLAY nor WAYLAND_DISPLAY is set)");
+    throw Error("no display (neither DISPLAY nor WAYLAND_DISPLAY is set): use --headless");
   }
-  std::unique_ptr<FrameSource> source = open_source(a.input, config, a.capture);
+  std::unique_ptr<FrameSource> source =
+      for_flag("--input", a.input, [&] { return open_source(a.input, config, a.capture); });
   cv::Mat frame = frame_at(*source, a.frame, a.input);
-  open_window_or_throw(kWindow);
+  open_window_or_headless(kWindow);
   // Six trackbars: the thesis's two for the hue (first above second: the wrap for red) and
   // the bounds of saturation and value.
   for (const char* name : {"h lo", "h hi"}) cv::createTrackbar(name, kWindow, nullptr, 180);

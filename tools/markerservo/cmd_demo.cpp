@@ -37,7 +37,7 @@ struct DemoArgs {
 int run_demo(const DemoArgs& a) {
   const Config config = config_or_default(a.config);
   const fs::path out(a.out);
-  fs::create_directories(out);
+  check_writable_folder("--out", out);
   const fs::path footage = out / "footage.avi", truth_csv = out / "truth.csv";
 
   // 1. Synthetic footage with its ground truth.
@@ -50,10 +50,13 @@ int run_demo(const DemoArgs& a) {
   f.max_frames = a.frames;
   fmt::print(stderr, "demo: rendering {} under {} light\n", a.scenario, a.lighting);
   std::optional<ProgressLine> render_line;
-  const FootageSummary rendered = render_footage(config, f, [&](int done, int total) {
-    if (!render_line) render_line.emplace("demo: render", total);
-    render_line->update(done);
-  });
+  const FootageSummary rendered =
+      for_flags({{"--scenario", a.scenario}, {"--lighting", a.lighting}}, [&] {
+        return render_footage(config, f, [&](int done, int total) {
+          if (!render_line) render_line.emplace("demo: render", total);
+          render_line->update(done);
+        });
+      });
   if (render_line) render_line->finish();
 
   // 2. Detection on the video as a camera would give it (JPEG-compressed frames).
@@ -76,7 +79,7 @@ int run_demo(const DemoArgs& a) {
     std::unique_ptr<FrameSource> again = open_source(footage.string(), config);
     const fs::path annotated = out / "annotated.avi";
     cv::VideoWriter video = open_video_writer(
-        annotated, f.fps, cv::Size(config.camera.width, config.camera.height), 90, "--out");
+        annotated, f.fps, cv::Size(config.camera.width, config.camera.height), 90);
     ProgressLine line("demo: annotate", rendered.frames);
     for (std::size_t i = 0; i < sim.outputs.size(); ++i) {
       std::optional<cv::Mat> next = again->next();

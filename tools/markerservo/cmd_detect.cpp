@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "commands.hpp"
+#include "common.hpp"
 #include "detection_job.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/eval/detection_csv.hpp"
@@ -25,27 +26,22 @@ struct DetectArgs {
 int run_detect(const DetectArgs& a) {
   if (!a.annotated.empty()) {
     // A bad extension fails before the run, not after it.
-    const std::string ext = std::filesystem::path(a.annotated).extension().string();
-    if (ext != ".avi" && ext != ".mkv" && ext != ".mp4") {
-      throw Error(
-          fmt::format("--annotated = {}: unknown video type \"{}\"; use .avi (Motion "
-                      "JPEG), .mkv (lossless FFV1) or .mp4",
-                      a.annotated, ext));
-    }
+    for_flag("--annotated", a.annotated, [&] { static_cast<void>(fourcc_for(a.annotated)); });
   }
   DetectionSetup setup = open_detection(a.detector, "detect");
   std::optional<DetectionCsvWriter> csv;
-  if (!a.csv.empty()) csv.emplace(a.csv);
+  if (!a.csv.empty()) for_flag("--csv", a.csv, [&] { csv.emplace(a.csv); });
   // The annotated video opens with the first frame, when its size is known.
   std::optional<cv::VideoWriter> video;
   const double fps = setup.source->fps();
   cv::Size video_size;
   const auto on_frame = [&](int i, const cv::Mat& frame, const Detection& d) {
-    if (csv) csv->write(i, d);
+    if (csv) for_flag("--csv", a.csv, [&] { csv->write(i, d); });
     if (a.annotated.empty()) return;
     if (!video) {
       video_size = frame.size();
-      video = open_video_writer(a.annotated, fps, video_size, 90, "--annotated");
+      video = for_flag("--annotated", a.annotated,
+                       [&] { return open_video_writer(a.annotated, fps, video_size, 90); });
     }
     cv::Mat out = frame.clone();
     draw_detection(out, d);

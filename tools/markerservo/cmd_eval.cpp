@@ -46,7 +46,9 @@ int run_closed_loop_eval(const EvalArgs& a) {
   fmt::print(stderr, "eval: closed loop, law {}, {} trials, camera {}\n", config.servo.law,
              a.loop.trials, to_string(a.loop.camera));
   ProgressLine line("eval", a.loop.trials, "trials");
-  const ClosedLoopResult r = run_closed_loop(config, a.loop, [&](int t) { line.update(t + 1); });
+  const ClosedLoopResult r =
+      for_keys({{"--max-offset", "max_offset_m"}, {"--max-angle", "max_angle_deg"}},
+               [&] { return run_closed_loop(config, a.loop, [&](int t) { line.update(t + 1); }); });
   line.finish();
   const std::string camera =
       on_arm ? fmt::format("camera on the simulated arm (TCP at the {}, axes {} from the {})",
@@ -111,7 +113,7 @@ int run_closed_loop_eval(const EvalArgs& a) {
     j["law"] = config.servo.law;
     std::ofstream out(a.json);
     out << j.dump(1) << "\n";
-    if (!out) throw Error(fmt::format("--json = {}: cannot write this file", a.json));
+    if (!out) throw Failure(fmt::format("--json = {}: cannot write this file", a.json));
     fmt::print("eval: json   {}\n", a.json);
   }
   return 0;
@@ -141,7 +143,8 @@ int run_eval(const EvalArgs& a) {
   std::string source;
   std::optional<double> mean_ms;
   if (!a.detections.empty()) {
-    detections = read_detection_csv(a.detections);
+    detections =
+        for_flag("--detections", a.detections, [&] { return read_detection_csv(a.detections); });
     if (a.detector.frames > 0 && detections.size() > static_cast<std::size_t>(a.detector.frames)) {
       detections.resize(static_cast<std::size_t>(a.detector.frames));
     }
@@ -163,13 +166,16 @@ int run_eval(const EvalArgs& a) {
     truth = std::move(run.truth);
     mean_ms = run.mean_ms();
   }
-  if (!a.truth.empty()) truth = read_truth_csv(a.truth);
+  if (!a.truth.empty())
+    truth = for_flag("--truth", a.truth, [&] { return read_truth_csv(a.truth); });
   // --frames evaluates the first frames of a longer truth.
   if (a.detector.frames > 0 && truth.size() > detections.size() &&
       detections.size() == static_cast<std::size_t>(a.detector.frames)) {
     truth.resize(detections.size());
   }
-  const DetectionReport report = evaluate_detections(detections, truth, a.options);
+  const DetectionReport report =
+      for_keys({{"--accurate-px", "accurate_px"}, {"--wrong-px", "wrong_px"}},
+               [&] { return evaluate_detections(detections, truth, a.options); });
   const std::string title = a.title.empty() ? "Detection evaluation: " + source : a.title;
   const std::vector<TwistEval> twists =
       evaluate_laws(detections, truth, config_or_default(a.detector.config));
@@ -182,9 +188,11 @@ int run_eval(const EvalArgs& a) {
       "\nTwist check: each commanded axis regressed on the six true displacement axes\n\n{}\n",
       twist_md);
   if (!a.report.empty()) {
-    const std::vector<std::filesystem::path> files =
-        write_detection_report(report, a.report, title);
-    append_twist_report(twists, a.report);  // below the detection figures
+    const std::vector<std::filesystem::path> files = for_flag("--report", a.report, [&] {
+      std::vector<std::filesystem::path> written = write_detection_report(report, a.report, title);
+      append_twist_report(twists, a.report);  // below the detection figures
+      return written;
+    });
     fmt::print("eval: report {}\n", files.front().string());
   }
   if (!a.json.empty()) {
@@ -195,7 +203,7 @@ int run_eval(const EvalArgs& a) {
     if (mean_ms) j["mean_ms"] = *mean_ms;
     std::ofstream out(a.json);
     out << j.dump(1) << "\n";
-    if (!out) throw Error(fmt::format("--json = {}: cannot write this file", a.json));
+    if (!out) throw Failure(fmt::format("--json = {}: cannot write this file", a.json));
     fmt::print("eval: json   {}\n", a.json);
   }
   return 0;

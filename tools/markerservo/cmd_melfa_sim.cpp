@@ -97,16 +97,16 @@ int run_melfa_sim(const MelfaSimArgs& a) {
   fmt::print("melfa-sim: {} MOVE targets received, peak commanded speed {:.1f} mm/s over 100 ms\n",
              moves.size(), 1000 * peak_speed(moves, 0.1));
   if (!a.moves_csv.empty()) {
-    write_melfa_moves_csv(moves, a.moves_csv);
+    for_flag("--moves-csv", a.moves_csv, [&] { write_melfa_moves_csv(moves, a.moves_csv); });
     fmt::print("melfa-sim: moves csv {}\n", a.moves_csv);
   }
   const std::vector<MelfaSimSample> path = sim.path();
   if (!a.csv.empty()) {
-    write_melfa_path_csv(path, a.csv);
+    for_flag("--csv", a.csv, [&] { write_melfa_path_csv(path, a.csv); });
     fmt::print("melfa-sim: csv {}\n", a.csv);
   }
   if (!a.path_png.empty()) {
-    write_melfa_path_plot(path, a.path_png);
+    for_flag("--path-png", a.path_png, [&] { write_melfa_path_plot(path, a.path_png); });
     fmt::print("melfa-sim: plot {}\n", a.path_png);
   }
   return 0;

@@ -125,17 +125,18 @@ int run_run(const RunArgs& a) {
       throw Error(fmt::format("--enable-device = {}: drives the sinks' dead-man; add a --sink",
                               a.enable_device));
     }
-    enable_code = enable_key_code(a.enable_key);
+    enable_code =
+        for_flag("--enable-key", a.enable_key, [&] { return enable_key_code(a.enable_key); });
   }
   DetectionSetup setup = open_detection(a.detector, "run");
   auto stoppable = std::make_unique<StoppableSource>(std::move(setup.source));
   StoppableSource* source = stoppable.get();
   setup.source = std::move(stoppable);
-  if (window) open_window_or_throw(kWindow);
+  if (window) open_window_or_headless(kWindow);
   const Config& config = setup.config;
   ServoController controller(config, nullptr);
   std::optional<TwistCsvWriter> csv;
-  if (!a.csv.empty()) csv.emplace(a.csv);
+  if (!a.csv.empty()) for_flag("--csv", a.csv, [&] { csv.emplace(a.csv); });
 
   // From here on SIGINT and SIGTERM stop in order: the watcher stops the control loop at
   // once (its last zero, the sinks' stop: MELFA's END, the spnav socket removed), whatever the
@@ -153,7 +154,8 @@ int run_run(const RunArgs& a) {
   std::vector<std::reference_wrapper<Sink>> refs;
   SimArmSink* sim = nullptr;
   for (const std::string& spec : a.sinks) {
-    sinks.push_back(make_sink(spec, config));
+    // The factory names --sink itself; the sinks' own messages begin with the spec.
+    sinks.push_back(for_flags({{"--sink", spec}}, [&] { return make_sink(spec, config); }));
     refs.emplace_back(*sinks.back());
     if (auto* s = dynamic_cast<SimArmSink*>(sinks.back().get())) sim = s;
     if (const auto* s = dynamic_cast<const SpnavServer*>(sinks.back().get())) {
@@ -184,7 +186,8 @@ int run_run(const RunArgs& a) {
     if (stop_signal.signal() != 0) loop->stop();  // a signal came before the loop was there
     loop->set_enabled(a.enable);
     if (enable_code) {
-      device.emplace(a.enable_device, *enable_code, *loop);
+      for_flag("--enable-device", a.enable_device,
+               [&] { device.emplace(a.enable_device, *enable_code, *loop); });
       fmt::print(stderr, "run: enabling device: {}: motion only while it is held\n",
                  device->description());
       if (device->status().down_at_start) {
@@ -286,7 +289,7 @@ int run_run(const RunArgs& a) {
     valid += out.valid() ? 1 : 0;
     ++statuses[static_cast<std::size_t>(out.status)];
     const Vector6d robot = controller.to_robot(out.twist);
-    if (csv) csv->write(i, out, robot);
+    if (csv) for_flag("--csv", a.csv, [&] { csv->write(i, out, robot); });
     if (loop) {
       // The watchdog judges the frame's age from its capture, not from now: a camera that
       // buffers or a pipeline that falls behind is halted. In the scene's time, the frame is
@@ -396,11 +399,13 @@ int run_run(const RunArgs& a) {
           1000 * sim->travelled_m());
     }
     if (!a.tool_csv.empty()) {
-      write_tool_path_csv(path, a.tool_csv);
+      for_flag("--tool-path", a.tool_csv, [&] { write_tool_path_csv(path, a.tool_csv); });
       fmt::print("run: tool path {}\n", a.tool_csv);
     }
     if (!a.tool_plot.empty()) {
-      write_tool_path_plot(path, a.tool_plot, "Simulated RV-6S: tool centre from its start");
+      for_flag("--tool-plot", a.tool_plot, [&] {
+        write_tool_path_plot(path, a.tool_plot, "Simulated RV-6S: tool centre from its start");
+      });
       fmt::print("run: tool plot {}\n", a.tool_plot);
     }
   }

@@ -81,10 +81,18 @@ int run_synth(const SynthArgs& a) {
 
   // The frame count comes with the first report, from the scenario's length.
   std::optional<ProgressLine> line;
-  const FootageSummary s = render_footage(config, o, [&line](int done, int total) {
-    if (!line) line.emplace("synth", total);
-    line->update(done);
-  });
+  const FootageSummary s =
+      for_flags({{"--scenario", a.scenario},
+                 {"--lighting", a.lighting},
+                 {"--output", a.output},
+                 {"--images", a.images},
+                 {"--truth", a.truth}},
+                [&] {
+                  return render_footage(config, o, [&line](int done, int total) {
+                    if (!line) line.emplace("synth", total);
+                    line->update(done);
+                  });
+                });
   if (line) line->finish();
   fmt::print("synth: scenario {} under {} light, seed {}, {}x{} at {} fps\n", a.scenario,
              a.lighting, a.seed, config.camera.width, config.camera.height, a.fps);
@@ -117,7 +125,8 @@ Action add_synth(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--size", args->size,
                   "WIDTHxHEIGHT, e.g. 1280x720 (default: the config's camera)");
-  sub->add_option("--fps", args->fps, "frame rate [1/s]")->capture_default_str();
+  require_number(sub->add_option("--fps", args->fps, "frame rate [1/s]")->capture_default_str(),
+                 0.0, 1000.0, true);
   require_integer(
       sub->add_option("--frames", args->frames, "stop after N frames (default: whole scenario)"),
       0);

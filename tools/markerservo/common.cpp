@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "markerservo/core/error.hpp"
+#include "markerservo/view/live_view.hpp"
 
 namespace markerservo::cli {
 namespace {
@@ -62,8 +63,51 @@ std::vector<std::string> option_names(const CLI::App& app) {
 
 }  // namespace
 
+std::optional<Error> with_flag(const FlagOf& flag, const Error& error) {
+  if (flag.value.empty()) return std::nullopt;
+  const std::string_view what = error.what();
+  for (const std::string& head : {flag.value, fmt::format("\"{}\"", flag.value)}) {
+    if (what.size() > head.size() && what.substr(0, head.size()) == head &&
+        what[head.size()] == ':') {
+      return Error(fmt::format("{} = {}", flag.flag, what), error.kind());
+    }
+  }
+  return std::nullopt;
+}
+
+Error with_flags(std::initializer_list<FlagKey> keys, const Error& error) {
+  // A key stands alone: after the start, a space or a bracket, before a space, a bracket, a
+  // comma, a colon or the end (never inside a path such as /tmp/dpi/b.png).
+  const auto before_ok = [](char c) { return c == ' ' || c == '[' || c == '('; };
+  const auto after_ok = [](char c) {
+    return c == ' ' || c == ']' || c == ')' || c == ',' || c == ':';
+  };
+  std::string text = error.what();
+  for (const FlagKey& k : keys) {
+    for (std::size_t at = text.find(k.key); at != std::string::npos; at = text.find(k.key, at)) {
+      const std::size_t end = at + k.key.size();
+      if ((at > 0 && !before_ok(text[at - 1])) || (end < text.size() && !after_ok(text[end]))) {
+        at = end;
+        continue;
+      }
+      text.replace(at, k.key.size(), k.flag);
+      at += k.flag.size();
+    }
+  }
+  return Error(text, error.kind());
+}
+
+void open_window_or_headless(const std::string& name) {
+  try {
+    open_window_or_throw(name);
+  } catch (const Error& e) {
+    throw Error(fmt::format("{}: use --headless", e.what()), e.kind());
+  }
+}
+
 Config config_or_default(const std::string& path) {
-  return path.empty() ? default_config() : load_config(path);
+  if (path.empty()) return default_config();
+  return for_flag("--config", path, [&] { return load_config(path); });
 }
 
 void check_writable_folder(const std::string& option, const std::filesystem::path& path) {
@@ -76,8 +120,8 @@ void check_writable_folder(const std::string& option, const std::filesystem::pat
     std::filesystem::remove(probe, ec);
   }
   if (ec) {
-    throw Error(fmt::format("{} = {}: cannot write into this folder ({})", option, path.string(),
-                            ec.message()));
+    throw Failure(fmt::format("{} = {}: cannot write into this folder ({})", option, path.string(),
+                              ec.message()));
   }
 }
 
@@ -85,7 +129,7 @@ void check_writable_file(const std::string& option, const std::filesystem::path&
   const bool existed = std::filesystem::exists(path);
   const bool ok = static_cast<bool>(std::ofstream(path, std::ios::app));
   if (!existed && ok) std::filesystem::remove(path);
-  if (!ok) throw Error(fmt::format("{} = {}: cannot write this file", option, path.string()));
+  if (!ok) throw Failure(fmt::format("{} = {}: cannot write this file", option, path.string()));
 }
 
 CLI::Option* require_integer(CLI::Option* option, long long lo, long long hi) {

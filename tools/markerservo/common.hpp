@@ -1,15 +1,92 @@
 #pragma once
 
+#include <fmt/format.h>
+
 #include <CLI/CLI.hpp>
 #include <filesystem>
+#include <initializer_list>
 #include <limits>
+#include <optional>
 #include <string>
+#include <string_view>
+#include <utility>
 
 #include "markerservo/config/config.hpp"
+#include "markerservo/core/error.hpp"
 
 namespace markerservo::cli {
 
-/// The config named by --config, or the built-in default when the path is empty.
+/// A flag and the value it was given (a path, a name), which the library's messages about
+/// that value begin with, bare or in quotes.
+struct FlagOf {
+  std::string_view flag;  ///< "--input"
+  std::string value;      ///< "clip.avi"
+};
+
+/// `error` of the same kind with `flag.flag` in front, when its message begins with
+/// `flag.value` ("clip.avi: cannot open this video" -> "--input = clip.avi: cannot open this
+/// video"); nullopt when it begins with something else or the value is empty.
+std::optional<Error> with_flag(const FlagOf& flag, const Error& error);
+
+/// A flag and the library's key for the option it sets: "--accurate-px" for
+/// EvalOptions::accurate_px.
+struct FlagKey {
+  std::string_view flag;  ///< "--accurate-px"
+  std::string_view key;   ///< "accurate_px"
+};
+
+/// `error` of the same kind with every whole-word `key` in its message replaced by its flag:
+/// "wrong_px = 3: must be in [accurate_px = 5, 10000) px" -> "--wrong-px = 3: must be in
+/// [--accurate-px = 5, 10000) px".
+Error with_flags(std::initializer_list<FlagKey> keys, const Error& error);
+
+/// Runs `body` and returns what it returns; an Error it throws is thrown again through
+/// with_flags(keys, ...).
+template <class Body>
+decltype(auto) for_keys(std::initializer_list<FlagKey> keys, Body&& body) {
+  try {
+    return std::forward<Body>(body)();
+  } catch (const Error& e) {
+    throw with_flags(keys, e);
+  }
+}
+
+/// Runs `body` and returns what it returns; an Error it throws is thrown again, of the same
+/// kind, with the flag in front: as with_flag when the message begins with `value`, else
+/// "--config = a.yaml: camera.width = -5: ..." ("--flag: ..." for an empty value).
+template <class Body>
+decltype(auto) for_flag(std::string_view flag, const std::string& value, Body&& body) {
+  try {
+    return std::forward<Body>(body)();
+  } catch (const Error& e) {
+    if (std::optional<Error> named = with_flag({flag, value}, e)) throw *named;
+    throw Error(value.empty() ? fmt::format("{}: {}", flag, e.what())
+                              : fmt::format("{} = {}: {}", flag, value, e.what()),
+                e.kind());
+  }
+}
+
+/// Runs `body` and returns what it returns; an Error it throws is thrown again with the
+/// first of `flags` whose head its message begins with (with_flag), or unchanged when none.
+/// For a library call that takes several options at once ("--truth", "--images", ...).
+template <class Body>
+decltype(auto) for_flags(std::initializer_list<FlagOf> flags, Body&& body) {
+  try {
+    return std::forward<Body>(body)();
+  } catch (const Error& e) {
+    for (const FlagOf& flag : flags) {
+      if (std::optional<Error> named = with_flag(flag, e)) throw *named;
+    }
+    throw;
+  }
+}
+
+/// Opens the window `name` (open_window_or_throw); without a display the Error says what
+/// to do: "no display (neither DISPLAY nor WAYLAND_DISPLAY is set): use --headless".
+void open_window_or_headless(const std::string& name);
+
+/// The config named by --config, or the built-in default when the path is empty; an Error
+/// in the file names --config and the file.
 Config config_or_default(const std::string& path);
 
 /// Options shared by the subcommands that read a config.
@@ -29,12 +106,12 @@ CLI::Option* require_number(CLI::Option* option, double lo,
                             bool lo_open = false);
 
 /// Creates the folder `path` when missing and checks that a file can be written into it, so
-/// that a command fails before its work rather than after it; throws Error naming `option`
+/// that a command fails before its work rather than after it; throws Failure naming `option`
 /// ("--report = out/r: cannot write into this folder (Not a directory)").
 void check_writable_folder(const std::string& option, const std::filesystem::path& path);
 
 /// Checks that the file `path` can be written, leaving an existing one as it is; throws
-/// Error naming `option` ("--json = /x/e.json: cannot write this file").
+/// Failure naming `option` ("--json = /x/e.json: cannot write this file").
 void check_writable_file(const std::string& option, const std::filesystem::path& path);
 
 /// What to print for a failed parse of `app` from argv: an unknown command or option by its

@@ -39,7 +39,8 @@ CLI::Option* add_detector_options(CLI::App* sub, DetectorArgs& args, bool input_
 DetectionSetup open_detection(const DetectorArgs& args, const std::string& name) {
   DetectionSetup setup;
   setup.config = config_or_default(args.config);
-  setup.source = open_source(args.input, setup.config, args.capture);
+  setup.source = for_flag("--input", args.input,
+                          [&] { return open_source(args.input, setup.config, args.capture); });
   const cv::Size size = setup.source->size();
   CameraModel& camera = setup.config.camera;
   if (size != cv::Size(camera.width, camera.height)) {
@@ -57,7 +58,8 @@ DetectionSetup open_detection(const DetectorArgs& args, const std::string& name)
   DetectorOptions options;
   options.kind = args.detector;
   options.tracking = !args.no_tracking;
-  setup.detector = make_detector(setup.config.board, camera, options);
+  setup.detector = for_flag("--detector", args.detector,
+                            [&] { return make_detector(setup.config.board, camera, options); });
   return setup;
 }
 

@@ -10,6 +10,17 @@
 #include "common.hpp"
 #include "markerservo/core/error.hpp"
 
+namespace {
+
+/// The exit code of an Error: 2 for bad usage (a flag, a config value, an input that is
+/// wrong), 1 for a run-time failure (an output, a device or a connection that failed).
+/// Signals end a run with 130 (SIGINT) and 143 (SIGTERM) through the commands themselves.
+int exit_code(const markerservo::Error& e) {
+  return e.kind() == markerservo::ErrorKind::usage ? 2 : 1;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{
       "markerservo: turns a camera and a hand-held board of coloured markers into a 6-DOF "
@@ -48,15 +59,16 @@ int main(int argc, char** argv) {
   } catch (const markerservo::Error& e) {
     // An option's value out of its range (common.hpp's checks).
     fmt::print(stderr, "markerservo: error: {}\n", e.what());
-    return 2;
+    return exit_code(e);
   }
   try {
     for (const CLI::App* sub : app.get_subcommands()) {
       return actions.at(sub)();
     }
   } catch (const markerservo::Error& e) {
-    fmt::print(stderr, "markerservo: error: {}\n", e.what());
-    return 2;
+    fmt::print(stderr, "markerservo: {}: {}\n",
+               e.kind() == markerservo::ErrorKind::usage ? "error" : "failed", e.what());
+    return exit_code(e);
   } catch (const std::exception& e) {
     fmt::print(stderr, "markerservo: failed: {}\n", e.what());
     return 1;

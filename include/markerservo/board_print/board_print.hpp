@@ -19,7 +19,8 @@ struct BoardPrintOptions {
 
 /// Writes the board at true scale as a PNG whose pHYs chunk carries `dpi`, with the plate
 /// outline, every marker, the marker names, a scale bar and a note to print at 100 %.
-/// Throws Error when the file cannot be written or the options are out of range.
+/// Throws Error naming the key for options out of range ("dpi = 20: must be a number in
+/// [50, 2400]") and Failure beginning with the path when the file cannot be written.
 void write_board_png(const BoardModel& board, const std::filesystem::path& path,
                      const BoardPrintOptions& options = {});
 

@@ -21,8 +21,8 @@ struct ConfigEdit {
 /// config/default.yaml), only that line is rewritten and the comments survive; otherwise the
 /// text is to_yaml of the parsed configuration with the new range (comments lost). Either
 /// way the result is checked: parse_config of it equals the old configuration with only that
-/// range changed. Throws Error for a text that does not parse, or "--colour = NAME: must be
-/// one of the configured colours (red, ...)" for an unknown colour.
+/// range changed. Throws Error for a text that does not parse, or "NAME: must be one of the
+/// configured colours (red, ...)" for an unknown colour.
 [[nodiscard]] ConfigEdit set_colour_range(const std::string& yaml_text, const std::string& name,
                                           const HsvRange& range,
                                           const std::string& origin = "config");

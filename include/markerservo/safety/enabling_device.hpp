@@ -17,7 +17,7 @@ class ControlLoop;
 
 /// The code of a key or button named as in linux/input-event-codes.h, e.g. "BTN_TRIGGER" (a
 /// gamepad or joystick button) or "KEY_B" (many USB foot pedals), resolved by libevdev.
-/// Throws Error "--enable-key = NAME: not a key or button name ..." for anything else.
+/// Throws Error "NAME: not a key or button name ..." for anything else.
 [[nodiscard]] unsigned enable_key_code(const std::string& name);
 
 /// The name of a key or button code, e.g. "BTN_TRIGGER"; "key N" when it has none.
@@ -93,9 +93,9 @@ struct EnablingDeviceStatus {
 class EnablingDevice {
  public:
   /// Opens the evdev device at `path` (e.g. /dev/input/by-id/usb-...-event-kbd) through
-  /// libevdev and grabs it, so its key reaches no other program. Throws Error naming the
-  /// path ("--enable-device = PATH: ...") when it cannot be opened, is not an evdev device,
-  /// has no key `code`, or another program has grabbed it.
+  /// libevdev and grabs it, so its key reaches no other program. Throws Failure beginning
+  /// with the path ("PATH: cannot open it: ...") when it cannot be opened, is not an evdev
+  /// device, has no key `code`, or another program has grabbed it.
   EnablingDevice(const std::string& path, unsigned code, ControlLoop& loop,
                  EnablingDeviceOptions options = {});
 

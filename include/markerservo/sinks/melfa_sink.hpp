@@ -68,7 +68,7 @@ struct MelfaStatus {
 
 /// Reads a command-line sink spec "melfa", "melfa:HOST" or "melfa:HOST:PORT" on top of
 /// `base` (the config's sinks.melfa). Throws Error for another prefix or a bad port
-/// ("--sink = melfa:h:x: PORT must be an integer in [1, 65535]").
+/// ("melfa:h:x: PORT must be an integer in [1, 65535]").
 [[nodiscard]] MelfaConfig melfa_config_from_spec(std::string_view spec, MelfaConfig base);
 
 /// A Mitsubishi MELFA controller (CR750/CR800) driven by real-time external control over UDP

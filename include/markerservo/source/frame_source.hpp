@@ -92,8 +92,9 @@ struct CaptureOptions {
 ///    is no frame 0) until the first missing number;
 ///  - `synth:SCENARIO[:LIGHTING[:SEED]]` (lighting afternoon and seed 1 by default), frames
 ///    rendered on the fly at 30 fps for `config`'s camera and board, as `synth` renders them.
-/// Throws Error naming the spec when it cannot be opened: a missing file, a file that is not
-/// a video, an empty folder, an unknown scenario.
+/// Throws Error (usage) beginning with the spec ("clip.avi: no such file or folder") when it
+/// names nothing that can be read: a missing file, a file that is not a video, an empty
+/// folder, an unknown scenario; Failure when a camera cannot be opened or delivers no frame.
 [[nodiscard]] std::unique_ptr<FrameSource> open_source(const std::string& spec,
                                                        const Config& config = default_config(),
                                                        const CaptureOptions& capture = {});

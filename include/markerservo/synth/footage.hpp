@@ -47,8 +47,9 @@ struct FootageSummary {
                                                      double exposure_time, double& blur_px);
 
 /// Renders a scenario: writes the video, the images and the truth CSV that are asked for,
-/// calling progress(done, total) as frames complete. Throws Error on bad options or when
-/// an output cannot be written.
+/// calling progress(done, total) as frames complete. Throws Error on bad options (an
+/// unknown scenario or lighting, beginning with the name in quotes) and Failure when an
+/// output cannot be written (beginning with its path).
 FootageSummary render_footage(const Config& config, const FootageOptions& options,
                               const std::function<void(int, int)>& progress = {});
 
@@ -57,10 +58,9 @@ FootageSummary render_footage(const Config& config, const FootageOptions& option
 
 /// An open writer for `path` by its extension: .avi through OpenCV's own Motion JPEG encoder
 /// at `jpeg_quality` [0..100], .mkv (FFV1) and .mp4 through FFmpeg, which takes no quality.
-/// `fps` [1/s], `size` [px]. Throws Error naming `option` (e.g. "--output") for an unknown
-/// extension or a file that cannot be opened.
+/// `fps` [1/s], `size` [px]. Throws Error beginning with the path for an unknown extension
+/// ("out.gif: unknown video type ...") and Failure for a file that cannot be opened.
 [[nodiscard]] cv::VideoWriter open_video_writer(const std::filesystem::path& path, double fps,
-                                                cv::Size size, int jpeg_quality,
-                                                const std::string& option);
+                                                cv::Size size, int jpeg_quality);
 
 }  // namespace markerservo

@@ -68,8 +68,8 @@ struct ScreenshotSpec {
 /// True when the process can hope to open a window: DISPLAY or WAYLAND_DISPLAY is set.
 [[nodiscard]] bool display_available();
 
-/// Opens a window named `name` (cv::namedWindow), or throws Error "no display: use
-/// --headless (...)" with the reason. Because Qt's highgui ends the process (abort) when it
+/// Opens a window named `name` (cv::namedWindow), or throws Error "no display (...)" with
+/// the reason. Because Qt's highgui ends the process (abort) when it
 /// cannot connect to the display, and GTK's throws, a child process tries a window first,
 /// with `timeout_s` [s] to do it; its first line of complaint goes into the message. Call it
 /// before starting threads (it forks).
