@@ -110,7 +110,7 @@ TEST(Cli, UsageErrorsExitWithTwoAndRunTimeFailuresWithOne) {
       {"synth --bogus", 2, "markerservo: error: unknown option '--bogus' for synth"},
       {"synth --frames 1 -o '' --truth '' --config " + yaml.string(), 2,
        "markerservo: error: --config = " + yaml.string() +
-           ": servo.gain_linear = \"fast\": must be a number"},
+           ": servo.gain_linear = \"fast\": must be a number in (0, 100]"},
       {"detect --input " + garbage.string() + " --csv ''", 2,
        "markerservo: error: --input = " + garbage.string() + ": cannot open this video"},
       {"synth --scenario spin -o '' --truth ''", 2,
