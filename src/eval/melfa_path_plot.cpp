@@ -12,7 +12,7 @@ namespace markerservo {
 
 void write_melfa_path_plot(const std::vector<MelfaSimSample>& path,
                            const std::filesystem::path& png, const std::string& title) {
-  if (path.empty()) throw Error(fmt::format("--path-png = {}: the path is empty", png.string()));
+  if (path.empty()) throw Error(fmt::format("{}: the path is empty", png.string()));
   LinePlot plot;
   plot.title = title;
   plot.x_label = "time [s]";

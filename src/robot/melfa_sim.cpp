@@ -494,7 +494,7 @@ double peak_speed(const std::vector<MelfaSimMove>& moves, double window_s) {
 void write_melfa_path_csv(const std::vector<MelfaSimSample>& path,
                           const std::filesystem::path& csv) {
   std::ofstream out(csv);
-  if (!out) throw Error(fmt::format("--csv = {}: cannot write this file", csv.string()));
+  if (!out) throw Failure(fmt::format("{}: cannot write this file", csv.string()));
   out << "time_s,state,target_x_mm,target_y_mm,target_z_mm,x_mm,y_mm,z_mm,a_rad,b_rad,c_rad,"
          "q1,q2,q3,q4,q5,q6\n";
   for (const MelfaSimSample& s : path) {
@@ -505,19 +505,19 @@ void write_melfa_path_csv(const std::vector<MelfaSimSample>& path,
     for (Eigen::Index i = 0; i < 6; ++i) out << fmt::format(",{:.6f}", s.q[i]);
     out << '\n';
   }
-  if (!out) throw Error(fmt::format("--csv = {}: cannot write this file", csv.string()));
+  if (!out) throw Failure(fmt::format("{}: cannot write this file", csv.string()));
 }
 
 void write_melfa_moves_csv(const std::vector<MelfaSimMove>& moves,
                            const std::filesystem::path& csv) {
   std::ofstream out(csv);
-  if (!out) throw Error(fmt::format("--moves-csv = {}: cannot write this file", csv.string()));
+  if (!out) throw Failure(fmt::format("{}: cannot write this file", csv.string()));
   out << "time_s,x_mm,y_mm,z_mm\n";
   for (const MelfaSimMove& m : moves) {
     out << fmt::format("{:.6f},{:.5f},{:.5f},{:.5f}\n", m.time_s, 1000 * m.p_target.x(),
                        1000 * m.p_target.y(), 1000 * m.p_target.z());
   }
-  if (!out) throw Error(fmt::format("--moves-csv = {}: cannot write this file", csv.string()));
+  if (!out) throw Failure(fmt::format("{}: cannot write this file", csv.string()));
 }
 
 }  // namespace markerservo

@@ -227,8 +227,8 @@ Eigen::Isometry3d draw_start(ArmedScene& s, const ClosedLoopOptions& o, int t, T
   for (int draw = 0;; ++draw) {
     if (draw == o.max_draws) {
       throw Error(fmt::format(
-          "closed loop: trial {}: no start the arm reaches in {} draws; lower --max-offset "
-          "({} m) or --max-angle ({} deg)",
+          "closed loop: trial {}: no start the arm reaches in {} draws; lower max_offset_m "
+          "({} m) or max_angle_deg ({} deg)",
           t, o.max_draws, o.max_offset_m, o.max_angle_deg));
     }
     const double offset = o.max_offset_m * std::cbrt(draws.unit());

@@ -109,7 +109,7 @@ std::vector<std::string> split(const std::string& text, char separator) {
 std::unique_ptr<FrameSource> open_synth_source(const std::string& spec, const Config& config) {
   const std::vector<std::string> parts = split(spec.substr(6), ':');
   if (parts.size() > 3 || parts[0].empty()) {
-    throw Error(fmt::format("--input = {}: must be synth:SCENARIO[:LIGHTING[:SEED]]", spec));
+    throw Error(fmt::format("{}: must be synth:SCENARIO[:LIGHTING[:SEED]]", spec));
   }
   const std::string& scenario = parts[0];
   const std::string lighting = parts.size() > 1 ? parts[1] : "afternoon";
@@ -119,12 +119,12 @@ std::unique_ptr<FrameSource> open_synth_source(const std::string& spec, const Co
                    [&](const ScenarioInfo& s) { return s.name == scenario; })) {
     std::vector<std::string> names;
     for (const ScenarioInfo& s : catalogue) names.push_back(s.name);
-    throw Error(fmt::format("--input = {}: unknown scenario \"{}\"; known are {}", spec, scenario,
+    throw Error(fmt::format("{}: unknown scenario \"{}\"; known are {}", spec, scenario,
                             fmt::join(names, ", ")));
   }
   const auto& presets = lighting_names();
   if (std::find(presets.begin(), presets.end(), lighting) == presets.end()) {
-    throw Error(fmt::format("--input = {}: unknown lighting \"{}\"; known are {}", spec, lighting,
+    throw Error(fmt::format("{}: unknown lighting \"{}\"; known are {}", spec, lighting,
                             fmt::join(presets, ", ")));
   }
   if (parts.size() > 2) {
@@ -134,7 +134,7 @@ std::unique_ptr<FrameSource> open_synth_source(const std::string& spec, const Co
         std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
     if (!digits) {
       throw Error(
-          fmt::format("--input = {}: seed \"{}\" must be a non-negative integer", spec, text));
+          fmt::format("{}: seed \"{}\" must be a non-negative integer", spec, text));
     }
     seed = std::stoull(text);
   }

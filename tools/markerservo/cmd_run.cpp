@@ -140,7 +140,7 @@ std::optional<unsigned> check_run_args(const RunArgs& a, bool window, bool scree
     throw Error(fmt::format("--enable-device = {}: drives the sinks' dead-man; add a --sink",
                             a.enable_device));
   }
-  return enable_key_code(a.enable_key);
+  return for_flag("--enable-key", a.enable_key, [&] { return enable_key_code(a.enable_key); });
 }
 
 /// The sinks of a run, in the order of their --sink options.
@@ -154,7 +154,8 @@ struct RunSinks {
 RunSinks open_sinks(const std::vector<std::string>& specs, const Config& config) {
   RunSinks r;
   for (const std::string& spec : specs) {
-    r.sinks.push_back(make_sink(spec, config));
+    // The factory names --sink itself; the sinks' own messages begin with the spec.
+    r.sinks.push_back(for_flags({{"--sink", spec}}, [&] { return make_sink(spec, config); }));
     r.refs.emplace_back(*r.sinks.back());
     if (auto* s = dynamic_cast<SimArmSink*>(r.sinks.back().get())) r.sim = s;
     if (const auto* s = dynamic_cast<const SpnavServer*>(r.sinks.back().get())) {
@@ -192,7 +193,8 @@ void hand_dead_man(const RunArgs& a, bool window, std::optional<unsigned> enable
                    ControlLoop& loop, std::optional<EnablingDevice>& device) {
   loop.set_enabled(a.enable);
   if (enable_code) {
-    device.emplace(a.enable_device, *enable_code, loop);
+    for_flag("--enable-device", a.enable_device,
+             [&] { device.emplace(a.enable_device, *enable_code, loop); });
     fmt::print(stderr, "run: enabling device: {}: motion only while it is held\n",
                device->description());
     if (device->status().down_at_start) {
@@ -296,7 +298,7 @@ void RunFrames::on_frame(int i, const cv::Mat& frame, const Detection& d) {
   valid += out.valid() ? 1 : 0;
   ++statuses[static_cast<std::size_t>(out.status)];
   const Vector6d robot = w_.controller.to_robot(out.twist);
-  if (w_.csv) w_.csv->write(i, out, robot);
+  if (w_.csv) for_flag("--csv", w_.a.csv, [&] { w_.csv->write(i, out, robot); });
   if (w_.loop) {
     // The watchdog judges the frame's age from its capture, not from now: a camera that
     // buffers or a pipeline that falls behind is halted. In the scene's time, the frame is
@@ -390,7 +392,7 @@ void RunFrames::show(int i, const cv::Mat& frame, const Detection& d, const Serv
   cv::imshow(kWindow, image);
   if (w_.screenshot && w_.screenshot->frame == i) {
     if (!cv::imwrite(w_.screenshot->file, image)) {
-      throw Error(fmt::format("--screenshot = {}: cannot write this image", w_.a.screenshot));
+      throw Failure(fmt::format("--screenshot = {}: cannot write this image", w_.a.screenshot));
     }
     fmt::print("run: screenshot of frame {}: {}\n", i, w_.screenshot->file);
   }
@@ -468,11 +470,13 @@ void report_sim_arm(const SimArmSink& sim, const RunArgs& a) {
         1000 * sim.travelled_m());
   }
   if (!a.tool_csv.empty()) {
-    write_tool_path_csv(path, a.tool_csv);
+    for_flag("--tool-path", a.tool_csv, [&] { write_tool_path_csv(path, a.tool_csv); });
     fmt::print("run: tool path {}\n", a.tool_csv);
   }
   if (!a.tool_plot.empty()) {
-    write_tool_path_plot(path, a.tool_plot, "Simulated RV-6S: tool centre from its start");
+    for_flag("--tool-plot", a.tool_plot, [&] {
+      write_tool_path_plot(path, a.tool_plot, "Simulated RV-6S: tool centre from its start");
+    });
     fmt::print("run: tool plot {}\n", a.tool_plot);
   }
 }
@@ -489,11 +493,11 @@ int run_run(const RunArgs& a) {
   const std::optional<unsigned> enable_code = check_run_args(a, window, screenshot.has_value());
   DetectionSetup setup = open_detection(a.detector, "run");
   StoppableSource* source = make_stoppable(setup);
-  if (window) open_window_or_throw(kWindow);
+  if (window) open_window_or_headless(kWindow);
   const Config& config = setup.config;
   ServoController controller(config, nullptr);
   std::optional<TwistCsvWriter> csv;
-  if (!a.csv.empty()) csv.emplace(a.csv);
+  if (!a.csv.empty()) for_flag("--csv", a.csv, [&] { csv.emplace(a.csv); });
 
   // From here on SIGINT and SIGTERM stop in order: the watcher stops the control loop at
   // once (its last zero, the sinks' stop: MELFA's END, the spnav socket removed), whatever the

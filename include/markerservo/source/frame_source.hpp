@@ -89,9 +89,11 @@ struct CaptureOptions {
 ///    the order of their names;
 ///  - a printf pattern such as `frames/frame_%06d.png`, counting from 0 (or from 1 when there
 ///    is no frame 0) until the first missing number.
-/// Throws Error naming the spec when it cannot be opened: a missing file, a file that is not
-/// a video, an empty folder, a `synth:` spec (synthetic footage is the simulation layer's:
-/// open_input of markerservo/synth/synth_source.hpp opens it and everything here).
+/// Throws Error (usage) beginning with the spec ("clip.avi: no such file or folder") when it
+/// names nothing that can be read: a missing file, a file that is not a video, an empty
+/// folder, a `synth:` spec (synthetic footage is the simulation layer's: open_input of
+/// markerservo/synth/synth_source.hpp opens it and everything here); Failure when a camera
+/// cannot be opened or delivers no frame.
 [[nodiscard]] std::unique_ptr<FrameSource> open_source(const std::string& spec,
                                                        const CaptureOptions& capture = {});
 
