@@ -91,7 +91,7 @@ TEST(Cli, BadConfigExitsWithTwoAndNamesTheKey) {
 // a run-time failure: the request was right, an output or a device failed. Each message
 // names the flag, the value and what was wrong.
 TEST(Cli, UsageErrorsExitWithTwoAndRunTimeFailuresWithOne) {
-  const fs::path dir = temp_dir();
+  const fs::path dir = temp_dir("cli");
   const fs::path yaml = dir / "type.yaml";
   std::ofstream(yaml) << "servo:\n  gain_linear: fast\n";
   const fs::path garbage = dir / "garbage.avi";

@@ -256,11 +256,17 @@ TEST(RunWindow, KeysArmEnableAndQuitAndTheScreenshotShowsIt) {
 
 /// The span of the valid commands a windowed run sends to a UDP receiver with `keys` [s];
 /// nullopt when none was valid.
+/// The frames' watchdog is set to 2 s: on a loaded machine the window's frames come late,
+/// and the watchdog's halts (tested elsewhere) would hide the lease this measures.
 std::optional<double> valid_span_s(const std::string& keys, std::string& output) {
   markerservo::test::UdpReceiver udp;
-  const auto r =
-      run_in_xvfb("run --input " + markerservo::test::test_footage() + " --frames 75 --keys '" +
-                  keys + "' --sink udp:127.0.0.1:" + std::to_string(udp.port));
+  markerservo::Config config = markerservo::default_config();
+  config.limits.watchdog_ms = 2000;
+  const fs::path config_file = temp_dir("cli_view") / "lease.yaml";
+  std::ofstream(config_file) << markerservo::to_yaml(config);
+  const auto r = run_in_xvfb("run --config " + config_file.string() + " --input " +
+                             markerservo::test::test_footage() + " --frames 75 --keys '" + keys +
+                             "' --sink udp:127.0.0.1:" + std::to_string(udp.port));
   output = r.output;
   EXPECT_EQ(r.code, 0) << r.output;
   std::optional<double> first, last;
