@@ -156,6 +156,27 @@ std::vector<Segment> occluded_segments() {
 
 std::vector<Segment> still_segments() { return {still("still", 10.0)}; }
 
+std::vector<Segment> ramp_segments() {
+  // Per axis, out at a slow constant speed to beyond the largest threshold the product may
+  // have (1.5 cm, 3 degrees at 0.8 m), held, eased back and at rest: where the command
+  // starts is the threshold the operator feels.
+  constexpr double kOut = 3.0, kHold = 0.5, kBack = 1.0;
+  const char* names[] = {"ramp-x", "ramp-y", "ramp-z", "ramp-rx", "ramp-ry", "ramp-rz"};
+  std::vector<Segment> all{still("still", 1.0)};
+  for (int i = 0; i < 6; ++i) {
+    const double amplitude = i < 3 ? 0.025 : 5 * kDeg;
+    all.push_back({names[i], kOut + kHold + kBack,
+                   [=](double t) {
+                     const double out = std::min(1.0, t / kOut);
+                     const double back = ramp((t - kOut - kHold) / kBack);
+                     return axis(i, amplitude * (out - back));
+                   },
+                   [](double) { return grip(); }});
+    all.push_back(still("still", 1.0));
+  }
+  return all;
+}
+
 std::vector<Segment> segments_of(const std::string& name) {
   if (name == "axes") return axes_segments();
   if (name == "combined") return combined_segments();
@@ -165,6 +186,7 @@ std::vector<Segment> segments_of(const std::string& name) {
   if (name == "edge") return edge_segments();
   if (name == "occluded") return occluded_segments();
   if (name == "still") return still_segments();
+  if (name == "ramp") return ramp_segments();
   if (name == "tour") {
     std::vector<Segment> all;
     for (const char* part : {"axes", "combined", "shake", "far", "tilt", "edge", "occluded"}) {
@@ -198,7 +220,8 @@ const std::vector<ScenarioInfo>& scenario_catalogue() {
         {"edge", "partly outside the frame at each border in turn", 0},
         {"occluded", "the hand's fingers slide over marker D, then over marker C", 0},
         {"still", "the board held still: only the hand's tremor and sway", 0},
-        {"tour", "all of the above in sequence except still", 0},
+        {"ramp", "each axis in turn slowly out to 2.5 cm or 5 degrees, held, back, at rest", 0},
+        {"tour", "all of the above in sequence except still and ramp", 0},
     };
     for (ScenarioInfo& info : c) info.duration_s = total_duration(segments_of(info.name));
     return c;
