@@ -9,6 +9,8 @@
 #include <fstream>
 #include <limits>
 #include <numbers>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <optional>
 
 #include "markerservo/core/error.hpp"
@@ -35,6 +37,28 @@ Vector6d range_of(const std::vector<Vector6d>& values) {
 std::string motion_text(int axis, double value) {
   return axis < 3 ? fmt::format("{:.1f} mm", 1000 * value)
                   : fmt::format("{:.1f} deg", value * 180 / std::numbers::pi);
+}
+
+/// Per axis, the gain times the axis's sensitivity [1/s].
+Vector6d axis_gains(const ServoConfig& servo) {
+  Vector6d g;
+  for (int i = 0; i < 6; ++i) {
+    g[i] = (i < 3 ? servo.gain_linear : servo.gain_angular) *
+           servo.sensitivity[static_cast<std::size_t>(i)];
+  }
+  return g;
+}
+
+/// Six values in their axes' display units, "-" for NaN: translations scaled by `linear`,
+/// rotations by `angular`.
+std::string axis_values(const Vector6d& v, double linear, double angular, const char* format) {
+  std::string out;
+  for (int i = 0; i < 6; ++i) {
+    out += i ? " " : "";
+    out += std::isfinite(v[i]) ? fmt::format(fmt::runtime(format), v[i] * (i < 3 ? linear : angular))
+                               : "-";
+  }
+  return out;
 }
 
 }  // namespace
@@ -207,6 +231,115 @@ std::vector<bool> still_frames(const std::vector<Vector6d>& truth, const StillOp
   return still;
 }
 
+Feel measure_feel(const std::vector<Vector6d>& twist, const std::vector<Vector6d>& truth,
+                  const std::vector<double>& time, const Vector6d& gain,
+                  const FeelOptions& options) {
+  if (twist.size() != truth.size() || time.size() != truth.size()) {
+    throw Error(fmt::format("feel: {} commands, {} true displacements and {} times", twist.size(),
+                            truth.size(), time.size()));
+  }
+  Feel f;
+  const int n = static_cast<int>(truth.size());
+  if (n < 2) return f;
+  std::vector<double> periods;
+  for (int k = 1; k < n; ++k) periods.push_back(time[k] - time[k - 1]);
+  std::nth_element(periods.begin(), periods.begin() + static_cast<std::ptrdiff_t>(periods.size() / 2),
+                   periods.end());
+  const double dt = periods[periods.size() / 2];
+  if (!(dt > 0)) return f;
+  f.frame_ms = 1000 * dt;
+  const auto valid = [&](int k) { return twist[static_cast<std::size_t>(k)].allFinite(); };
+  const StillOptions still;
+  const TwistRegressionOptions ranges;
+  const Vector6d range = range_of(truth);
+  for (int j = 0; j < 6; ++j) {
+    const bool linear = j < 3;
+    const auto c = [&](int k) { return twist[static_cast<std::size_t>(k)][j]; };
+    const auto d = [&](int k) { return truth[static_cast<std::size_t>(k)][j]; };
+
+    // Jitter: what changes from frame to frame beyond what the board's motion asks for.
+    const double slow = linear ? options.slow_linear : options.slow_angular;
+    double sum = 0;
+    for (int k = 1; k < n; ++k) {
+      if (!valid(k) || !valid(k - 1) || c(k) == 0 || c(k - 1) == 0) continue;
+      if (std::abs(d(k) - d(k - 1)) > slow * dt) continue;
+      const double e = (c(k) - c(k - 1)) - gain[j] * (d(k) - d(k - 1));
+      sum += e * e;
+      ++f.jitter_frames[static_cast<std::size_t>(j)];
+    }
+    if (f.jitter_frames[static_cast<std::size_t>(j)] > 0) {
+      f.jitter[j] = std::sqrt(sum / f.jitter_frames[static_cast<std::size_t>(j)]);
+    }
+
+    // Lag: the shift of the true displacement that the command follows best.
+    if (range[j] >= (linear ? ranges.min_linear_range : ranges.min_angular_range)) {
+      std::vector<double> corr;
+      for (int s = -options.max_lag; s <= options.max_lag; ++s) {
+        double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+        int m = 0;
+        for (int k = std::max(0, s); k < std::min(n, n + s); ++k) {
+          if (!valid(k)) continue;
+          const double x = d(k - s), y = c(k);
+          sx += x;
+          sy += y;
+          sxx += x * x;
+          syy += y * y;
+          sxy += x * y;
+          ++m;
+        }
+        const double vx = sxx - sx * sx / std::max(1, m), vy = syy - sy * sy / std::max(1, m);
+        corr.push_back(m > 8 && vx > 0 && vy > 0 ? (sxy - sx * sy / m) / std::sqrt(vx * vy)
+                                                 : -2.0);
+      }
+      const auto peak = std::max_element(corr.begin(), corr.end());
+      if (*peak > 0) {
+        const auto i = static_cast<std::size_t>(peak - corr.begin());
+        double lag = static_cast<double>(i) - options.max_lag;
+        if (i > 0 && i + 1 < corr.size()) {
+          const double a = corr[i - 1], b = corr[i], e = corr[i + 1];
+          const double curvature = a - 2 * b + e;
+          if (curvature < 0) lag += 0.5 * (a - e) / curvature;
+        }
+        f.lag_frames[j] = lag;
+      }
+    }
+
+    // Threshold: where a command starts as the board moves away along this axis alone.
+    std::vector<double> at_onset;
+    for (int k = options.rest_frames; k < n; ++k) {
+      if (!valid(k) || c(k) == 0) continue;
+      bool rested = true;
+      for (int r = 1; r <= options.rest_frames && rested; ++r) {
+        rested = valid(k - r) && c(k - r) == 0;
+      }
+      if (!rested || k + options.rest_frames >= n) continue;
+      // A start that lasts while the board keeps moving away: noise at rest that flickers a
+      // command on for a frame or two is creep, not a threshold.
+      bool sustained = true;
+      for (int r = 1; r <= options.rest_frames && sustained; ++r) {
+        sustained = valid(k + r) && c(k + r) * c(k) > 0;
+      }
+      const bool away = sustained && c(k) * d(k) > 0 &&
+                        std::abs(d(k + options.rest_frames)) > std::abs(d(k)) &&
+                        std::abs(d(k)) > std::abs(d(k - options.rest_frames));
+      bool alone = true;
+      for (int o = 0; o < 6; ++o) {
+        if (o == j) continue;
+        alone = alone && std::abs(truth[static_cast<std::size_t>(k)][o]) <=
+                             (o < 3 ? still.linear : still.angular);
+      }
+      if (away && alone) at_onset.push_back(std::abs(d(k)));
+    }
+    f.onsets[static_cast<std::size_t>(j)] = static_cast<int>(at_onset.size());
+    if (!at_onset.empty()) {
+      std::sort(at_onset.begin(), at_onset.end());
+      const std::size_t m = at_onset.size();
+      f.threshold[j] = m % 2 == 1 ? at_onset[m / 2] : 0.5 * (at_onset[m / 2 - 1] + at_onset[m / 2]);
+    }
+  }
+  return f;
+}
+
 ServoConfig thesis_servo(const ServoConfig& configured) {
   ServoConfig s = configured;
   s.law = "triangles";
@@ -251,6 +384,7 @@ TwistEval evaluate_twist(const std::vector<Detection>& detections,
     const Vector6d d = board_displacement(*T_armed, truth[k].T_camera_board);
     ++e.frames;
     e.time.push_back(truth[k].time);
+    e.phase.push_back(truth[k].phase);
     e.truth.push_back(d);
     if (out.valid()) {
       ++e.valid;
@@ -271,6 +405,7 @@ TwistEval evaluate_twist(const std::vector<Detection>& detections,
     e.creep.largest = e.creep.largest.cwiseMax(e.twist[k].cwiseAbs());
     if ((e.twist[k].array() != 0).any()) ++e.creep.commanding;
   }
+  e.feel = measure_feel(e.twist, e.truth, e.time, axis_gains(servo));
   return e;
 }
 
@@ -300,6 +435,13 @@ void append_twist_report(const std::vector<TwistEval>& evals, const std::filesys
   if (!evals.empty() && !evals.front().time.empty()) {
     write_twist_plot(evals.front(), dir / "twist_timeline.png");
     md << "\n![commanded twist against the true displacement](twist_timeline.png)\n";
+  }
+  md << "\n## Feel\n\nWhat the operator feels (jitter over slow motion, lag by "
+        "cross-correlation, threshold at the onsets of a command from rest):\n\n"
+     << feel_tables(evals);
+  if (!evals.empty() && write_feel_threshold_plot(evals.front(), dir / "feel_threshold.png")) {
+    md << "\n![command against the true displacement around the threshold]"
+          "(feel_threshold.png)\n";
   }
   if (!md) throw Error(fmt::format("{}: cannot write this file", md_path.string()));
 }
@@ -354,6 +496,94 @@ std::string twist_tables(const std::vector<TwistEval>& evals) {
     md += fmt::format(" {:.3f} |\n", e.regression.r_squared[i]);
   }
   return md;
+}
+
+std::string feel_tables(const std::vector<TwistEval>& evals) {
+  constexpr double kDegree = 180 / std::numbers::pi;
+  std::string md =
+      "| law | creep | jitter x y z [mm/s], rx ry rz [deg/s] | lag x y z rx ry rz [frames] | "
+      "lag [ms] | threshold x y z [mm], rx ry rz [deg] |\n|---|---|---|---|---|---|\n";
+  for (const TwistEval& e : evals) {
+    const Feel& f = e.feel;
+    md += fmt::format(
+        "| {} | {} | {} | {} | {} | {} |\n", e.label,
+        e.creep.still > 0 ? fmt::format("{:.1f} % of {}", 100 * e.creep.share(), e.creep.still)
+                          : "no still frame",
+        axis_values(f.jitter, 1000, kDegree, "{:.2f}"), axis_values(f.lag_frames, 1, 1, "{:.2f}"),
+        axis_values(f.lag_ms(), 1, 1, "{:.0f}"), axis_values(f.threshold, 1000, kDegree, "{:.1f}"));
+  }
+  md +=
+      "\n\"-\": no figure (jitter: no slow frame with a command; lag: the axis moved less than "
+      "the twist check needs; threshold: no command started from rest along that axis "
+      "alone).\n";
+  return md;
+}
+
+bool write_feel_threshold_plot(const TwistEval& e, const std::filesystem::path& png) {
+  constexpr double kDegree = 180 / std::numbers::pi;
+  const Vector6d gain = axis_gains(e.servo);
+  const PlotColour colours[3] = {{0.85, 0.2, 0.2}, {0.2, 0.6, 0.2}, {0.2, 0.3, 0.85}};
+  std::vector<cv::Mat> panels;
+  bool any = false;
+  for (int half = 0; half < 2; ++half) {
+    const double scale = half == 0 ? 1000 : kDegree;
+    LinePlot plot;
+    plot.title = half == 0 ? "Translation: command against the true displacement, on the way out"
+                           : "Rotation: command against the true displacement, on the way out";
+    plot.x_label = half == 0 ? "true displacement [mm]" : "true displacement [deg]";
+    plot.y_label = half == 0 ? "command [mm/s]" : "command [deg/s]";
+    plot.x_min = 0;
+    plot.x_max = half == 0 ? 25 : 5;
+    plot.y_min = 0;
+    plot.y_max = plot.x_max * std::max(gain.segment<3>(3 * half).maxCoeff(), 1e-6);
+    plot.width = 1000;
+    plot.height = 420;
+    for (int a = 0; a < 3; ++a) {
+      const int j = 3 * half + a;
+      const std::string phase = std::string("ramp-") + kAxes[static_cast<std::size_t>(j)];
+      // The phase's frames up to its largest displacement: the way out.
+      std::vector<std::size_t> frames;
+      for (std::size_t k = 0; k < e.phase.size(); ++k) {
+        if (e.phase[k] == phase) frames.push_back(k);
+      }
+      if (frames.empty()) continue;
+      std::size_t peak = 0;
+      for (std::size_t i = 0; i < frames.size(); ++i) {
+        if (std::abs(e.truth[frames[i]][j]) > std::abs(e.truth[frames[peak]][j])) peak = i;
+      }
+      const double sign = e.truth[frames[peak]][j] < 0 ? -1.0 : 1.0;
+      LineSeries cmd{fmt::format("{} command", kAxes[static_cast<std::size_t>(j)]),
+                     colours[a],
+                     {},
+                     {},
+                     1.8};
+      LineSeries ideal{"", colours[a], {}, {}, 0.6};
+      for (std::size_t i = 0; i <= peak; ++i) {
+        const std::size_t k = frames[i];
+        const double x = sign * e.truth[k][j] * scale;
+        cmd.x.push_back(x);
+        cmd.y.push_back(e.twist[k].allFinite() ? sign * e.twist[k][j] * scale
+                                               : std::numeric_limits<double>::quiet_NaN());
+        ideal.x.push_back(x);
+        ideal.y.push_back(gain[j] * x);
+      }
+      plot.series.push_back(std::move(ideal));
+      plot.series.push_back(std::move(cmd));
+      any = true;
+    }
+    const std::filesystem::path part = png.string() + fmt::format(".part{}.png", half);
+    write_line_plot(plot, part);
+    panels.push_back(cv::imread(part.string(), cv::IMREAD_COLOR));
+    std::filesystem::remove(part);
+    if (panels.back().empty()) throw Error(fmt::format("{}: cannot read back the plot", part.string()));
+  }
+  if (!any) return false;
+  cv::Mat both;
+  cv::vconcat(panels, both);
+  if (!cv::imwrite(png.string(), both)) {
+    throw Error(fmt::format("{}: cannot write this file", png.string()));
+  }
+  return true;
 }
 
 void write_twist_plot(const TwistEval& e, const std::filesystem::path& png) {
@@ -423,6 +653,15 @@ nlohmann::json twist_to_json(const std::vector<TwistEval>& evals) {
         {"commanding", e.creep.commanding},
         {"share", e.creep.share()},
         {"largest", std::vector<double>(e.creep.largest.data(), e.creep.largest.data() + 6)}};
+    const Feel& f = e.feel;
+    const auto six = [](const Vector6d& v) { return std::vector<double>(v.data(), v.data() + 6); };
+    j["feel"] = {{"jitter", six(f.jitter)},
+                 {"jitter_frames", f.jitter_frames},
+                 {"lag_frames", six(f.lag_frames)},
+                 {"lag_ms", six(f.lag_ms())},
+                 {"frame_ms", f.frame_ms},
+                 {"threshold", six(f.threshold)},
+                 {"onsets", f.onsets}};
     out.push_back(j);
   }
   return out;

@@ -1,7 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 
+#include "markerservo/core/error.hpp"
 #include "markerservo/eval/twist_eval.hpp"
 
 namespace markerservo {
@@ -113,6 +116,67 @@ TEST(StillFrames, OnlyFramesRestingAtTheArmedPoseWithStillNeighbours) {
   truth[0] = Vector6d::Constant(0.001);
   for (int k = 1; k < 20; ++k) truth[k] = truth[0];
   EXPECT_TRUE(still_frames(truth)[10]);
+}
+
+/// A ramp along axis `axis` from frame 20 at `step` per frame to 30 steps, held, and a
+/// command that follows it `delay` frames late beyond a dead zone of `zone`, plus an
+/// alternating +-noise while it commands.
+struct FeelCase {
+  std::vector<Vector6d> twist, truth;
+  std::vector<double> time;
+};
+FeelCase feel_case(int axis, double step, double zone, int delay, double noise) {
+  FeelCase c;
+  const int n = 120;
+  for (int k = 0; k < n; ++k) {
+    Vector6d d = Vector6d::Zero();
+    d[axis] = step * std::clamp(k - 20, 0, 30);
+    c.truth.push_back(d);
+    c.time.push_back(k / 30.0);
+  }
+  for (int k = 0; k < n; ++k) {
+    Vector6d t = Vector6d::Zero();
+    const double late = c.truth[static_cast<std::size_t>(std::max(0, k - delay))][axis];
+    if (late > zone) t[axis] = (late - zone) + (k % 2 ? noise : -noise);
+    c.twist.push_back(t);
+  }
+  return c;
+}
+
+TEST(Feel, LagThresholdAndJitterOfAKnownCommand) {
+  // x: 1 mm a frame, 10 mm zone, two frames late: the first command comes at 13 mm.
+  const FeelCase c = feel_case(0, 0.001, 0.010, 2, 0.0);
+  const Feel f = measure_feel(c.twist, c.truth, c.time, Vector6d::Ones());
+  EXPECT_NEAR(f.frame_ms, 1000.0 / 30, 1e-9);
+  EXPECT_NEAR(f.lag_frames[0], 2.0, 0.3);
+  EXPECT_NEAR(f.lag_ms()[0], 2000.0 / 30, 10.0);
+  EXPECT_EQ(f.onsets[0], 1);
+  EXPECT_NEAR(f.threshold[0], 0.013, 1e-12);
+  // 1 mm a frame is 30 mm/s, slow: the command changes as gain x truth does but two frames
+  // late, so its change differs from the truth's by 1 mm/s in the two frames after the ramp.
+  EXPECT_EQ(f.jitter_frames[0], 86);
+  EXPECT_NEAR(f.jitter[0], 0.001 * std::sqrt(2.0 / 86), 1e-9);
+  // The axes that did not move have no figures.
+  EXPECT_TRUE(std::isnan(f.lag_frames[1]));
+  EXPECT_TRUE(std::isnan(f.threshold[4]));
+  EXPECT_EQ(f.jitter_frames[5], 0);
+}
+
+TEST(Feel, AlternatingNoiseIsJitterOfTwiceItsSize) {
+  const FeelCase c = feel_case(4, 0.002, 0.035, 0, 0.0005);
+  const Feel f = measure_feel(c.twist, c.truth, c.time, Vector6d::Ones());
+  EXPECT_NEAR(f.jitter[4], 0.001, 1e-9);
+  EXPECT_NEAR(f.lag_frames[4], 0.0, 0.3);
+}
+
+TEST(Feel, AFlickerAtRestIsNoThreshold) {
+  // The board at rest; one frame commands: creep, not an onset.
+  FeelCase c = feel_case(0, 0.0, 0.01, 0, 0.0);
+  c.twist[60][3] = 0.05;
+  c.truth[60][3] = 0.001;
+  const Feel f = measure_feel(c.twist, c.truth, c.time, Vector6d::Ones());
+  EXPECT_EQ(f.onsets[3], 0);
+  EXPECT_THROW((void)measure_feel(c.twist, c.truth, {}, Vector6d::Ones()), Error);
 }
 
 }  // namespace

@@ -181,6 +181,7 @@ int run_eval(const EvalArgs& a) {
   fmt::print(
       "\nTwist check: each commanded axis regressed on the six true displacement axes\n\n{}\n",
       twist_md);
+  fmt::print("\nFeel: what the operator feels, per law\n\n{}\n", feel_tables(twists));
   if (!a.report.empty()) {
     const std::vector<std::filesystem::path> files =
         write_detection_report(report, a.report, title);
@@ -213,7 +214,13 @@ Action add_eval(CLI::App& app) {
       "plots. Then the twist check per control law: each commanded axis regressed on the true "
       "displacement, and the creep: the share of frames with the board held still at its armed "
       "pose (within 5 mm and 1 degree, for 5 frames either side) in which some axis commands "
-      "motion, and the largest command there.");
+      "motion, and the largest command there; per axis the jitter (RMS of the command's "
+      "frame-to-frame change beyond gain x the true change, over frames moving slower than "
+      "5 cm/s or 10 deg/s), the lag (the delay of the command behind the true displacement "
+      "that maximises their cross-correlation, in frames and ms) and the threshold (the "
+      "median true displacement at which a command started from rest along that axis alone; "
+      "the ramp scenario measures it). --report adds feel_threshold.png for ramp footage: the "
+      "command against the displacement around the threshold.");
   CLI::Option* input = add_detector_options(sub, args->detector, false);
   CLI::Option* detections =
       sub->add_option("--detections", args->detections,

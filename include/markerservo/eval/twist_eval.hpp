@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -93,6 +94,45 @@ struct Creep {
   [[nodiscard]] double share() const { return still > 0 ? double(commanding) / still : 0.0; }
 };
 
+/// What counts as slow motion, an onset and a delay for the feel figures.
+struct FeelOptions {
+  double slow_linear = 0.05;   ///< largest true speed of a translation axis counted as slow [m/s]
+  double slow_angular = 0.17;  ///< of a rotation axis [rad/s] (about 10 degrees/s)
+  int max_lag = 10;            ///< largest delay the cross-correlation tries, either way [frames]
+  int rest_frames = 5;         ///< frames an axis must have been silent before an onset [-]
+};
+
+/// What the operator feels, per axis x, y, z, rx, ry, rz, beside the creep.
+struct Feel {
+  /// RMS of the command's frame-to-frame change beyond gain x the true displacement's change,
+  /// over frames where the axis commands in this frame and the one before while its true
+  /// speed is slow (FeelOptions) [m/s, rad/s]; NaN without such frames.
+  Vector6d jitter = Vector6d::Constant(std::numeric_limits<double>::quiet_NaN());
+  std::array<int, 6> jitter_frames{};  ///< frames the jitter is over [-]
+  /// Delay of the command behind the true displacement: the shift that maximises their
+  /// cross-correlation, refined between frames by a parabola through the peak [frames]; NaN
+  /// where the axis did not move enough (TwistRegressionOptions ranges).
+  Vector6d lag_frames = Vector6d::Constant(std::numeric_limits<double>::quiet_NaN());
+  double frame_ms = std::numeric_limits<double>::quiet_NaN();  ///< median frame period [ms]
+  /// Median |true displacement| at the frames where the axis's command started, after
+  /// FeelOptions::rest_frames silent frames, and lasted as many, in the direction the board
+  /// kept moving away along it while every other axis stayed within StillOptions [m, rad];
+  /// NaN without onsets.
+  Vector6d threshold = Vector6d::Constant(std::numeric_limits<double>::quiet_NaN());
+  std::array<int, 6> onsets{};  ///< onsets the threshold is the median of [-]
+
+  /// lag_frames in milliseconds [ms].
+  [[nodiscard]] Vector6d lag_ms() const { return lag_frames * frame_ms; }
+};
+
+/// The feel figures of a run: `twist` commanded per frame (NaN when invalid), `truth` the
+/// true displacement from the armed pose, `time` per frame [s], `gain` per axis (gain x
+/// sensitivity) [1/s]. Throws Error when the three differ in length.
+[[nodiscard]] Feel measure_feel(const std::vector<Vector6d>& twist,
+                                const std::vector<Vector6d>& truth,
+                                const std::vector<double>& time, const Vector6d& gain,
+                                const FeelOptions& options = {});
+
 /// A control law run over footage with truth.
 struct TwistEval {
   std::string label;   ///< e.g. "least_squares (default)"
@@ -104,8 +144,10 @@ struct TwistEval {
   std::vector<Vector6d> twist;  ///< commanded controller twist per frame; NaN when invalid
   std::vector<Vector6d> truth;  ///< true displacement from the armed pose (the mean true pose
                                 ///< over the arming window) [m, rad]
+  std::vector<std::string> phase;  ///< the scenario phase per frame, as `time`
   TwistRegression regression;
   Creep creep;  ///< commands while the board was held still
+  Feel feel;    ///< jitter, lag and threshold
 };
 
 /// The own-coefficient, cross and R-squared summary over the measurable axes, e.g. "own
@@ -140,6 +182,15 @@ void append_twist_report(const std::vector<TwistEval>& evals, const std::filesys
 /// Markdown: per law a line of own coefficients, worst cross coefficients and R-squared,
 /// then the 6x6 table of the first evaluation.
 [[nodiscard]] std::string twist_tables(const std::vector<TwistEval>& evals);
+
+/// Markdown: per law the creep and, per axis, the jitter, the lag and the threshold.
+[[nodiscard]] std::string feel_tables(const std::vector<TwistEval>& evals);
+
+/// Draws, for each axis's `ramp-AXIS` phase of `eval` (the `ramp` scenario), the command
+/// against the true displacement on the way out, with gain x displacement for reference:
+/// translations above, rotations below, into `png`. Returns false, writing nothing, when
+/// `eval` has no such phase; throws Error when the file cannot be written.
+bool write_feel_threshold_plot(const TwistEval& eval, const std::filesystem::path& png);
 
 /// Draws each axis's commanded twist beside its true displacement (scaled by the gain) over
 /// time into `png`, for the first evaluation.
