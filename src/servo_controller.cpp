@@ -17,6 +17,7 @@ ServoController::ServoController(const Config& config, std::unique_ptr<Detector>
     : config_(config),
       detector_(std::move(detector)),
       law_(make_control_law(config.servo, config.camera, config.board)),
+      smooth_(config.servo),
       dead_zone_(config.servo),
       // The acceleration limit's dt is capped at the watchdog: a longer gap halts anyway.
       target_filter_(config.limits, config.limits.watchdog_ms / 1000.0) {}
@@ -49,12 +50,16 @@ ServoOutput ServoController::update(const Detection& detection) {
   out.points = r.points;
   if (r.status == LawStatus::ok && r.displacement.allFinite()) {
     out.displacement = r.displacement;
-    out.twist =
-        gain_twist(dead_zone_.apply(r.displacement, r.sigma), config_.servo, config_.limits);
+    Vector6d sigma = r.sigma;
+    const Vector6d smoothed = smooth_.apply(r.displacement, sigma);
+    out.twist = gain_twist(dead_zone_.apply(smoothed, sigma), config_.servo, config_.limits);
   } else if (r.status == LawStatus::ok) {
     out.status = LawStatus::singular;  // never pass a NaN on
   }
-  if (!out.valid()) dead_zone_.reset();  // no command: every axis starts again from rest
+  if (!out.valid()) {  // no command: every axis starts again from rest
+    dead_zone_.reset();
+    smooth_.reset();
+  }
   do_set_target_ = out.valid();
   last_ = out;
   return out;
@@ -68,6 +73,7 @@ bool ServoController::arm(const Detection& detection) {
     if (!law_->arm(detection)) return false;
     armed_detection_ = detection;
     dead_zone_.reset();
+    smooth_.reset();
     return true;
   }
   // The previous armed pose commands nothing while the new one is collected; the law keeps
@@ -75,6 +81,7 @@ bool ServoController::arm(const Detection& detection) {
   law_->disarm();
   armed_detection_.reset();
   dead_zone_.reset();
+  smooth_.reset();
   arming_ = true;
   arming_updates_ = 0;
   arm_window_.clear();
@@ -86,6 +93,7 @@ bool ServoController::arm_over(std::span<const Detection> window) {
   arming_ = false;
   armed_detection_ = window.back();
   dead_zone_.reset();
+  smooth_.reset();
   return true;
 }
 
@@ -94,6 +102,7 @@ void ServoController::disarm() {
   armed_detection_.reset();
   arming_ = false;
   dead_zone_.reset();
+  smooth_.reset();
 }
 
 bool ServoController::armed() const { return law_->armed(); }

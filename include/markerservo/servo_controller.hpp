@@ -120,6 +120,7 @@ class ServoController {
   std::unique_ptr<Detector> detector_;
   std::unique_ptr<ControlLaw> law_;
   std::optional<Detection> armed_detection_;
+  OneEuroFilter smooth_;
   DeadZone dead_zone_;
   bool arming_ = false;
   int arming_updates_ = 0;             // update() calls since arming began

@@ -328,6 +328,10 @@ ServoConfig read_servo(const Section& s) {
   c.noise_px = s.number("noise_px", c.noise_px, 0.0, 10.0);
   c.start_sigmas = s.number("start_sigmas", c.start_sigmas, 0.0, 100.0);
   c.stop_sigmas = s.number("stop_sigmas", c.stop_sigmas, 0.0, 100.0);
+  c.smooth_min_cutoff_hz = s.number("smooth_min_cutoff_hz", c.smooth_min_cutoff_hz, 0.0, 1000.0);
+  c.smooth_beta = s.number("smooth_beta", c.smooth_beta, 0.0, 1000.0);
+  c.smooth_d_cutoff_hz = s.number("smooth_d_cutoff_hz", c.smooth_d_cutoff_hz, 0.01, 1000.0);
+  c.frame_rate_hz = s.number("frame_rate_hz", c.frame_rate_hz, 1.0, 1000.0);
   if (c.stop_sigmas > c.start_sigmas) {
     throw Error(fmt::format("servo.stop_sigmas = {}: must be <= servo.start_sigmas ({})",
                             c.stop_sigmas, c.start_sigmas));
@@ -517,7 +521,8 @@ Config parse_config(const std::string& yaml_text, const std::string& origin) try
   c.servo = read_servo(
       sub("servo", {"law", "interaction", "depth", "constant_depth", "gain_linear", "gain_angular",
                     "dead_zone_linear", "dead_zone_angular", "arm_frames", "noise_px",
-                    "start_sigmas", "stop_sigmas", "sensitivity", "normalise"}));
+                    "start_sigmas", "stop_sigmas", "smooth_min_cutoff_hz", "smooth_beta",
+                    "smooth_d_cutoff_hz", "frame_rate_hz", "sensitivity", "normalise"}));
   c.limits = read_limits(sub(
       "limits", {"linear_speed", "angular_speed", "linear_accel", "angular_accel", "watchdog_ms"}));
   c.axes = read_axes(sub("axes", {"map"}));
@@ -608,6 +613,10 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "noise_px" << YAML::Value << c.servo.noise_px;
   e << YAML::Key << "start_sigmas" << YAML::Value << c.servo.start_sigmas;
   e << YAML::Key << "stop_sigmas" << YAML::Value << c.servo.stop_sigmas;
+  e << YAML::Key << "smooth_min_cutoff_hz" << YAML::Value << c.servo.smooth_min_cutoff_hz;
+  e << YAML::Key << "smooth_beta" << YAML::Value << c.servo.smooth_beta;
+  e << YAML::Key << "smooth_d_cutoff_hz" << YAML::Value << c.servo.smooth_d_cutoff_hz;
+  e << YAML::Key << "frame_rate_hz" << YAML::Value << c.servo.frame_rate_hz;
   e << YAML::Key << "sensitivity" << YAML::Value << YAML::Flow << YAML::BeginSeq;
   for (double k : c.servo.sensitivity) e << k;
   e << YAML::EndSeq;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <sstream>
 #include <string>
 
@@ -42,6 +43,32 @@ Vector6d DeadZone::apply(const Vector6d& displacement, const Vector6d& sigma) {
     if (on) out[k] = std::copysign(a - stop, displacement[k]);
   }
   return out;
+}
+
+OneEuroFilter::OneEuroFilter(const ServoConfig& servo) : servo_(servo) {}
+
+Vector6d OneEuroFilter::apply(const Vector6d& x, Vector6d& sigma) {
+  if (!enabled()) return x;
+  if (!primed_) {
+    primed_ = true;
+    x_ = x;
+    dx_.setZero();
+    return x;
+  }
+  const double te = 1.0 / servo_.frame_rate_hz;
+  // Step factor of a first-order low-pass with cut-off fc sampled every te.
+  const auto alpha = [te](double fc) { return 1.0 / (1.0 + 1.0 / (2 * std::numbers::pi * fc * te)); };
+  const double a_d = alpha(servo_.smooth_d_cutoff_hz);
+  for (int k = 0; k < 6; ++k) {
+    const double zone = k < 3 ? servo_.dead_zone_linear : servo_.dead_zone_angular;
+    dx_[k] = a_d * (x[k] - x_[k]) / te + (1 - a_d) * dx_[k];
+    const double fc =
+        servo_.smooth_min_cutoff_hz + servo_.smooth_beta * std::abs(dx_[k]) / std::max(zone, 1e-9);
+    const double a = alpha(fc);
+    x_[k] = a * x[k] + (1 - a) * x_[k];
+    sigma[k] *= std::sqrt(a / (2 - a));
+  }
+  return x_;
 }
 
 Vector6d gain_twist(const Vector6d& d, const ServoConfig& servo, const LimitsConfig& limits) {

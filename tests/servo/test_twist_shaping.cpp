@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <random>
 #include <string>
 
@@ -174,6 +175,47 @@ TEST(DeadZone, HysteresisDoesNotChatterOnNoiseAboutTheStart) {
   // Without hysteresis the same noise chatters.
   s.stop_sigmas = s.start_sigmas;
   EXPECT_GT(switches(s, 0.06), 100);
+}
+
+TEST(OneEuroFilter, OffPassesThroughAndOnSmoothsRestButFollowsAFastMove) {
+  ServoConfig servo;
+  Vector6d sigma = Vector6d::Constant(0.01);
+  OneEuroFilter off(servo);
+  const Vector6d x = Vector6d::Constant(0.2);
+  EXPECT_EQ(off.apply(x, sigma), x);
+  EXPECT_EQ(sigma, Vector6d::Constant(0.01));
+
+  servo.smooth_min_cutoff_hz = 1.0;
+  servo.smooth_beta = 1.0;
+  OneEuroFilter on(servo);
+  // Seeded noise of 0.01 at rest: the filtered output keeps well under half of it, and the
+  // sigma it reports says so.
+  std::mt19937 rng(42);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  double sum = 0;
+  int n = 0;
+  for (int k = 0; k < 600; ++k) {
+    Vector6d in;
+    for (int i = 0; i < 6; ++i) in[i] = noise(rng);
+    sigma = Vector6d::Constant(0.01);
+    const Vector6d out = on.apply(in, sigma);
+    if (k >= 30) {
+      sum += out[4] * out[4];
+      ++n;
+    }
+  }
+  EXPECT_LT(std::sqrt(sum / n), 0.005);
+  EXPECT_LT(sigma[4], 0.005);
+  EXPECT_GT(sigma[4], 0.001);
+  // A fast move (1 m/s, a hundred dead zones a second on x) raises the cut-off: the output
+  // is within 10 % of the input after ten frames.
+  on.reset();
+  Vector6d out = Vector6d::Zero();
+  for (int k = 0; k <= 10; ++k) {
+    sigma = Vector6d::Zero();
+    out = on.apply(Vector6d::Constant(k / 30.0), sigma);
+  }
+  EXPECT_NEAR(out[0], 10 / 30.0, 0.1 * 10 / 30.0);
 }
 
 }  // namespace

@@ -30,6 +30,13 @@ struct ServoConfig {
   double start_sigmas = 3.0;
   /// A commanding axis stops when its displacement falls below this many (and its dead zone) [-]
   double stop_sigmas = 2.0;
+  /// The One Euro filter (Casiez et al., CHI 2012) on the displacement before the dead zones:
+  /// its cut-off at rest; 0 turns it off [Hz]
+  double smooth_min_cutoff_hz = 0.0;
+  /// How fast the cut-off rises with the axis's speed, in dead zones per second [Hz s / zone]
+  double smooth_beta = 0.0;
+  double smooth_d_cutoff_hz = 1.0;  ///< cut-off of the speed the filter adapts to [Hz]
+  double frame_rate_hz = 30.0;      ///< frames per second the controller is given [Hz]
   std::array<double, 6> sensitivity{1, 1, 1, 1, 1, 1};  ///< per-axis factor on the gains x..rz [-]
   bool normalise = false;  ///< the thesis's normalisation: each part at its maximum speed
   bool operator==(const ServoConfig&) const = default;

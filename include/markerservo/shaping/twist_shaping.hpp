@@ -47,6 +47,31 @@ class DeadZone {
   std::array<bool, 6> active_{};
 };
 
+/// The One Euro filter (Casiez, Roussel and Vogel, CHI 2012) per displacement axis: a
+/// first-order low-pass whose cut-off rises with the axis's speed, servo.smooth_min_cutoff_hz
+/// at rest plus servo.smooth_beta per dead zone per second of (low-passed) speed, so a board
+/// at rest or moving slowly is smoothed and a fast move is followed with little delay. Steps
+/// of 1 / servo.frame_rate_hz. Off (the input passed through) with smooth_min_cutoff_hz 0.
+class OneEuroFilter {
+ public:
+  explicit OneEuroFilter(const ServoConfig& servo);
+
+  /// The filtered displacement [m, rad]; scales each axis's `sigma` to the noise left after
+  /// the filter (a low-pass with step factor a keeps sqrt(a / (2 - a)) of white noise).
+  Vector6d apply(const Vector6d& displacement, Vector6d& sigma);
+
+  /// Forgets the past: the next frame passes unfiltered (after arming or a lost frame).
+  void reset() { primed_ = false; }
+
+  [[nodiscard]] bool enabled() const { return servo_.smooth_min_cutoff_hz > 0; }
+
+ private:
+  ServoConfig servo_;
+  bool primed_ = false;
+  Vector6d x_ = Vector6d::Zero();   // filtered displacement [m, rad]
+  Vector6d dx_ = Vector6d::Zero();  // filtered speed [m/s, rad/s]
+};
+
 /// The twist in the robot's base axes: robot axis i takes the signed camera axis
 /// axes.map[i] (e.g. "-x").
 [[nodiscard]] Vector6d map_axes(const AxesConfig& axes, const Vector6d& twist_camera);
