@@ -232,7 +232,7 @@ std::vector<bool> still_frames(const std::vector<Vector6d>& truth, const StillOp
 }
 
 Feel measure_feel(const std::vector<Vector6d>& twist, const std::vector<Vector6d>& truth,
-                  const std::vector<double>& time, const Vector6d& gain,
+                  const std::vector<double>& time, const Vector6d& gain, const Vector6d& zone,
                   const FeelOptions& options) {
   if (twist.size() != truth.size() || time.size() != truth.size()) {
     throw Error(fmt::format("feel: {} commands, {} true displacements and {} times", twist.size(),
@@ -279,7 +279,10 @@ Feel measure_feel(const std::vector<Vector6d>& twist, const std::vector<Vector6d
         int m = 0;
         for (int k = std::max(0, s); k < std::min(n, n + s); ++k) {
           if (!valid(k)) continue;
-          const double x = d(k - s), y = c(k);
+          // Against what a controller without delay commands (the dead zone cut off), so the
+          // zone's knee does not read as a delay.
+          const double x = std::copysign(std::max(0.0, std::abs(d(k - s)) - zone[j]), d(k - s));
+          const double y = c(k);
           sx += x;
           sy += y;
           sxx += x * x;
@@ -405,7 +408,10 @@ TwistEval evaluate_twist(const std::vector<Detection>& detections,
     e.creep.largest = e.creep.largest.cwiseMax(e.twist[k].cwiseAbs());
     if ((e.twist[k].array() != 0).any()) ++e.creep.commanding;
   }
-  e.feel = measure_feel(e.twist, e.truth, e.time, axis_gains(servo));
+  Vector6d zone;
+  zone << Eigen::Vector3d::Constant(servo.dead_zone_linear),
+      Eigen::Vector3d::Constant(servo.dead_zone_angular);
+  e.feel = measure_feel(e.twist, e.truth, e.time, axis_gains(servo), zone);
   return e;
 }
 

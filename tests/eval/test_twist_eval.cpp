@@ -143,10 +143,17 @@ FeelCase feel_case(int axis, double step, double zone, int delay, double noise) 
   return c;
 }
 
+/// The default dead zones, 10 mm and 0.035 rad.
+Vector6d zones() {
+  Vector6d z;
+  z << 0.01, 0.01, 0.01, 0.035, 0.035, 0.035;
+  return z;
+}
+
 TEST(Feel, LagThresholdAndJitterOfAKnownCommand) {
   // x: 1 mm a frame, 10 mm zone, two frames late: the first command comes at 13 mm.
   const FeelCase c = feel_case(0, 0.001, 0.010, 2, 0.0);
-  const Feel f = measure_feel(c.twist, c.truth, c.time, Vector6d::Ones());
+  const Feel f = measure_feel(c.twist, c.truth, c.time, Vector6d::Ones(), zones());
   EXPECT_NEAR(f.frame_ms, 1000.0 / 30, 1e-9);
   EXPECT_NEAR(f.lag_frames[0], 2.0, 0.3);
   EXPECT_NEAR(f.lag_ms()[0], 2000.0 / 30, 10.0);
@@ -163,8 +170,8 @@ TEST(Feel, LagThresholdAndJitterOfAKnownCommand) {
 }
 
 TEST(Feel, AlternatingNoiseIsJitterOfTwiceItsSize) {
-  const FeelCase c = feel_case(4, 0.002, 0.035, 0, 0.0005);
-  const Feel f = measure_feel(c.twist, c.truth, c.time, Vector6d::Ones());
+  const FeelCase c = feel_case(4, 0.003, 0.035, 0, 0.0005);
+  const Feel f = measure_feel(c.twist, c.truth, c.time, Vector6d::Ones(), zones());
   EXPECT_NEAR(f.jitter[4], 0.001, 1e-9);
   EXPECT_NEAR(f.lag_frames[4], 0.0, 0.3);
 }
@@ -174,9 +181,9 @@ TEST(Feel, AFlickerAtRestIsNoThreshold) {
   FeelCase c = feel_case(0, 0.0, 0.01, 0, 0.0);
   c.twist[60][3] = 0.05;
   c.truth[60][3] = 0.001;
-  const Feel f = measure_feel(c.twist, c.truth, c.time, Vector6d::Ones());
+  const Feel f = measure_feel(c.twist, c.truth, c.time, Vector6d::Ones(), zones());
   EXPECT_EQ(f.onsets[3], 0);
-  EXPECT_THROW((void)measure_feel(c.twist, c.truth, {}, Vector6d::Ones()), Error);
+  EXPECT_THROW((void)measure_feel(c.twist, c.truth, {}, Vector6d::Ones(), zones()), Error);
 }
 
 }  // namespace

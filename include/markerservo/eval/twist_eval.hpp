@@ -109,8 +109,8 @@ struct Feel {
   /// speed is slow (FeelOptions) [m/s, rad/s]; NaN without such frames.
   Vector6d jitter = Vector6d::Constant(std::numeric_limits<double>::quiet_NaN());
   std::array<int, 6> jitter_frames{};  ///< frames the jitter is over [-]
-  /// Delay of the command behind the true displacement: the shift that maximises their
-  /// cross-correlation, refined between frames by a parabola through the peak [frames]; NaN
+  /// Delay of the command behind the true displacement less its dead zone: the shift that
+  /// maximises their cross-correlation, refined between frames by a parabola through the peak [frames]; NaN
   /// where the axis did not move enough (TwistRegressionOptions ranges).
   Vector6d lag_frames = Vector6d::Constant(std::numeric_limits<double>::quiet_NaN());
   double frame_ms = std::numeric_limits<double>::quiet_NaN();  ///< median frame period [ms]
@@ -127,11 +127,13 @@ struct Feel {
 
 /// The feel figures of a run: `twist` commanded per frame (NaN when invalid), `truth` the
 /// true displacement from the armed pose, `time` per frame [s], `gain` per axis (gain x
-/// sensitivity) [1/s]. Throws Error when the three differ in length.
+/// sensitivity) [1/s], `zone` the fixed dead zone per axis [m, rad] (the lag is of the
+/// command behind the true displacement less its zone, which a delay-free command follows).
+/// Throws Error when the three differ in length.
 [[nodiscard]] Feel measure_feel(const std::vector<Vector6d>& twist,
                                 const std::vector<Vector6d>& truth,
                                 const std::vector<double>& time, const Vector6d& gain,
-                                const FeelOptions& options = {});
+                                const Vector6d& zone, const FeelOptions& options = {});
 
 /// A control law run over footage with truth.
 struct TwistEval {
