@@ -62,7 +62,7 @@ TEST(Scenario, UnknownNameListsTheKnownOnes) {
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(),
                  "--scenario = \"spin\": unknown scenario; known are axes, combined, shake, far, "
-                 "tilt, edge, occluded, still, tour");
+                 "tilt, edge, occluded, still, ramp, tour");
   }
 }
 
