@@ -10,7 +10,8 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const markerservo::Config config = markerservo::default_config();
   static auto fast = markerservo::make_detector(config.board, config.camera, {"fast", true});
-  static auto reference = markerservo::make_detector(config.board, config.camera, {"reference", false});
+  static auto reference =
+      markerservo::make_detector(config.board, config.camera, {"reference", false});
   if (size < 3) return 0;
   // The first bytes choose the frame's shape and type; the rest are its pixels, repeated.
   const int width = 1 + data[0] % 96;

@@ -11,8 +11,8 @@
 #include "markerservo/blobs/contour_blobs.hpp"
 #include "markerservo/classify/colour_lut.hpp"
 #include "markerservo/classify/hsv_threshold.hpp"
-#include "markerservo/identity/board_match.hpp"
 #include "markerservo/core/error.hpp"
+#include "markerservo/identity/board_match.hpp"
 #include "markerservo/markers/marker_finder.hpp"
 
 namespace markerservo {
@@ -42,7 +42,8 @@ class ReferenceDetector final : public Detector {
     const auto boxes_of = [&](const std::string& name) -> const std::vector<cv::RotatedRect>& {
       auto it = boxes.find(name);
       if (it == boxes.end()) {
-        it = boxes.emplace(name, contour_boxes(thesis_mask(hsv, board_.colour(name).hsv), kMinArea)).first;
+        it = boxes.emplace(name, contour_boxes(thesis_mask(hsv, board_.colour(name).hsv), kMinArea))
+                 .first;
       }
       return it->second;
     };
@@ -129,7 +130,8 @@ class FastDetector final : public Detector {
     // show the same scene in more pixels, so the grid coarsens with the width.
     const int step = std::clamp(2 * (frame.cols / 640), 2, 4);
     lut_.classify(frame, {0, 0, frame.cols, frame.rows}, step, classes_);
-    return finder_.find(frame, find_blobs(classes_, {0, 0}, step, finder_.inner_classes(), kMinCells));
+    return finder_.find(frame,
+                        find_blobs(classes_, {0, 0}, step, finder_.inner_classes(), kMinCells));
   }
 
   /// Looks for every marker known in the last frame inside a window around its predicted
@@ -153,8 +155,9 @@ class FastDetector final : public Detector {
         // About seven grid cells across a marker, whatever its size in pixels.
         const int step = std::clamp(static_cast<int>(size / 14.0), 1, 8);
         lut_.classify(frame, clipped, step, classes_);
-        for (MarkerCandidate& c : finder_.find(frame, find_blobs(classes_, clipped.tl(), step, finder_.inner_classes()),
-                                               static_cast<std::uint8_t>(1u << k))) {
+        for (MarkerCandidate& c :
+             finder_.find(frame, find_blobs(classes_, clipped.tl(), step, finder_.inner_classes()),
+                          static_cast<std::uint8_t>(1u << k))) {
           candidates.push_back(c);
         }
       }
@@ -245,8 +248,8 @@ class FastDetector final : public Detector {
     for (std::size_t k = 0; k < 4; ++k) {
       const bool both = det.markers[k].status != MarkerStatus::missing &&
                         last_.markers[k].status != MarkerStatus::missing && has_state_;
-      velocity_[k] = both ? Eigen::Vector2d(det.markers[k].uv - last_.markers[k].uv)
-                          : Eigen::Vector2d::Zero();
+      velocity_[k] =
+          both ? Eigen::Vector2d(det.markers[k].uv - last_.markers[k].uv) : Eigen::Vector2d::Zero();
     }
     last_ = det;
     has_state_ = det.found() > 0;

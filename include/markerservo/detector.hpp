@@ -12,7 +12,8 @@ namespace markerservo {
 
 /// Which detector, and how it searches.
 struct DetectorOptions {
-  std::string kind = "fast";  ///< fast (lookup table, run lengths, board model, tracking) | reference (the thesis's chain)
+  std::string kind = "fast";  ///< fast (lookup table, run lengths, board model, tracking) |
+                              ///< reference (the thesis's chain)
   bool tracking = true;       ///< fast only: search windows around the predicted positions first
 };
 

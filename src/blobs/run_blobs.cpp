@@ -112,7 +112,8 @@ std::vector<Blob> find_blobs(const cv::Mat& classes, cv::Point origin, int step,
         s * s * (a.sxy / a.n - mx * my), s * s * (a.syy / a.n - my * my) + cell_var;
     b.box = cv::Rect(origin.x + step * a.x0, origin.y + step * a.y0, step * (a.x1 - a.x0) + 1,
                      step * (a.y1 - a.y0) + 1);
-    b.touches_border = a.x0 == 0 || a.y0 == 0 || a.x1 == classes.cols - 1 || a.y1 == classes.rows - 1;
+    b.touches_border =
+        a.x0 == 0 || a.y0 == 0 || a.x1 == classes.cols - 1 || a.y1 == classes.rows - 1;
     blobs.push_back(b);
   }
   return blobs;

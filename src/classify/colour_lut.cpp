@@ -45,18 +45,19 @@ std::vector<std::uint8_t> build_lut_table(const std::vector<Colour>& colours) {
         for (int b = cb * span; b < (cb + 1) * span; ++b) {
           for (int g = cg * span; g < (cg + 1) * span; ++g) {
             for (int r = cr * span; r < (cr + 1) * span; ++r) {
-              const int c = classify_hsv(colours, bgr_to_hsv(static_cast<std::uint8_t>(b),
-                                                             static_cast<std::uint8_t>(g),
-                                                             static_cast<std::uint8_t>(r)));
+              const int c = classify_hsv(
+                  colours, bgr_to_hsv(static_cast<std::uint8_t>(b), static_cast<std::uint8_t>(g),
+                                      static_cast<std::uint8_t>(r)));
               if (first < 0) first = c;
               uniform = uniform && c == first;
               ++votes[static_cast<std::size_t>(c)];
             }
           }
         }
-        const auto majority = static_cast<std::uint8_t>(
-            std::max_element(votes.begin(), votes.end()) - votes.begin());
-        table[ColourLut::cell(static_cast<std::uint8_t>(cb * span), static_cast<std::uint8_t>(cg * span),
+        const auto majority =
+            static_cast<std::uint8_t>(std::max_element(votes.begin(), votes.end()) - votes.begin());
+        table[ColourLut::cell(static_cast<std::uint8_t>(cb * span),
+                              static_cast<std::uint8_t>(cg * span),
                               static_cast<std::uint8_t>(cr * span))] =
             uniform ? majority : static_cast<std::uint8_t>(majority | ColourLut::kMixed);
       }
@@ -67,7 +68,8 @@ std::vector<std::uint8_t> build_lut_table(const std::vector<Colour>& colours) {
 
 ColourLut::ColourLut(const std::vector<Colour>& colours) : colours_(colours) {
   if (colours_.size() > 127) {
-    throw Error(fmt::format("colours: {} colours defined; at most 127 are allowed", colours_.size()));
+    throw Error(
+        fmt::format("colours: {} colours defined; at most 127 are allowed", colours_.size()));
   }
   static std::mutex mutex;
   // Tables are kept for the life of the process: a few colour sets at 256 KiB each.
@@ -98,7 +100,8 @@ double ColourLut::mixed_fraction() const {
   return static_cast<double>(n) / static_cast<double>(table_->size());
 }
 
-void ColourLut::classify(const cv::Mat& bgr, const cv::Rect& roi, int step, cv::Mat& classes) const {
+void ColourLut::classify(const cv::Mat& bgr, const cv::Rect& roi, int step,
+                         cv::Mat& classes) const {
   CV_Assert(bgr.type() == CV_8UC3 && step >= 1);
   const cv::Rect r = roi & cv::Rect(0, 0, bgr.cols, bgr.rows);
   const int cols = (r.width + step - 1) / step;

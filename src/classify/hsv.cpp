@@ -15,8 +15,10 @@ struct Tables {
   Tables() {
     for (int i = 1; i < 256; ++i) {
       // The same tables as OpenCV's RGB2HSV_b: rounded reciprocals in 12-bit fixed point.
-      sdiv[static_cast<std::size_t>(i)] = static_cast<int>(std::lround((255 << kShift) / (1.0 * i)));
-      hdiv[static_cast<std::size_t>(i)] = static_cast<int>(std::lround((180 << kShift) / (6.0 * i)));
+      sdiv[static_cast<std::size_t>(i)] =
+          static_cast<int>(std::lround((255 << kShift) / (1.0 * i)));
+      hdiv[static_cast<std::size_t>(i)] =
+          static_cast<int>(std::lround((180 << kShift) / (6.0 * i)));
     }
   }
 };

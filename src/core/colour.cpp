@@ -1,9 +1,10 @@
 #include "markerservo/core/colour.hpp"
 
+#include <fmt/format.h>
+
 #include <array>
 #include <cctype>
 #include <cmath>
-#include <fmt/format.h>
 
 namespace markerservo {
 

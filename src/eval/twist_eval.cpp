@@ -55,8 +55,9 @@ std::string axis_values(const Vector6d& v, double linear, double angular, const 
   std::string out;
   for (int i = 0; i < 6; ++i) {
     out += i ? " " : "";
-    out += std::isfinite(v[i]) ? fmt::format(fmt::runtime(format), v[i] * (i < 3 ? linear : angular))
-                               : "-";
+    out += std::isfinite(v[i])
+               ? fmt::format(fmt::runtime(format), v[i] * (i < 3 ? linear : angular))
+               : "-";
   }
   return out;
 }
@@ -243,7 +244,8 @@ Feel measure_feel(const std::vector<Vector6d>& twist, const std::vector<Vector6d
   if (n < 2) return f;
   std::vector<double> periods;
   for (int k = 1; k < n; ++k) periods.push_back(time[k] - time[k - 1]);
-  std::nth_element(periods.begin(), periods.begin() + static_cast<std::ptrdiff_t>(periods.size() / 2),
+  std::nth_element(periods.begin(),
+                   periods.begin() + static_cast<std::ptrdiff_t>(periods.size() / 2),
                    periods.end());
   const double dt = periods[periods.size() / 2];
   if (!(dt > 0)) return f;
@@ -291,8 +293,7 @@ Feel measure_feel(const std::vector<Vector6d>& twist, const std::vector<Vector6d
           ++m;
         }
         const double vx = sxx - sx * sx / std::max(1, m), vy = syy - sy * sy / std::max(1, m);
-        corr.push_back(m > 8 && vx > 0 && vy > 0 ? (sxy - sx * sy / m) / std::sqrt(vx * vy)
-                                                 : -2.0);
+        corr.push_back(m > 8 && vx > 0 && vy > 0 ? (sxy - sx * sy / m) / std::sqrt(vx * vy) : -2.0);
       }
       const auto peak = std::max_element(corr.begin(), corr.end());
       if (*peak > 0) {
@@ -558,11 +559,8 @@ bool write_feel_threshold_plot(const TwistEval& e, const std::filesystem::path& 
         if (std::abs(e.truth[frames[i]][j]) > std::abs(e.truth[frames[peak]][j])) peak = i;
       }
       const double sign = e.truth[frames[peak]][j] < 0 ? -1.0 : 1.0;
-      LineSeries cmd{fmt::format("{} command", kAxes[static_cast<std::size_t>(j)]),
-                     colours[a],
-                     {},
-                     {},
-                     1.8};
+      LineSeries cmd{
+          fmt::format("{} command", kAxes[static_cast<std::size_t>(j)]), colours[a], {}, {}, 1.8};
       LineSeries ideal{"", colours[a], {}, {}, 0.6};
       for (std::size_t i = 0; i <= peak; ++i) {
         const std::size_t k = frames[i];
@@ -581,7 +579,8 @@ bool write_feel_threshold_plot(const TwistEval& e, const std::filesystem::path& 
     write_line_plot(plot, part);
     panels.push_back(cv::imread(part.string(), cv::IMREAD_COLOR));
     std::filesystem::remove(part);
-    if (panels.back().empty()) throw Failure(fmt::format("{}: cannot read back the plot", part.string()));
+    if (panels.back().empty())
+      throw Failure(fmt::format("{}: cannot read back the plot", part.string()));
   }
   if (!any) return false;
   cv::Mat both;

@@ -91,7 +91,8 @@ double BoardMatcher::in_plane_angle(const std::vector<MarkerCandidate>& cands,
       continue;
     }
     const Eigen::Vector2d b = board_.markers[k].position - board_.markers[first].position;
-    const Eigen::Vector2d i = cands[static_cast<std::size_t>(pick[k])].uv - cands[static_cast<std::size_t>(pick[first])].uv;
+    const Eigen::Vector2d i = cands[static_cast<std::size_t>(pick[k])].uv -
+                              cands[static_cast<std::size_t>(pick[first])].uv;
     return std::atan2(b.x() * i.y() - b.y() * i.x(), b.dot(i));
   }
   return 0.0;
@@ -113,7 +114,8 @@ std::optional<double> BoardMatcher::fit_cost(const std::vector<MarkerCandidate>&
     const double mean_size = 0.5 * (a.size_px + b.size_px);
     const double seen = (a.uv - b.uv).norm() / mean_size;
     const double model =
-        (board_.markers[used[0]].position - board_.markers[used[1]].position).norm() / board_.outer_size;
+        (board_.markers[used[0]].position - board_.markers[used[1]].position).norm() /
+        board_.outer_size;
     const double size_ratio = a.size_px / b.size_px;
     // Foreshortening shortens the distance more than the sizes (they shrink on one axis only).
     if (seen > 1.4 * model || seen < 0.2 * model || size_ratio > 2.0 || size_ratio < 0.5) {
@@ -237,7 +239,8 @@ std::array<std::vector<int>, 4> compatible(const std::vector<MarkerCandidate>& c
 std::size_t anchor_of(const std::array<std::vector<int>, 4>& options) {
   std::size_t anchor = 4;
   for (std::size_t k = 0; k < 4; ++k) {
-    if (!options[k].empty() && (anchor == 4 || options[k].size() < options[anchor].size())) anchor = k;
+    if (!options[k].empty() && (anchor == 4 || options[k].size() < options[anchor].size()))
+      anchor = k;
   }
   return anchor;
 }
@@ -251,18 +254,21 @@ double option_score(const BoardModel& board, const std::vector<MarkerCandidate>&
                     std::size_t anchor, std::size_t k, int i) {
   const MarkerCandidate& c = cands[static_cast<std::size_t>(i)];
   if (prior[k]) return (c.uv - *prior[k]).squaredNorm();
-  if (anchor == 4 || anchor == k || options[anchor].size() > kMaxOptions) return -c.ring - kSizeTieBreak * c.size_px;
-  const double model = (board.markers[k].position - board.markers[anchor].position).norm() /
-                       board.outer_size;
+  if (anchor == 4 || anchor == k || options[anchor].size() > kMaxOptions)
+    return -c.ring - kSizeTieBreak * c.size_px;
+  const double model =
+      (board.markers[k].position - board.markers[anchor].position).norm() / board.outer_size;
   double best_fit = std::numeric_limits<double>::infinity();
   for (int a : options[anchor]) {
     const MarkerCandidate& m = cands[static_cast<std::size_t>(a)];
     if (a == i) continue;
     const double mean = 0.5 * (m.size_px + c.size_px);
-    const double distance = std::log(std::max(kMinDistanceRatio, (c.uv - m.uv).norm() / mean) / model);
+    const double distance =
+        std::log(std::max(kMinDistanceRatio, (c.uv - m.uv).norm() / mean) / model);
     const double size = std::log(c.size_px / m.size_px);
     // Foreshortening shortens distances more than sizes: shorter is allowed more.
-    best_fit = std::min(best_fit, std::pow(std::max(distance, kShortDistanceWeight * distance), 2) + size * size);
+    best_fit = std::min(
+        best_fit, std::pow(std::max(distance, kShortDistanceWeight * distance), 2) + size * size);
   }
   return best_fit - kRingWeight * c.ring;
 }
@@ -330,12 +336,16 @@ BoardMatch BoardMatcher::match(const std::vector<MarkerCandidate>& cands,
   std::array<std::vector<int>, 4> options = compatible(cands);
   const std::size_t anchor = anchor_of(options);
   for (std::size_t k = 0; k < 4; ++k) {
-    const auto score = [&](int i) { return option_score(board_, cands, prior, options, anchor, k, i); };
-    std::sort(options[k].begin(), options[k].end(), [&](int a, int b) { return score(a) < score(b); });
+    const auto score = [&](int i) {
+      return option_score(board_, cands, prior, options, anchor, k, i);
+    };
+    std::sort(options[k].begin(), options[k].end(),
+              [&](int a, int b) { return score(a) < score(b); });
     if (options[k].size() > kMaxOptions) options[k].resize(kMaxOptions);
   }
 
-  const bool has_prior = std::any_of(prior.begin(), prior.end(), [](const auto& p) { return p.has_value(); });
+  const bool has_prior =
+      std::any_of(prior.begin(), prior.end(), [](const auto& p) { return p.has_value(); });
   BoardMatch best;
   best.cost = std::numeric_limits<double>::infinity();
   std::array<int, 4> pick{-1, -1, -1, -1};
@@ -364,7 +374,9 @@ BoardMatch BoardMatcher::match(const std::vector<MarkerCandidate>& cands,
       return;
     }
     for (int i : options[k]) {
-      if (std::find(pick.begin(), pick.begin() + static_cast<long>(k), i) != pick.begin() + static_cast<long>(k)) continue;
+      if (std::find(pick.begin(), pick.begin() + static_cast<long>(k), i) !=
+          pick.begin() + static_cast<long>(k))
+        continue;
       pick[k] = i;
       self(self, k + 1);
     }

@@ -53,14 +53,15 @@ Eigen::Vector3f linear_colour(const cv::Vec3b& px) {
 }
 
 /// Relative luminance of a linear-light BGR colour (Rec. 709 weights).
-float luminance(const Eigen::Vector3f& bgr) { return 0.0722f * bgr[0] + 0.7152f * bgr[1] + 0.2126f * bgr[2]; }
+float luminance(const Eigen::Vector3f& bgr) {
+  return 0.0722f * bgr[0] + 0.7152f * bgr[1] + 0.2126f * bgr[2];
+}
 
 /// How different two linear-light colours are, from 0 (the same) to 1 (one of them black).
 float colour_contrast(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
   const float sum = a.norm() + b.norm();
   return sum > 1e-6f ? (a - b).norm() / sum : 0.0f;
 }
-
 
 /// Samples of an image around a square's image, in the square's own frame: `L` maps the
 /// unit square centred on the origin to pixels around `centre`. Motion blur stretches the
@@ -73,12 +74,14 @@ class SquareProbe {
       : bgr_(bgr), lut_(lut), centre_(centre), L_(L) {
     // The shape's axes, in closed form for a symmetric 2 x 2 matrix.
     const Eigen::Matrix2d S = L * L.transpose();
-    const double half_gap = std::sqrt(0.25 * (S(0, 0) - S(1, 1)) * (S(0, 0) - S(1, 1)) + S(0, 1) * S(0, 1));
+    const double half_gap =
+        std::sqrt(0.25 * (S(0, 0) - S(1, 1)) * (S(0, 0) - S(1, 1)) + S(0, 1) * S(0, 1));
     const double mean_var = 0.5 * (S(0, 0) + S(1, 1));
     const double l_major = mean_var + half_gap;
     stretched_ = l_major > 2.0 * (mean_var - half_gap);
-    major_ = std::abs(S(0, 1)) > 1e-12 ? Eigen::Vector2d(S(0, 1), l_major - S(0, 0)).normalized()
-             : (S(0, 0) >= S(1, 1) ? Eigen::Vector2d(1, 0) : Eigen::Vector2d(0, 1));
+    major_ = std::abs(S(0, 1)) > 1e-12
+                 ? Eigen::Vector2d(S(0, 1), l_major - S(0, 0)).normalized()
+                 : (S(0, 0) >= S(1, 1) ? Eigen::Vector2d(1, 0) : Eigen::Vector2d(0, 1));
   }
 
   /// The pixel at unit-square coordinates `q`, or nullptr outside the image.
@@ -93,9 +96,9 @@ class SquareProbe {
   /// Fraction of the ring's directions whose sample at `radius` (unit-square units) is of
   /// class `cls`; the mean linear colour of those samples into `colour` when given.
   [[nodiscard]] double ring(double radius, std::uint8_t cls, Eigen::Vector3f* colour) const {
-    return scan(radius, radius, [&](const cv::Vec3b& px) {
-      return lut_.classify(px[0], px[1], px[2]) == cls;
-    }, colour);
+    return scan(
+        radius, radius,
+        [&](const cv::Vec3b& px) { return lut_.classify(px[0], px[1], px[2]) == cls; }, colour);
   }
 
   /// Calls `visit` with every sample between radii `r_lo` and `r_hi` (unit-square units,
@@ -193,10 +196,13 @@ MarkerFinder::MarkerFinder(const BoardModel& board, const ColourLut& lut)
       filter_ratio_(board.filter_size > 0 ? board.filter_size / board.inner_size : 0.0) {
   for (std::size_t k = 0; k < 4; ++k) {
     const MarkerSpec& m = board.markers[k];
-    Kind kind{lut.class_of(m.inner), lut.class_of(m.outer),
+    Kind kind{lut.class_of(m.inner),
+              lut.class_of(m.outer),
               m.filter ? lut.class_of(*m.filter) : std::uint8_t{0},
-              static_cast<std::uint8_t>(1u << k), linear_bgr(board.colour(m.outer).print),
-              linear_bgr(board.plate), luminance(linear_bgr(board.colour(m.inner).print)),
+              static_cast<std::uint8_t>(1u << k),
+              linear_bgr(board.colour(m.outer).print),
+              linear_bgr(board.plate),
+              luminance(linear_bgr(board.colour(m.inner).print)),
               colour_contrast(linear_bgr(board.colour(m.inner).print),
                               linear_bgr(board.colour(m.outer).print))};
     bool merged = false;
@@ -217,8 +223,8 @@ namespace {
 constexpr int kNearEdge = 4;  // [px]
 
 bool near_image_edge(const cv::Mat& bgr, const Blob& blob) {
-  return blob.box.x < kNearEdge || blob.box.y < kNearEdge || blob.box.br().x > bgr.cols - kNearEdge ||
-         blob.box.br().y > bgr.rows - kNearEdge;
+  return blob.box.x < kNearEdge || blob.box.y < kNearEdge ||
+         blob.box.br().x > bgr.cols - kNearEdge || blob.box.br().y > bgr.rows - kNearEdge;
 }
 
 /// Whether a square whose blob reaches the image's edge is cut by it: some pixel of the
@@ -227,11 +233,12 @@ bool near_image_edge(const cv::Mat& bgr, const Blob& blob) {
 /// square that ends a pixel from the edge reaches the grid's edge whole.
 template <class Inner>
 bool cut_by_edge(const cv::Mat& bgr, const Blob& blob, Inner inner) {
-  const cv::Rect near = cv::Rect(blob.box.x - kNearEdge, blob.box.y - kNearEdge, blob.box.width + 2 * kNearEdge,
-                                 blob.box.height + 2 * kNearEdge) &
+  const cv::Rect near = cv::Rect(blob.box.x - kNearEdge, blob.box.y - kNearEdge,
+                                 blob.box.width + 2 * kNearEdge, blob.box.height + 2 * kNearEdge) &
                         cv::Rect(0, 0, bgr.cols, bgr.rows);
   const bool left = blob.box.x < kNearEdge, top = blob.box.y < kNearEdge;
-  const bool right = blob.box.br().x > bgr.cols - kNearEdge, bottom = blob.box.br().y > bgr.rows - kNearEdge;
+  const bool right = blob.box.br().x > bgr.cols - kNearEdge,
+             bottom = blob.box.br().y > bgr.rows - kNearEdge;
   const auto at = [&](int u, int v) { return inner(bgr.at<cv::Vec3b>(v, u)); };
   for (int u = near.x; u < near.x + near.width; ++u) {
     if ((top && at(u, 0)) || (bottom && at(u, bgr.rows - 1))) return true;
@@ -241,7 +248,6 @@ bool cut_by_edge(const cv::Mat& bgr, const Blob& blob, Inner inner) {
   }
   return false;
 }
-
 
 // The steps of MarkerFinder::refine. Lengths in unit-square units are in the frame of the
 // square's affine image (L below): the inner square spans -0.5 .. 0.5 on both axes.
@@ -358,9 +364,10 @@ double first_ring_look(const SquareProbe& probe, const ColourLut& lut, std::uint
     }
   }
   if (relaxed && first_look < kMinRing) {
-    first_look = std::max(first_look, probe.scan(kThinRingFrom, kThinRingTo, [&](const cv::Vec3b& px) {
-      return lut.classify(px[0], px[1], px[2]) == outer;
-    }));
+    first_look =
+        std::max(first_look, probe.scan(kThinRingFrom, kThinRingTo, [&](const cv::Vec3b& px) {
+          return lut.classify(px[0], px[1], px[2]) == outer;
+        }));
   }
   return first_look;
 }
@@ -459,9 +466,9 @@ struct OuterLike {
 /// it; a plate in the shade may be dark enough for the outer colour's range, which this
 /// tells apart. The circle stays on the plate (markers sit a few millimetres from its edge)
 /// and crosses the square's corners on about an eighth of its length, whatever the rotation.
-double plate_fraction(const SquareProbe& probe, double outer_ratio, const Eigen::Vector3f& inner_colour,
-                      float inner_print_luma, const Eigen::Vector3f& plate_print,
-                      const Eigen::Vector3f& outer_print) {
+double plate_fraction(const SquareProbe& probe, double outer_ratio,
+                      const Eigen::Vector3f& inner_colour, float inner_print_luma,
+                      const Eigen::Vector3f& plate_print, const Eigen::Vector3f& outer_print) {
   // Glare on the inner square can make it brighter than its print under the plate's
   // light; the plate is never seen brighter than white.
   const float gain = std::min(luminance(inner_colour) / inner_print_luma,
@@ -469,9 +476,9 @@ double plate_fraction(const SquareProbe& probe, double outer_ratio, const Eigen:
   const Eigen::Vector3f outer_seen = gain * outer_print;
   // A pixel nearer the plate than the outer colour is further than half their distance.
   const float half = 0.25f * (gain * plate_print - outer_seen).squaredNorm();
-  return probe.scan(kPlateCircle * outer_ratio, kPlateCircle * outer_ratio, [&](const cv::Vec3b& px) {
-    return (linear_colour(px) - outer_seen).squaredNorm() > half;
-  });
+  return probe.scan(
+      kPlateCircle * outer_ratio, kPlateCircle * outer_ratio,
+      [&](const cv::Vec3b& px) { return (linear_colour(px) - outer_seen).squaredNorm() > half; });
 }
 
 /// The ring test at the measured size and place (`probe`, inner side `inner_side` [px]):
@@ -543,7 +550,8 @@ std::optional<EllipseSums> sum_ellipse(const cv::Mat& bgr, const MixingLine& lin
     if (disc < 0) continue;
     const double root = std::sqrt(disc);
     const int u0 = std::max(0, static_cast<int>(std::ceil(centre.x() + (-qb * dy - root) / qa)));
-    const int u1 = std::min(bgr.cols - 1, static_cast<int>(std::floor(centre.x() + (-qb * dy + root) / qa)));
+    const int u1 =
+        std::min(bgr.cols - 1, static_cast<int>(std::floor(centre.x() + (-qb * dy + root) / qa)));
     const float dv = static_cast<float>(v - centre.y());
     const RowSums row = sum_row(bgr.ptr<cv::Vec3b>(v), u0, u1, s.stride, centre.x(), dv, line);
     s.w += row.w;
@@ -646,7 +654,8 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   const bool small = blob.area < kSmallBlobArea;
   const bool relaxed = small && blob.area >= kMinScannedArea;
   Eigen::Vector3f outer_colour = Eigen::Vector3f::Zero();
-  double first_look = first_ring_look(first, lut_, kind.outer, ring_r, small, relaxed, outer_colour);
+  double first_look =
+      first_ring_look(first, lut_, kind.outer, ring_r, small, relaxed, outer_colour);
   if (!(first_look > 0)) return false;
   if (relaxed) nearest_to_print(first, lut_, kind.outer, kind.outer_print, outer_colour);
   const std::optional<Eigen::Vector3f> inner_colour = mean_inner_colour(first, lut_, kind.inner);
@@ -655,7 +664,8 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   if (!line) return false;
   // The inner square and the ring differ as their prints do, if by less: noise on a grey
   // wall makes blobs of colour in rings of grey that are nearly the same colour.
-  if (colour_contrast(*inner_colour, outer_colour) < kMinContrast * kind.print_contrast) return false;
+  if (colour_contrast(*inner_colour, outer_colour) < kMinContrast * kind.print_contrast)
+    return false;
   const OuterLike outer_like{lut_, kind.outer, *line};
   if (relaxed && first_look < kMinRing) {
     first_look = std::max(first_look, first.scan(kThinRingFrom, kThinRingTo, outer_like));
@@ -677,7 +687,8 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
                             kind.plate_print, kind.outer_print) < kMinPlate) {
     return false;
   }
-  const std::optional<MeasuredSquare> m = measure_square(bgr, first, *line, blob.centroid, *L, ring_r);
+  const std::optional<MeasuredSquare> m =
+      measure_square(bgr, first, *line, blob.centroid, *L, ring_r);
   if (!m) return false;
   // The same ring test at the measured size and place.
   const SquareProbe measured(bgr, lut_, m->centre, m->L);
@@ -687,8 +698,8 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   // the inner colour over the ring along the motion: the ring then holds on the sides
   // only. The board model, not the ring, rejects what gets through.
   if (c.ring < (inner_side >= kLargeSide ? kMinRingLarge : kMinRing)) return false;
-  if (kind.filter != 0 &&
-      measured.ring(band_radius(outer_ratio_, filter_ratio_), kind.filter, nullptr) < kMinFilterRing) {
+  if (kind.filter != 0 && measured.ring(band_radius(outer_ratio_, filter_ratio_), kind.filter,
+                                        nullptr) < kMinFilterRing) {
     return false;
   }
   c.uv = m->centre;

@@ -57,7 +57,9 @@ Vector6d OneEuroFilter::apply(const Vector6d& x, Vector6d& sigma) {
   }
   const double te = 1.0 / servo_.frame_rate_hz;
   // Step factor of a first-order low-pass with cut-off fc sampled every te.
-  const auto alpha = [te](double fc) { return 1.0 / (1.0 + 1.0 / (2 * std::numbers::pi * fc * te)); };
+  const auto alpha = [te](double fc) {
+    return 1.0 / (1.0 + 1.0 / (2 * std::numbers::pi * fc * te));
+  };
   const double a_d = alpha(servo_.smooth_d_cutoff_hz);
   for (int k = 0; k < 6; ++k) {
     const double zone = k < 3 ? servo_.dead_zone_linear : servo_.dead_zone_angular;

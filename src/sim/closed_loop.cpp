@@ -9,10 +9,10 @@
 #include <random>
 
 #include "markerservo/core/error.hpp"
-#include "markerservo/sim/sim_run.hpp"
 #include "markerservo/robot/sim_arm.hpp"
 #include "markerservo/servo_controller.hpp"
 #include "markerservo/shaping/twist_shaping.hpp"
+#include "markerservo/sim/sim_run.hpp"
 #include "markerservo/synth/truth.hpp"
 
 namespace markerservo {
@@ -151,10 +151,10 @@ Config loop_config(const Config& config, const ClosedLoopOptions& o) {
 /// What every trial shares: the armed view and, for the camera on the arm, the arm at it
 /// and the board where its camera sees it then.
 struct ArmedScene {
-  Eigen::Isometry3d T_star;       // armed board pose in the camera
-  Detection s_star;               // the ideal detection at T_star
-  Vector6d q_armed;               // the arm's joints at the armed view [rad]
-  SimArm arm;                     // the arm, at q_armed between trials
+  Eigen::Isometry3d T_star;  // armed board pose in the camera
+  Detection s_star;          // the ideal detection at T_star
+  Vector6d q_armed;          // the arm's joints at the armed view [rad]
+  SimArm arm;                // the arm, at q_armed between trials
   Eigen::Isometry3d T_base_board;
   Eigen::Isometry3d T_camera_tool;
 };
@@ -169,9 +169,9 @@ ArmedScene armed_scene(const Config& c, const ClosedLoopOptions& o) {
   const Vector6d q_armed = SimArm::joints_from_degrees(o.armed_deg);
   SimArm arm(ArmKinematics::rv6s(T_flange_tool), q_armed, {}, o.T_flange_camera);
   const Eigen::Isometry3d T_base_board = arm.camera_pose() * T_star;
-  return ArmedScene{T_star,         ideal_detection(c.camera, c.board, T_star),
-                    q_armed,        std::move(arm),
-                    T_base_board,   o.T_flange_camera.inverse() * T_flange_tool};
+  return ArmedScene{T_star,       ideal_detection(c.camera, c.board, T_star),
+                    q_armed,      std::move(arm),
+                    T_base_board, o.T_flange_camera.inverse() * T_flange_tool};
 }
 
 /// The seeded draws of all trials, from one generator in a fixed order: the starts'
@@ -292,7 +292,8 @@ double servo_trial(const Config& c, const ClosedLoopOptions& o, const ArmedScene
       continue;
     }
     commands.clear();
-    const SimRobotFrame f = chain->frame(controller, out, k * o.period_s, (k + 1) * o.period_s, &commands);
+    const SimRobotFrame f =
+        chain->frame(controller, out, k * o.period_s, (k + 1) * o.period_s, &commands);
     for (const TwistCommand& cmd : commands) {
       result.max_linear_speed = std::max(result.max_linear_speed, cmd.twist.head<3>().norm());
       result.max_angular_speed = std::max(result.max_angular_speed, cmd.twist.tail<3>().norm());

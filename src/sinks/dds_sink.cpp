@@ -14,7 +14,6 @@
 namespace markerservo {
 namespace {
 
-
 /// The writer's history depth: ROS 2's default publisher profile (rmw_qos_profile_default).
 constexpr int32_t kHistoryDepth = 10;
 

@@ -334,10 +334,10 @@ bool is_camera_spec(const std::string& spec) {
 std::unique_ptr<FrameSource> open_source(const std::string& spec, const CaptureOptions& capture) {
   if (spec.rfind("synth:", 0) == 0) {
     // Rendering is the simulation layer's (markerservo::sim), above this one.
-    throw Error(fmt::format(
-        "{}: synthetic footage is opened by open_input (markerservo/synth/"
-        "synth_source.hpp), not open_source",
-        spec));
+    throw Error(
+        fmt::format("{}: synthetic footage is opened by open_input (markerservo/synth/"
+                    "synth_source.hpp), not open_source",
+                    spec));
   }
   if (is_camera_spec(spec)) return std::make_unique<CameraSource>(spec, capture);
   if (spec.empty()) throw Error("\"\": names no video, folder, image pattern or synth:");

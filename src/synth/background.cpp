@@ -13,7 +13,9 @@ class Painter {
  public:
   Painter(cv::Mat& image, std::uint64_t seed) : img_(image), rng_(seed), s_(image.cols / 640.0) {}
 
-  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng_); }
+  double uniform(double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(rng_);
+  }
   int pick(int n) { return std::uniform_int_distribution<int>(0, n - 1)(rng_); }
   double s() const { return s_; }
   int px(double v) const { return static_cast<int>(std::lround(v * s_)); }
@@ -65,8 +67,8 @@ void paint_room(Painter& p, cv::Mat& img) {
 
   // A door frame and a window on the wall.
   p.rect(p.at(p.uniform(20, 120), p.uniform(10, 60)), p.at(p.uniform(160, 230), 480), p.muted());
-  p.rect(p.at(p.uniform(430, 480), p.uniform(20, 50)), p.at(p.uniform(560, 630), p.uniform(150, 200)),
-         p.muted());
+  p.rect(p.at(p.uniform(430, 480), p.uniform(20, 50)),
+         p.at(p.uniform(560, 630), p.uniform(150, 200)), p.muted());
   // A shelf of books at the upper left: narrow rectangles of any colour, marker colours too.
   double x = p.uniform(10, 60);
   const double shelf = p.uniform(120, 170);
@@ -136,15 +138,20 @@ void paint_distractors(Painter& p, cv::Mat& img, const BoardModel& board) {
   // Two look-alike markers away from the image centre: exact copies of markers A and C.
   const double ratio = board.inner_size / board.outer_size;
   const std::array<cv::Point2f, 2> where{
-      cv::Point2f(static_cast<float>(p.px(p.uniform(520, 600))), static_cast<float>(p.px(p.uniform(40, 110)))),
-      cv::Point2f(static_cast<float>(p.px(p.uniform(40, 120))), static_cast<float>(p.px(p.uniform(370, 440))))};
+      cv::Point2f(static_cast<float>(p.px(p.uniform(520, 600))),
+                  static_cast<float>(p.px(p.uniform(40, 110)))),
+      cv::Point2f(static_cast<float>(p.px(p.uniform(40, 120))),
+                  static_cast<float>(p.px(p.uniform(370, 440))))};
   for (std::size_t i = 0; i < 2; ++i) {
     const MarkerSpec& m = board.markers[i == 0 ? 0 : 2];
     const auto side = static_cast<float>(p.s() * marker_px * p.uniform(0.8, 1.2));
     const auto angle = static_cast<float>(p.uniform(-30, 30));
-    if (m.filter) p.rotated_square(where[i], side * static_cast<float>(board.filter_size / board.outer_size), angle, bgr(board.colour(*m.filter).print));
+    if (m.filter)
+      p.rotated_square(where[i], side * static_cast<float>(board.filter_size / board.outer_size),
+                       angle, bgr(board.colour(*m.filter).print));
     p.rotated_square(where[i], side, angle, bgr(board.colour(m.outer).print));
-    p.rotated_square(where[i], side * static_cast<float>(ratio), angle, bgr(board.colour(m.inner).print));
+    p.rotated_square(where[i], side * static_cast<float>(ratio), angle,
+                     bgr(board.colour(m.inner).print));
   }
 }
 

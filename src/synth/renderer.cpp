@@ -1,7 +1,7 @@
 #include "markerservo/synth/renderer.hpp"
 
-#include <algorithm>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -43,7 +43,8 @@ class SrgbEncoder {
 
 /// A deterministic hash of (u, v, s) to [0, 1): the jitter of sample s in pixel (u, v).
 float jitter(int u, int v, int s) {
-  auto x = static_cast<std::uint32_t>(u) * 0x8da6b343u ^ static_cast<std::uint32_t>(v) * 0xd8163841u ^
+  auto x = static_cast<std::uint32_t>(u) * 0x8da6b343u ^
+           static_cast<std::uint32_t>(v) * 0xd8163841u ^
            static_cast<std::uint32_t>(s) * 0xcb1ab31fu;
   x ^= x >> 16;
   x *= 0x7feb352du;
@@ -81,8 +82,8 @@ struct Exposure {
   Eigen::Vector3f t;  // board centre in the camera frame [m]
   Eigen::Vector3f n;  // board z axis in the camera frame
   float n_dot_t = 0;
-  float light = 1;           // ambient + diffuse * cos(incidence)
-  Eigen::Vector2f spec_xy;   // where the light's mirror image sits on the board [m]
+  float light = 1;          // ambient + diffuse * cos(incidence)
+  Eigen::Vector2f spec_xy;  // where the light's mirror image sits on the board [m]
   float spec_peak = 0;
   HandShape hand;
   Eigen::AlignedBox2f fingers_box;  // board-plane bounds of the fingers and of the forearm,
@@ -112,7 +113,7 @@ struct BoardLayout {
         draw_hand(hand) {
     for (std::size_t k = 0; k < 4; ++k) centres[k] = board.markers[k].position.cast<float>();
   }
-  float hw, hh;                              // half the board's width and height
+  float hw, hh;                               // half the board's width and height
   float half_inner, half_outer, half_filter;  // half the squares' sides
   std::array<Eigen::Vector2f, 4> centres;     // the markers' centres
   bool draw_hand;
@@ -156,7 +157,8 @@ Exposure exposure_at(const SceneState& state, const Lighting& lighting, const Bo
 
 /// Board-plane points [m] whose image bounds everything of the board and, with
 /// `with_hand`, of the hand.
-std::vector<Eigen::Vector2f> outline(const BoardModel& board, const HandShape& hand, bool with_hand) {
+std::vector<Eigen::Vector2f> outline(const BoardModel& board, const HandShape& hand,
+                                     bool with_hand) {
   std::vector<Eigen::Vector2f> points;
   const auto hw = static_cast<float>(0.5 * board.width);
   const auto hh = static_cast<float>(0.5 * board.height);
@@ -173,8 +175,8 @@ std::vector<Eigen::Vector2f> outline(const BoardModel& board, const HandShape& h
   }
   const Capsule& f = hand.forearm;
   for (const auto& end : {f.a, f.b}) {
-    for (const auto& o : {Eigen::Vector2f(-1, -1), Eigen::Vector2f(1, -1),
-                          Eigen::Vector2f(1, 1), Eigen::Vector2f(-1, 1)}) {
+    for (const auto& o : {Eigen::Vector2f(-1, -1), Eigen::Vector2f(1, -1), Eigen::Vector2f(1, 1),
+                          Eigen::Vector2f(-1, 1)}) {
       points.push_back(end + f.radius * o);
     }
   }
@@ -246,8 +248,14 @@ class BoardShader {
   BoardShader(const std::vector<Exposure>& ex, const BoardLayout& layout,
               const std::vector<Eigen::Vector2f>& corner_rays, int w,
               const std::vector<Eigen::Vector3f>& albedo, float sigma2, int supersample)
-      : ex_(ex), layout_(layout), corner_rays_(corner_rays), w_(w), albedo_(albedo),
-        sigma2_(sigma2), S_(std::clamp(supersample, 1, kMaxSupersample)), N_(S_ * S_),
+      : ex_(ex),
+        layout_(layout),
+        corner_rays_(corner_rays),
+        w_(w),
+        albedo_(albedo),
+        sigma2_(sigma2),
+        S_(std::clamp(supersample, 1, kMaxSupersample)),
+        N_(S_ * S_),
         T_(static_cast<int>(ex.size())) {}
 
   /// The region ids the first instant shows at the corners of the pixels in `box`,
@@ -261,7 +269,8 @@ class BoardShader {
             corner_rays_[static_cast<std::size_t>((box.y + j) * (w_ + 1) + (box.x + i))];
         Eigen::Vector2f q;
         float shade = 0;
-        const int id = ex_[0].hit(r.x(), r.y(), q) ? region(ex_[0], layout_, q, shade) : kBackground;
+        const int id =
+            ex_[0].hit(r.x(), r.y(), q) ? region(ex_[0], layout_, q, shade) : kBackground;
         ids[static_cast<std::size_t>(j * (bw + 1) + i)] = static_cast<std::int8_t>(id);
       }
     }
@@ -270,14 +279,19 @@ class BoardShader {
 
   /// The mean radiance of pixel (u, v) over its samples (one through its centre when
   /// `uniform`), under the light field `illum` in front of the room's `bg`.
-  [[nodiscard]] Eigen::Vector3f pixel(int u, int v, bool uniform, float illum, const cv::Vec3f& bg) const {
+  [[nodiscard]] Eigen::Vector3f pixel(int u, int v, bool uniform, float illum,
+                                      const cv::Vec3f& bg) const {
     Eigen::Vector3f sum = Eigen::Vector3f::Zero();
     const int samples = uniform ? 1 : N_;
     for (int s = 0; s < samples; ++s) {
       // Stratified and jittered: a regular grid would quantise the coverage of every pixel
       // along a straight edge alike, and bias the centroid of a square by up to 1/(2S) px.
-      const float a = uniform ? kPixelCentre : (static_cast<float>(s % S_) + jitter(u, v, 2 * s)) / static_cast<float>(S_);
-      const float b = uniform ? kPixelCentre : (static_cast<float>(s / S_) + jitter(u, v, 2 * s + 1)) / static_cast<float>(S_);
+      const float a =
+          uniform ? kPixelCentre
+                  : (static_cast<float>(s % S_) + jitter(u, v, 2 * s)) / static_cast<float>(S_);
+      const float b =
+          uniform ? kPixelCentre
+                  : (static_cast<float>(s / S_) + jitter(u, v, 2 * s + 1)) / static_cast<float>(S_);
       // A fixed permutation of the samples over the shutter instants.
       const Exposure& e = ex_[static_cast<std::size_t>(((s * kShutterStride) % N_) * T_ / N_)];
       const Eigen::Vector2f r = ray_at(u, v, a, b);
@@ -341,8 +355,8 @@ SceneRenderer::SceneRenderer(const CameraModel& camera, const BoardModel& board,
     for (int u = 0; u < w; ++u) {
       const double du = (u - 0.5 * (w - 1)) / (0.5 * w);
       const double dv = (v - 0.5 * (h - 1)) / (0.5 * w);
-      const double r2 = (std::pow(u - 0.5 * (w - 1), 2) + std::pow(v - 0.5 * (h - 1), 2)) /
-                        (diag * diag);
+      const double r2 =
+          (std::pow(u - 0.5 * (w - 1), 2) + std::pow(v - 0.5 * (h - 1), 2)) / (diag * diag);
       const double g = 1.0 + 0.5 * lighting_.gradient * (du * dir.x() + dv * dir.y());
       row[u] = static_cast<float>(std::max(0.05, g * (1.0 - lighting_.vignette * r2)));
     }
@@ -375,11 +389,13 @@ SceneRenderer::SceneRenderer(const CameraModel& camera, const BoardModel& board,
     std::vector<cv::Point2f> pixels;
     pixels.reserve(corner_rays_.size());
     for (int j = 0; j <= h; ++j) {
-      for (int i = 0; i <= w; ++i) pixels.emplace_back(static_cast<float>(i - 0.5), static_cast<float>(j - 0.5));
+      for (int i = 0; i <= w; ++i)
+        pixels.emplace_back(static_cast<float>(i - 0.5), static_cast<float>(j - 0.5));
     }
     const cv::Matx33d K(camera_.fx, 0, camera_.cx, 0, camera_.fy, camera_.cy, 0, 0, 1);
     std::vector<cv::Point2f> rays;
-    cv::undistortPoints(pixels, rays, K, std::vector<double>(camera_.distortion.begin(), camera_.distortion.end()));
+    cv::undistortPoints(pixels, rays, K,
+                        std::vector<double>(camera_.distortion.begin(), camera_.distortion.end()));
     for (std::size_t k = 0; k < rays.size(); ++k) corner_rays_[k] = {rays[k].x, rays[k].y};
   }
 
@@ -449,7 +465,8 @@ void SceneRenderer::render_board(const std::vector<SceneState>& shutter, cv::Mat
   }
 }
 
-void SceneRenderer::finish(const cv::Mat& linear_in, std::uint64_t frame_index, cv::Mat& out) const {
+void SceneRenderer::finish(const cv::Mat& linear_in, std::uint64_t frame_index,
+                           cv::Mat& out) const {
   cv::Mat linear;
   if (lighting_.lens_blur > 0) {
     cv::GaussianBlur(linear_in, linear, {0, 0}, lighting_.lens_blur);
@@ -464,7 +481,8 @@ void SceneRenderer::finish(const cv::Mat& linear_in, std::uint64_t frame_index, 
     rng.fill(noise, cv::RNG::NORMAL, 0.0, 1.0);
   }
   std::array<float, 3> gain{};
-  for (int c = 0; c < 3; ++c) gain[static_cast<std::size_t>(c)] = static_cast<float>(lighting_.exposure * lighting_.cast[c]);
+  for (int c = 0; c < 3; ++c)
+    gain[static_cast<std::size_t>(c)] = static_cast<float>(lighting_.exposure * lighting_.cast[c]);
   const auto read2 = static_cast<float>(lighting_.read_noise * lighting_.read_noise);
   const auto shot = static_cast<float>(lighting_.shot_noise);
   const SrgbEncoder& enc = encoder();

@@ -1,7 +1,8 @@
 #include "markerservo/synth/scenario.hpp"
 
-#include <cmath>
 #include <fmt/format.h>
+
+#include <cmath>
 #include <numbers>
 #include <random>
 
@@ -83,7 +84,8 @@ std::vector<Segment> combined_segments() {
            [=](double t) {
              const double envelope = ramp(t / 1.0) * ramp((kDuration - t) / 1.0);
              Vector6d d;
-             for (int i = 0; i < 6; ++i) d[i] = envelope * amplitude[i] * std::sin(2 * kPi * hz[i] * t);
+             for (int i = 0; i < 6; ++i)
+               d[i] = envelope * amplitude[i] * std::sin(2 * kPi * hz[i] * t);
              return d;
            },
            [](double) { return grip(); }}};
@@ -113,7 +115,8 @@ std::vector<Segment> far_segments() {
 }
 
 std::vector<Segment> tilt_segments() {
-  return {still("still", 1.0), single_axis("tilt-rx", 3, 60 * kDeg, 5.0),
+  return {still("still", 1.0),
+          single_axis("tilt-rx", 3, 60 * kDeg, 5.0),
           single_axis("tilt-ry", 4, 60 * kDeg, 5.0),
           {"tilt-both", 4.0,
            [](double t) {

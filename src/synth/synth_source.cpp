@@ -133,14 +133,12 @@ std::unique_ptr<FrameSource> open_synth_source(const std::string& spec, const Co
         !text.empty() && text.size() <= 19 &&
         std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
     if (!digits) {
-      throw Error(
-          fmt::format("{}: seed \"{}\" must be a non-negative integer", spec, text));
+      throw Error(fmt::format("{}: seed \"{}\" must be a non-negative integer", spec, text));
     }
     seed = std::stoull(text);
   }
   return std::make_unique<SynthSource>(config, scenario, lighting, seed);
 }
-
 
 std::unique_ptr<FrameSource> open_input(const std::string& spec, const Config& config,
                                         const CaptureOptions& capture) {

@@ -29,7 +29,8 @@ cv::Mat cells(const std::vector<std::string>& rows) {
   return m;
 }
 
-std::vector<Blob> blobs_of(const cv::Mat& m, ClassSet wanted = classes_of({1, 2, 3}), int min_cells = 1) {
+std::vector<Blob> blobs_of(const cv::Mat& m, ClassSet wanted = classes_of({1, 2, 3}),
+                           int min_cells = 1) {
   return find_blobs(m, {0, 0}, 1, wanted, min_cells);
 }
 
@@ -53,13 +54,15 @@ std::vector<Blob> reference_blobs(const cv::Mat& classes, cv::Point origin, int 
       Blob b;
       b.cls = static_cast<std::uint8_t>(cls);
       b.area = area * s * s;
-      b.centroid = {origin.x + s * centroids.at<double>(l, 0), origin.y + s * centroids.at<double>(l, 1)};
+      b.centroid = {origin.x + s * centroids.at<double>(l, 0),
+                    origin.y + s * centroids.at<double>(l, 1)};
       const double cell_var = (s * s - 1) / 12;
-      b.covariance << s * s * m.mu20 / m.m00 + cell_var, s * s * m.mu11 / m.m00, s * s * m.mu11 / m.m00,
-          s * s * m.mu02 / m.m00 + cell_var;
+      b.covariance << s * s * m.mu20 / m.m00 + cell_var, s * s * m.mu11 / m.m00,
+          s * s * m.mu11 / m.m00, s * s * m.mu02 / m.m00 + cell_var;
       b.box = cv::Rect(origin.x + step * box.x, origin.y + step * box.y, step * (box.width - 1) + 1,
                        step * (box.height - 1) + 1);
-      b.touches_border = box.x == 0 || box.y == 0 || box.br().x == classes.cols || box.br().y == classes.rows;
+      b.touches_border =
+          box.x == 0 || box.y == 0 || box.br().x == classes.cols || box.br().y == classes.rows;
       out.push_back(b);
     }
   }
@@ -68,8 +71,10 @@ std::vector<Blob> reference_blobs(const cv::Mat& classes, cv::Point origin, int 
 
 void sort_blobs(std::vector<Blob>& blobs) {
   std::sort(blobs.begin(), blobs.end(), [](const Blob& a, const Blob& b) {
-    return std::tuple(a.cls, a.box.y, a.box.x, a.box.width, a.box.height, a.area, a.centroid.y(), a.centroid.x()) <
-           std::tuple(b.cls, b.box.y, b.box.x, b.box.width, b.box.height, b.area, b.centroid.y(), b.centroid.x());
+    return std::tuple(a.cls, a.box.y, a.box.x, a.box.width, a.box.height, a.area, a.centroid.y(),
+                      a.centroid.x()) < std::tuple(b.cls, b.box.y, b.box.x, b.box.width,
+                                                   b.box.height, b.area, b.centroid.y(),
+                                                   b.centroid.x());
   });
 }
 
@@ -87,15 +92,14 @@ void expect_same_blobs(std::vector<Blob> got, std::vector<Blob> want, const std:
     EXPECT_EQ(g.touches_border, w.touches_border) << where << " blob " << i;
     EXPECT_NEAR((g.centroid - w.centroid).norm(), 0.0, 1e-9) << where << " blob " << i;
     EXPECT_NEAR((g.covariance - w.covariance).norm(), 0.0, 1e-6 * (1.0 + w.covariance.norm()))
-        << where << " blob " << i << "\n" << g.covariance << "\nwant\n" << w.covariance;
+        << where << " blob " << i << "\n"
+        << g.covariance << "\nwant\n"
+        << w.covariance;
   }
 }
 
 TEST(RunBlobs, OnePixel) {
-  const std::vector<Blob> b = blobs_of(cells({".....",
-                                              ".....",
-                                              "...1.",
-                                              "....."}));
+  const std::vector<Blob> b = blobs_of(cells({".....", ".....", "...1.", "....."}));
   ASSERT_EQ(b.size(), 1u);
   EXPECT_EQ(b[0].cls, 1);
   EXPECT_EQ(b[0].area, 1.0);
@@ -107,39 +111,27 @@ TEST(RunBlobs, OnePixel) {
 
 // 8-connected: cells that touch at a corner only are one region, on either diagonal.
 TEST(RunBlobs, DiagonalNeighboursAreOneBlob) {
-  EXPECT_EQ(blobs_of(cells({"1....",
-                            ".1...",
-                            "..1..",
-                            "....."})).size(), 1u);
-  EXPECT_EQ(blobs_of(cells({"....1",
-                            "...1.",
-                            "..1..",
-                            "....."})).size(), 1u);
+  EXPECT_EQ(blobs_of(cells({"1....", ".1...", "..1..", "....."})).size(), 1u);
+  EXPECT_EQ(blobs_of(cells({"....1", "...1.", "..1..", "....."})).size(), 1u);
   // A gap of one cell on the row below is not a touch.
-  EXPECT_EQ(blobs_of(cells({"11...",
-                            "...11",
-                            "....."})).size(), 2u);
+  EXPECT_EQ(blobs_of(cells({"11...", "...11", "....."})).size(), 2u);
 }
 
 TEST(RunBlobs, TouchingRegionsOfDifferentClassesStaySeparate) {
-  const std::vector<Blob> b = blobs_of(cells({"1122",
-                                              "1122"}));
+  const std::vector<Blob> b = blobs_of(cells({"1122", "1122"}));
   ASSERT_EQ(b.size(), 2u);
   EXPECT_EQ(b[0].area, 4.0);
   EXPECT_EQ(b[1].area, 4.0);
   EXPECT_NE(b[0].cls, b[1].cls);
   // A checkerboard: each class joins across the other's corners, never with it.
-  const std::vector<Blob> checker = blobs_of(cells({"1212",
-                                                    "2121",
-                                                    "1212"}));
+  const std::vector<Blob> checker = blobs_of(cells({"1212", "2121", "1212"}));
   ASSERT_EQ(checker.size(), 2u);
   EXPECT_EQ(checker[0].area + checker[1].area, 12.0);
   EXPECT_EQ(checker[0].area, 6.0);
 }
 
 TEST(RunBlobs, ClassZeroAndClassesNotWantedAreNoBlobs) {
-  const cv::Mat m = cells({"1.2.3",
-                           "....."});
+  const cv::Mat m = cells({"1.2.3", "....."});
   const std::vector<Blob> b = blobs_of(m, classes_of({0, 2}));
   ASSERT_EQ(b.size(), 1u);
   EXPECT_EQ(b[0].cls, 2);
@@ -149,15 +141,8 @@ TEST(RunBlobs, ClassZeroAndClassesNotWantedAreNoBlobs) {
 // A ring is one blob whose area leaves the hole out and whose centroid is the ring's centre;
 // what fills the hole is a blob of its own.
 TEST(RunBlobs, ARingWithAHole) {
-  const cv::Mat m = cells({".........",
-                           ".1111111.",
-                           ".1111111.",
-                           ".11...11.",
-                           ".11.2.11.",
-                           ".11...11.",
-                           ".1111111.",
-                           ".1111111.",
-                           "........."});
+  const cv::Mat m = cells({".........", ".1111111.", ".1111111.", ".11...11.", ".11.2.11.",
+                           ".11...11.", ".1111111.", ".1111111.", "........."});
   std::vector<Blob> b = blobs_of(m);
   sort_blobs(b);
   ASSERT_EQ(b.size(), 2u);
@@ -173,19 +158,10 @@ TEST(RunBlobs, ARingWithAHole) {
 
 // Regions whose parts meet only on a later row: the union of runs seen apart.
 TEST(RunBlobs, ArmsThatMeetBelowAreOneBlob) {
-  EXPECT_EQ(blobs_of(cells({"1.1.1.1",
-                            "1.1.1.1",
-                            "1111111"})).size(), 1u);
-  EXPECT_EQ(blobs_of(cells({"1...1...1",
-                            ".1.1.1.1.",
-                            "..1...1.."})).size(), 1u);
-  const cv::Mat spiral = cells({"1111111",
-                                "1.....1",
-                                "1.111.1",
-                                "1.1.1.1",
-                                "1.1...1",
-                                "1.11111",
-                                "1......"});
+  EXPECT_EQ(blobs_of(cells({"1.1.1.1", "1.1.1.1", "1111111"})).size(), 1u);
+  EXPECT_EQ(blobs_of(cells({"1...1...1", ".1.1.1.1.", "..1...1.."})).size(), 1u);
+  const cv::Mat spiral =
+      cells({"1111111", "1.....1", "1.111.1", "1.1.1.1", "1.1...1", "1.11111", "1......"});
   const std::vector<Blob> b = blobs_of(spiral);
   ASSERT_EQ(b.size(), 1u);
   EXPECT_EQ(b[0].area, static_cast<double>(cv::countNonZero(spiral)));
@@ -193,8 +169,7 @@ TEST(RunBlobs, ArmsThatMeetBelowAreOneBlob) {
 }
 
 TEST(RunBlobs, TouchesBorderOnEachEdgeOnly) {
-  for (const auto& [rows, touches] :
-       std::vector<std::pair<std::vector<std::string>, bool>>{
+  for (const auto& [rows, touches] : std::vector<std::pair<std::vector<std::string>, bool>>{
            {{"1....", ".....", "....."}, true},
            {{".....", ".....", "..1.."}, true},
            {{".....", "....1", "....."}, true},
@@ -230,9 +205,7 @@ TEST(RunBlobs, EmptyAndOneCellImages) {
 }
 
 TEST(RunBlobs, FewerThanMinCellsAreDropped) {
-  const cv::Mat m = cells({"11..1",
-                           "1....",
-                           "...11"});
+  const cv::Mat m = cells({"11..1", "1....", "...11"});
   EXPECT_EQ(blobs_of(m, classes_of({1}), 1).size(), 3u);
   EXPECT_EQ(blobs_of(m, classes_of({1}), 2).size(), 2u);
   EXPECT_EQ(blobs_of(m, classes_of({1}), 3).size(), 1u);
@@ -242,9 +215,7 @@ TEST(RunBlobs, FewerThanMinCellsAreDropped) {
 // A cell of a sparse grid stands for step x step pixels: a single cell has the variance of
 // a step-pixel square, and its box is the one sampled pixel, placed from the origin.
 TEST(RunBlobs, GridStepAndOriginPlaceCellsInPixels) {
-  const cv::Mat m = cells({"....",
-                           "..1.",
-                           "...."});
+  const cv::Mat m = cells({"....", "..1.", "...."});
   const std::vector<Blob> b = find_blobs(m, {10, 20}, 3, classes_of({1}));
   ASSERT_EQ(b.size(), 1u);
   EXPECT_EQ(b[0].area, 9.0);

@@ -23,9 +23,9 @@ namespace markerservo {
 namespace {
 
 namespace fs = std::filesystem;
+using test::read_text;
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
-using test::read_text;
 
 constexpr double kMetresPerInch = 0.0254;
 
@@ -261,7 +261,8 @@ TEST(BoardPrint, DpiOutOfRangeIsRejectedWithTheAllowedRange) {
     EXPECT_THAT(e.what(), HasSubstr("[50, 2400]"));
   }
   EXPECT_FALSE(fs::exists(path));
-  EXPECT_THROW(write_board_pdf(default_config().board, test::test_dir("board_print") / "b.pdf", {.dpi = 5000}),
+  EXPECT_THROW(write_board_pdf(default_config().board, test::test_dir("board_print") / "b.pdf",
+                               {.dpi = 5000}),
                Error);
 }
 

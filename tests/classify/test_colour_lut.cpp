@@ -31,7 +31,8 @@ cv::Mat reference_classes(const cv::Mat& bgr, const std::vector<Colour>& colours
       cv::inRange(hsv, cv::Scalar(0, r.s_lo, r.v_lo), cv::Scalar(r.h_hi, r.s_hi, r.v_hi), mask);
       mask |= high;
     } else {
-      cv::inRange(hsv, cv::Scalar(r.h_lo, r.s_lo, r.v_lo), cv::Scalar(r.h_hi, r.s_hi, r.v_hi), mask);
+      cv::inRange(hsv, cv::Scalar(r.h_lo, r.s_lo, r.v_lo), cv::Scalar(r.h_hi, r.s_hi, r.v_hi),
+                  mask);
     }
     classes.setTo(static_cast<int>(i + 1), mask);  // listed later first: the first listed wins
   }
@@ -51,7 +52,8 @@ cv::Mat random_image(std::mt19937& rng, int rows, int cols) {
 }
 
 /// Pixels where classify(b, g, r) differs from the reference, reported by the first few.
-int mismatches(const ColourLut& lut, const cv::Mat& bgr, const cv::Mat& want, const std::string& what) {
+int mismatches(const ColourLut& lut, const cv::Mat& bgr, const cv::Mat& want,
+               const std::string& what) {
   int n = 0;
   for (int j = 0; j < bgr.rows; ++j) {
     for (int i = 0; i < bgr.cols; ++i) {
@@ -59,8 +61,8 @@ int mismatches(const ColourLut& lut, const cv::Mat& bgr, const cv::Mat& want, co
       const int got = lut.classify(p[0], p[1], p[2]);
       const int expected = want.at<std::uint8_t>(j, i);
       if (got != expected && ++n <= 3) {
-        ADD_FAILURE() << what << ": bgr " << int(p[0]) << "," << int(p[1]) << "," << int(p[2]) << " class "
-                      << got << ", cvtColor + inRange say " << expected;
+        ADD_FAILURE() << what << ": bgr " << int(p[0]) << "," << int(p[1]) << "," << int(p[2])
+                      << " class " << got << ", cvtColor + inRange say " << expected;
       }
     }
   }
@@ -71,20 +73,21 @@ int mismatches(const ColourLut& lut, const cv::Mat& bgr, const cv::Mat& want, co
 /// packed into one table: each in a saturation band of its own (so that the first listed
 /// never hides another), with value bounds that vary too.
 std::vector<Colour> hue_edges() {
-  const std::vector<std::pair<int, int>> hues{
-      {170, 10},   // red, wrapping through 0
-      {179, 0},    // wraps: 179 and 0
-      {180, 0},    // wraps: hue 0 only
-      {180, 179},  // wraps: every hue
-      {1, 0},      // wraps: every hue
-      {100, 99},   // wraps: all but nothing
-      {0, 0},      {179, 180}, {180, 180} /* no 8-bit hue */, {0, 180}, {90, 90}, {30, 150}};
+  const std::vector<std::pair<int, int>> hues{{170, 10},   // red, wrapping through 0
+                                              {179, 0},    // wraps: 179 and 0
+                                              {180, 0},    // wraps: hue 0 only
+                                              {180, 179},  // wraps: every hue
+                                              {1, 0},      // wraps: every hue
+                                              {100, 99},   // wraps: all but nothing
+                                              {0, 0},     {179, 180}, {180, 180} /* no 8-bit hue */,
+                                              {0, 180},   {90, 90},   {30, 150}};
   std::vector<Colour> out;
   for (std::size_t i = 0; i < hues.size(); ++i) {
     const int k = static_cast<int>(i);
     out.push_back(colour("hue" + std::to_string(i),
-                         {hues[i].first, hues[i].second, 21 * k, k + 1 == static_cast<int>(hues.size()) ? 255 : 21 * k + 20,
-                          8 * (k % 4), 255 - 8 * (k % 3)}));
+                         {hues[i].first, hues[i].second, 21 * k,
+                          k + 1 == static_cast<int>(hues.size()) ? 255 : 21 * k + 20, 8 * (k % 4),
+                          255 - 8 * (k % 3)}));
   }
   return out;
 }
@@ -93,7 +96,8 @@ std::vector<Colour> hue_edges() {
 /// an empty saturation range and one of a single saturation and value.
 std::vector<Colour> overlapping() {
   return {colour("wide", {160, 20, 50, 255, 50, 255}), colour("inside", {175, 5, 0, 255, 0, 255}),
-          colour("other side", {0, 40, 0, 255, 0, 255}), colour("empty", {0, 180, 200, 100, 0, 255}),
+          colour("other side", {0, 40, 0, 255, 0, 255}),
+          colour("empty", {0, 180, 200, 100, 0, 255}),
           colour("one point", {60, 60, 255, 255, 255, 255})};
 }
 
@@ -121,7 +125,8 @@ void expect_equals_opencv(const std::vector<Colour>& colours) {
   for (const cv::Mat& bgr : {random_image(rng, 512, 512), hue_circle()}) {
     const cv::Mat want = reference_classes(bgr, colours);
     EXPECT_EQ(mismatches(lut, bgr, want, "image " + std::to_string(bgr.cols)), 0);
-    for (std::size_t i = 0; i <= colours.size(); ++i) wins[i] += cv::countNonZero(want == static_cast<int>(i));
+    for (std::size_t i = 0; i <= colours.size(); ++i)
+      wins[i] += cv::countNonZero(want == static_cast<int>(i));
   }
   // Each colour wins somewhere (the cases do not hide one another), but for the ranges no
   // 8-bit pixel can fall in.
@@ -147,7 +152,8 @@ TEST(ColourLut, ExactAgreesWithClassify) {
     const auto x = rng();
     const auto b = static_cast<std::uint8_t>(x), g = static_cast<std::uint8_t>(x >> 8),
                r = static_cast<std::uint8_t>(x >> 16);
-    ASSERT_EQ(lut.classify(b, g, r), lut.exact(b, g, r)) << int(b) << "," << int(g) << "," << int(r);
+    ASSERT_EQ(lut.classify(b, g, r), lut.exact(b, g, r))
+        << int(b) << "," << int(g) << "," << int(r);
   }
 }
 
@@ -177,8 +183,10 @@ TEST(ColourLut, GridClassifiesEveryStepthPixelByItsCellsMajority) {
   const cv::Mat bgr = random_image(rng, 61, 83);
   const cv::Mat exact = reference_classes(bgr, colours);
   int uniform = 0, mixed = 0;
-  for (const auto& [roi, step] : std::vector<std::pair<cv::Rect, int>>{
-           {{0, 0, 83, 61}, 1}, {{5, 7, 40, 30}, 3}, {{-10, -10, 200, 200}, 4}, {{80, 58, 10, 10}, 2}}) {
+  for (const auto& [roi, step] : std::vector<std::pair<cv::Rect, int>>{{{0, 0, 83, 61}, 1},
+                                                                       {{5, 7, 40, 30}, 3},
+                                                                       {{-10, -10, 200, 200}, 4},
+                                                                       {{80, 58, 10, 10}, 2}}) {
     cv::Mat classes;
     lut.classify(bgr, roi, step, classes);
     const cv::Rect r = roi & cv::Rect(0, 0, bgr.cols, bgr.rows);

@@ -12,7 +12,8 @@ TEST(Hsv, AgreesWithOpenCvOnEveryColour) {
   cv::Mat bgr(4096, 4096, CV_8UC3);
   for (int i = 0; i < 1 << 24; ++i) {
     auto& p = bgr.at<cv::Vec3b>(i >> 12, i & 4095);
-    p = {static_cast<std::uint8_t>(i >> 16), static_cast<std::uint8_t>(i >> 8), static_cast<std::uint8_t>(i)};
+    p = {static_cast<std::uint8_t>(i >> 16), static_cast<std::uint8_t>(i >> 8),
+         static_cast<std::uint8_t>(i)};
   }
   cv::Mat hsv;
   cv::cvtColor(bgr, hsv, cv::COLOR_BGR2HSV);

@@ -34,8 +34,8 @@ namespace {
 
 namespace fs = std::filesystem;
 using markerservo::test::read_text;
-using markerservo::test::temp_dir;
 using markerservo::test::run_cli;
+using markerservo::test::temp_dir;
 
 std::vector<std::vector<std::string>> read_csv(const fs::path& path) {
   std::ifstream in(path);

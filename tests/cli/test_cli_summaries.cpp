@@ -18,8 +18,8 @@
 namespace {
 
 namespace fs = std::filesystem;
-using markerservo::test::temp_dir;
 using markerservo::test::run_cli;
+using markerservo::test::temp_dir;
 
 /// The tool path CSV of `run --tool-path`: time_s, valid and x per row.
 struct ToolSample {
@@ -75,7 +75,8 @@ TEST(CliRunSynth, TheSimulatedArmMovesInEveryPeriodWithoutWatchdogHalts) {
 // 40, 1.33 s) and ends where the tool starts to move; it did reach 0.5 s further, under the
 // moving tool (every tick drawn one second wide).
 TEST(CliRunSynth, TheToolPlotsHaltedBandEndsWhereTheToolStartsToMove) {
-  const fs::path csv = temp_dir("cli_summaries") / "band.csv", png = temp_dir("cli_summaries") / "band.png";
+  const fs::path csv = temp_dir("cli_summaries") / "band.csv",
+                 png = temp_dir("cli_summaries") / "band.png";
   const auto r = run_cli(
       "run --input synth:axes:clean --headless --sink sim --enable --frames 90 --arm-frame 40 "
       "--tool-path " +

@@ -28,8 +28,8 @@
 namespace {
 
 namespace fs = std::filesystem;
-using markerservo::test::temp_dir;
 using markerservo::test::run_cli;
+using markerservo::test::temp_dir;
 
 bool have_xvfb() { return std::system("command -v xvfb-run >/dev/null 2>&1") == 0; }
 

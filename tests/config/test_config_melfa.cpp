@@ -81,7 +81,8 @@ TEST(ConfigMelfa, ErrorsNameTheKeyTheValueAndTheRule) {
   EXPECT_EQ(melfa_error_of("sinks: {melfa: 3}"),
             "sinks.melfa = 3: must be a map with keys host, port, cycle_ms, reply_timeout_cycles, "
             "max_missed, filter_ms, command_timeout_ms, max_deviation_mm, max_deviation_deg");
-  EXPECT_EQ(melfa_error_of("sinks: {kuka: {}}"), "sinks.kuka: unknown key; allowed keys are spnav, udp, dds, melfa");
+  EXPECT_EQ(melfa_error_of("sinks: {kuka: {}}"),
+            "sinks.kuka: unknown key; allowed keys are spnav, udp, dds, melfa");
 }
 
 }  // namespace

@@ -18,7 +18,8 @@ TEST(Pose, LogInvertsExpOverSeededRandomRotations) {
   std::mt19937_64 rng{42};
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   for (int i = 0; i < 1000; ++i) {
-    const Eigen::Vector3d w = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized() * 3.0 * std::abs(u(rng));
+    const Eigen::Vector3d w =
+        Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized() * 3.0 * std::abs(u(rng));
     EXPECT_LT((log_so3(exp_so3(w)) - w).norm(), 1e-9) << w.transpose();
   }
 }

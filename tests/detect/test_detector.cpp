@@ -15,13 +15,15 @@ namespace {
 
 struct Score {
   int frames = 0;
-  int all_found = 0;     // every visible marker found within 1.5 px
-  int wrong = 0;         // a marker reported found far from its truth
-  double sum_sq = 0;     // centre errors of found visible markers [px^2]
+  int all_found = 0;  // every visible marker found within 1.5 px
+  int wrong = 0;      // a marker reported found far from its truth
+  double sum_sq = 0;  // centre errors of found visible markers [px^2]
   int measured = 0;
   double max_error = 0;
   [[nodiscard]] double rms() const { return measured > 0 ? std::sqrt(sum_sq / measured) : 0.0; }
-  [[nodiscard]] double rate() const { return frames > 0 ? static_cast<double>(all_found) / frames : 0.0; }
+  [[nodiscard]] double rate() const {
+    return frames > 0 ? static_cast<double>(all_found) / frames : 0.0;
+  }
 };
 
 /// Runs a detector over a rendered scenario, every `every`-th frame from `first_frame`, and
@@ -38,7 +40,8 @@ Score run_scenario(const Config& c, const std::string& kind, bool tracking,
   for (int i = first_frame; i < first_frame + frames * every; i += every) {
     const double t = i / 30.0;
     double blur = 0;
-    const auto shutter = shutter_states(scenario, c.camera, c.board, t, lighting.exposure_time, blur);
+    const auto shutter =
+        shutter_states(scenario, c.camera, c.board, t, lighting.exposure_time, blur);
     const cv::Mat frame = renderer.render(shutter, static_cast<std::uint64_t>(i));
     const FrameTruth truth = compute_truth(c.camera, c.board, scenario.at(t), armed, i, t, blur);
     const Detection d = detector->detect(frame);
@@ -135,14 +138,18 @@ TEST(FastDetector, CleanFramesToAFewHundredthsOfAPixel) {
   for (const Eigen::Vector3d& w : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.4, -0.3, 0.5),
                                    Eigen::Vector3d(-0.4, 0.2, -0.6)}) {
     SceneState s;
-    s.T_camera_board = apply_displacement(Scenario::home_pose(), (Vector6d() << 0.03, -0.02, 0.1, w).finished());
+    s.T_camera_board =
+        apply_displacement(Scenario::home_pose(), (Vector6d() << 0.03, -0.02, 0.1, w).finished());
     const FrameTruth truth = compute_truth(c.camera, c.board, s, s.T_camera_board, 0, 0, 0);
     const Detection d = detector->detect(r.render({s}, 0));
     EXPECT_FALSE(d.tracked);
     for (std::size_t k = 0; k < 4; ++k) {
-      ASSERT_EQ(d.markers[k].status, MarkerStatus::found) << kMarkerNames[k] << " at " << w.transpose();
-      EXPECT_LT((d.markers[k].uv - truth.markers[k].uv).norm(), 0.1) << kMarkerNames[k] << " at " << w.transpose();
-      EXPECT_NEAR(d.markers[k].size_px, truth.markers[k].visibility > 0 ? d.markers[k].size_px : 0, 1e-9);
+      ASSERT_EQ(d.markers[k].status, MarkerStatus::found)
+          << kMarkerNames[k] << " at " << w.transpose();
+      EXPECT_LT((d.markers[k].uv - truth.markers[k].uv).norm(), 0.1)
+          << kMarkerNames[k] << " at " << w.transpose();
+      EXPECT_NEAR(d.markers[k].size_px, truth.markers[k].visibility > 0 ? d.markers[k].size_px : 0,
+                  1e-9);
     }
   }
 }
@@ -156,12 +163,14 @@ TEST(FastDetector, MeasuresASquareAtTheImageEdgeAndNotOneCutByIt) {
   o.background = {false, false};
   const SceneRenderer r(c.camera, c.board, lighting_preset("clean"), o, 1);
   auto detector = make_detector(c.board, c.camera, {"fast", false});
-  const double half_inner_px = 0.5 * c.camera.fx * c.board.inner_size / Scenario::home_pose().translation().z();
+  const double half_inner_px =
+      0.5 * c.camera.fx * c.board.inner_size / Scenario::home_pose().translation().z();
   // The board moved down until D's inner square ends `gap` pixels above the last row's centre.
   const auto pose_with_gap = [&](double gap) {
     SceneState s;
     for (double dy = 0; dy < 0.3; dy += 0.0001) {
-      s.T_camera_board = apply_displacement(Scenario::home_pose(), (Vector6d() << 0, dy, 0, 0, 0, 0).finished());
+      s.T_camera_board =
+          apply_displacement(Scenario::home_pose(), (Vector6d() << 0, dy, 0, 0, 0, 0).finished());
       const FrameTruth t = compute_truth(c.camera, c.board, s, s.T_camera_board, 0, 0, 0);
       if (t.markers[3].uv.y() + half_inner_px >= c.camera.height - 1 - gap) break;
     }
@@ -192,7 +201,8 @@ TEST(FastDetector, AxesUnderEachPresetWithLookAlikes) {
 #endif
   for (const char* preset : {"morning", "afternoon", "evening"}) {
     const Score s = run_scenario("fast", true, "axes", preset, kFrames);
-    std::printf("fast axes %s: rate %.4f rms %.3f max %.2f wrong %d\n", preset, s.rate(), s.rms(), s.max_error, s.wrong);
+    std::printf("fast axes %s: rate %.4f rms %.3f max %.2f wrong %d\n", preset, s.rate(), s.rms(),
+                s.max_error, s.wrong);
     EXPECT_EQ(s.wrong, 0) << preset;
     EXPECT_GE(s.rate(), 0.95) << preset;
     EXPECT_LT(s.rms(), 0.25) << preset;
@@ -227,7 +237,8 @@ TEST(FastDetector, EveningShakeWithThirteenPixelsOfBlur) {
 #else
   constexpr int kFrames = 16;
 #endif
-  const Score s = run_scenario(default_config(), "fast", true, "shake", "evening", kFrames, 1, 40, 2);
+  const Score s =
+      run_scenario(default_config(), "fast", true, "shake", "evening", kFrames, 1, 40, 2);
   EXPECT_EQ(s.wrong, 0);
   EXPECT_GE(s.rate(), 0.75);
   EXPECT_LT(s.rms(), 0.5);
@@ -240,7 +251,8 @@ TEST(FastDetector, TracksAStillBoardInWindows) {
   auto detector = make_detector(c.board, c.camera, {"fast", true});
   int tracked = 0;
   for (int i = 0; i < 20; ++i) {
-    const Detection d = detector->detect(r.render({scenario.at(i / 30.0)}, static_cast<std::uint64_t>(i)));
+    const Detection d =
+        detector->detect(r.render({scenario.at(i / 30.0)}, static_cast<std::uint64_t>(i)));
     EXPECT_EQ(d.found(), 4) << "frame " << i;
     tracked += d.tracked ? 1 : 0;
   }
@@ -258,7 +270,8 @@ TEST(FastDetector, PredictsAHiddenMarkerAndNeverReportsItFound) {
   for (int i = 0; i <= 90; i += 3) {
     const double t = i / 30.0;  // 0 .. 3 s: marker D slides under the fingers
     const Detection d = detector->detect(r.render({scenario.at(t)}, static_cast<std::uint64_t>(i)));
-    const FrameTruth truth = compute_truth(c.camera, c.board, scenario.at(t), scenario.at(0).T_camera_board, i, t, 0);
+    const FrameTruth truth =
+        compute_truth(c.camera, c.board, scenario.at(t), scenario.at(0).T_camera_board, i, t, 0);
     const MarkerObservation& D = d.markers[3];
     if (truth.markers[3].visibility < 0.3) {
       EXPECT_NE(D.status, MarkerStatus::found) << "frame " << i;
@@ -282,7 +295,8 @@ TEST(ReferenceDetector, FindsTheBoardInAnEmptyRoom) {
   for (int i = 0; i < 30; ++i) {
     const double t = i * 0.5;
     const cv::Mat frame = r.render({scenario.at(t)}, static_cast<std::uint64_t>(i));
-    const FrameTruth truth = compute_truth(c.camera, c.board, scenario.at(t), scenario.at(0).T_camera_board, i, t, 0);
+    const FrameTruth truth =
+        compute_truth(c.camera, c.board, scenario.at(t), scenario.at(0).T_camera_board, i, t, 0);
     const Detection a = fast->detect(frame);
     const Detection b = reference->detect(frame);
     for (std::size_t k = 0; k < 4; ++k) {
@@ -310,7 +324,8 @@ TEST(Detector, BadFramesFindNothingAndNeverThrow) {
                                       cv::Mat(3000, 4000, CV_8UC3, cv::Scalar(30, 200, 40)),
                                       cv::Mat(7, 7, CV_8UC3, cv::Scalar(0, 0, 200))};
     for (const cv::Mat& f : frames) {
-      EXPECT_EQ(d->detect(f).found(), 0) << kind << " " << f.cols << "x" << f.rows << " type " << f.type();
+      EXPECT_EQ(d->detect(f).found(), 0)
+          << kind << " " << f.cols << "x" << f.rows << " type " << f.type();
     }
   }
   EXPECT_THROW(static_cast<void>(make_detector(c.board, c.camera, {"magic", true})), Error);
@@ -323,7 +338,8 @@ TEST(Detector, HundredThousandRandomFrames) {
   auto fast = make_detector(c.board, c.camera, {"fast", true});
   cv::RNG rng(42);
   std::vector<cv::Scalar> palette;
-  for (const Colour& col : c.board.colours) palette.emplace_back(col.print.b, col.print.g, col.print.r);
+  for (const Colour& col : c.board.colours)
+    palette.emplace_back(col.print.b, col.print.g, col.print.r);
   for (int i = 0; i < 100000; ++i) {
     const int w = rng.uniform(8, 48);
     const int h = rng.uniform(8, 48);
@@ -332,7 +348,10 @@ TEST(Detector, HundredThousandRandomFrames) {
     for (int k = rng.uniform(0, 4); k > 0; --k) {
       const cv::Point a(rng.uniform(0, w), rng.uniform(0, h));
       const cv::Point b(rng.uniform(0, w), rng.uniform(0, h));
-      cv::rectangle(f, a, b, palette[static_cast<std::size_t>(rng.uniform(0, static_cast<int>(palette.size())))], cv::FILLED);
+      cv::rectangle(
+          f, a, b,
+          palette[static_cast<std::size_t>(rng.uniform(0, static_cast<int>(palette.size())))],
+          cv::FILLED);
     }
     const Detection d = fast->detect(f);
     for (const MarkerObservation& m : d.markers) {

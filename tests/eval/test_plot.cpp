@@ -10,7 +10,6 @@
 
 #include "markerservo/core/error.hpp"
 #include "markerservo/eval/plot.hpp"
-
 #include "support/error_of.hpp"
 #include "support/temp_dir.hpp"
 
@@ -21,9 +20,7 @@ namespace fs = std::filesystem;
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 
-fs::path temp_png(const std::string& name) {
-  return test::temp_dir("plot") / (name + ".png");
-}
+fs::path temp_png(const std::string& name) { return test::temp_dir("plot") / (name + ".png"); }
 
 using markerservo::test::error_of;
 

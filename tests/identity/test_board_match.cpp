@@ -20,7 +20,8 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// The default board at `T_camera_board`, as a perfect detector would report its markers
 /// (candidate k is marker k): centres, outer sides and inner shapes from the projection's
 /// own Jacobian, ring all of the outer colour, each marker's colour its own.
-std::vector<MarkerCandidate> seen(const BoardModel& board, const Eigen::Isometry3d& T_camera_board) {
+std::vector<MarkerCandidate> seen(const BoardModel& board,
+                                  const Eigen::Isometry3d& T_camera_board) {
   const auto project = [&](const Eigen::Vector2d& xy) {
     const Eigen::Vector3d p = T_camera_board * Eigen::Vector3d(xy.x(), xy.y(), 0);
     return Eigen::Vector2d(kF * p.x() / p.z() + kCx, kF * p.y() / p.z() + kCy);
@@ -30,8 +31,10 @@ std::vector<MarkerCandidate> seen(const BoardModel& board, const Eigen::Isometry
     const Eigen::Vector2d xy = board.markers[k].position;
     constexpr double h = 1e-6;
     Eigen::Matrix2d J;
-    J.col(0) = (project(xy + Eigen::Vector2d(h, 0)) - project(xy - Eigen::Vector2d(h, 0))) / (2 * h);
-    J.col(1) = (project(xy + Eigen::Vector2d(0, h)) - project(xy - Eigen::Vector2d(0, h))) / (2 * h);
+    J.col(0) =
+        (project(xy + Eigen::Vector2d(h, 0)) - project(xy - Eigen::Vector2d(h, 0))) / (2 * h);
+    J.col(1) =
+        (project(xy + Eigen::Vector2d(0, h)) - project(xy - Eigen::Vector2d(0, h))) / (2 * h);
     MarkerCandidate c;
     c.markers = static_cast<std::uint8_t>(1u << k);
     c.uv = project(xy);
@@ -45,10 +48,12 @@ std::vector<MarkerCandidate> seen(const BoardModel& board, const Eigen::Isometry
 
 /// The board `z` metres away, turned by `roll` about the optical axis and tilted by `tilt`
 /// about its own x axis [rad], its centre at (`x`, `y`) [m].
-Eigen::Isometry3d pose(double z = 0.6, double roll = 0, double tilt = 0, double x = 0, double y = 0) {
+Eigen::Isometry3d pose(double z = 0.6, double roll = 0, double tilt = 0, double x = 0,
+                       double y = 0) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.translation() << x, y, z;
-  T.linear() = (Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()))
+  T.linear() = (Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()) *
+                Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()))
                    .toRotationMatrix();
   return T;
 }
@@ -81,8 +86,9 @@ using Picks = std::array<int, 4>;
 // colours name them.
 TEST_F(BoardMatch_, IdentitiesInAnyOrderAndPose) {
   std::mt19937 rng(42);
-  for (const Eigen::Isometry3d& T : {pose(), pose(0.4, 0.3), pose(1.2, -2.0, 0.5), pose(0.8, std::numbers::pi, -0.6),
-                                     pose(2.5, 1.0, 0.9, 0.3, -0.2)}) {
+  for (const Eigen::Isometry3d& T :
+       {pose(), pose(0.4, 0.3), pose(1.2, -2.0, 0.5), pose(0.8, std::numbers::pi, -0.6),
+        pose(2.5, 1.0, 0.9, 0.3, -0.2)}) {
     const std::vector<MarkerCandidate> truth = seen(board, T);
     std::vector<int> order{0, 1, 2, 3};
     std::shuffle(order.begin(), order.end(), rng);
@@ -199,9 +205,11 @@ TEST_F(BoardMatch_, TwoBoardsAreNeverMixed) {
   c.insert(c.end(), far.begin(), far.end());
   const BoardMatch m = matcher.match(c, none);
   EXPECT_EQ(m.count, 4);
-  const bool all_near = std::all_of(m.pick.begin(), m.pick.end(), [](int p) { return p >= 0 && p < 4; });
+  const bool all_near =
+      std::all_of(m.pick.begin(), m.pick.end(), [](int p) { return p >= 0 && p < 4; });
   const bool all_far = std::all_of(m.pick.begin(), m.pick.end(), [](int p) { return p >= 4; });
-  EXPECT_TRUE(all_near || all_far) << m.pick[0] << " " << m.pick[1] << " " << m.pick[2] << " " << m.pick[3];
+  EXPECT_TRUE(all_near || all_far)
+      << m.pick[0] << " " << m.pick[1] << " " << m.pick[2] << " " << m.pick[3];
   MarkerPrior prior;
   for (std::size_t k = 0; k < 4; ++k) prior[k] = far[k].uv + Eigen::Vector2d(1.5, -0.5);
   EXPECT_EQ(matcher.match(c, prior).pick, (Picks{4, 5, 6, 7}));
@@ -231,15 +239,19 @@ TEST_F(BoardMatch_, IdenticalMarkersByTheLayoutAndTracking) {
       return out;
     };
     const std::vector<MarkerCandidate> upright = alike(seen(board, pose(0.6, 0.3)));
-    EXPECT_EQ(picked(matcher.match(shuffled(upright), none), order), (Picks{0, 1, 2, 3})) << "trial " << trial;
+    EXPECT_EQ(picked(matcher.match(shuffled(upright), none), order), (Picks{0, 1, 2, 3}))
+        << "trial " << trial;
     // Turned by 0.8 pi: the image's upright reading names the markers the other way round.
-    const std::vector<MarkerCandidate> turned = alike(seen(board, pose(0.6, 0.8 * std::numbers::pi)));
-    EXPECT_EQ(picked(matcher.match(shuffled(turned), none), order), (Picks{2, 3, 0, 1})) << "trial " << trial;
+    const std::vector<MarkerCandidate> turned =
+        alike(seen(board, pose(0.6, 0.8 * std::numbers::pi)));
+    EXPECT_EQ(picked(matcher.match(shuffled(turned), none), order), (Picks{2, 3, 0, 1}))
+        << "trial " << trial;
     // Followed there by tracking (last seen a pixel or two away): A stays A. (The half
     // turn fits exactly as well: the marker nearest its prior is tried first.)
     MarkerPrior prior;
     for (std::size_t k = 0; k < 4; ++k) prior[k] = turned[k].uv + Eigen::Vector2d(-1, 2);
-    EXPECT_EQ(picked(matcher.match(shuffled(turned), prior), order), (Picks{0, 1, 2, 3})) << "trial " << trial;
+    EXPECT_EQ(picked(matcher.match(shuffled(turned), prior), order), (Picks{0, 1, 2, 3}))
+        << "trial " << trial;
   }
 }
 
@@ -250,7 +262,8 @@ TEST_F(BoardMatch_, DegenerateCandidatesMatchNothing) {
   for (MarkerCandidate& m : c) m.uv = truth[0].uv;
   EXPECT_EQ(matcher.match(c, none).count, 0) << "one place";
   c = truth;
-  for (std::size_t k = 0; k < 4; ++k) c[k].uv = Eigen::Vector2d(200 + 60.0 * static_cast<double>(k), 240);
+  for (std::size_t k = 0; k < 4; ++k)
+    c[k].uv = Eigen::Vector2d(200 + 60.0 * static_cast<double>(k), 240);
   EXPECT_EQ(matcher.match(c, none).count, 0) << "one line";
   c = truth;
   for (MarkerCandidate& m : c) m.size_px = 0;
@@ -302,8 +315,9 @@ TEST_F(BoardMatch_, FitCostOfTheTruthIsNearZeroAndOfAWrongSizeNone) {
 TEST(PlaneMaps, HomographyAndAffineFromCorrespondences) {
   Eigen::Matrix3d H;
   H << 700, 30, 320, -20, 650, 240, 0.4, -0.3, 1;
-  const std::array<Eigen::Vector2d, 4> xy{Eigen::Vector2d(-0.075, -0.044), Eigen::Vector2d(0.075, -0.044),
-                                          Eigen::Vector2d(0.075, 0.044), Eigen::Vector2d(-0.075, 0.044)};
+  const std::array<Eigen::Vector2d, 4> xy{
+      Eigen::Vector2d(-0.075, -0.044), Eigen::Vector2d(0.075, -0.044),
+      Eigen::Vector2d(0.075, 0.044), Eigen::Vector2d(-0.075, 0.044)};
   std::array<Eigen::Vector2d, 4> uv;
   for (std::size_t k = 0; k < 4; ++k) uv[k] = map_point(H, xy[k]);
   const std::optional<Eigen::Matrix3d> found = homography_from_4(xy, uv);
@@ -317,7 +331,8 @@ TEST(PlaneMaps, HomographyAndAffineFromCorrespondences) {
   const std::array<Eigen::Vector2d, 3> xy3{xy[0], xy[1], xy[3]};
   Eigen::Matrix3d A;
   A << 600, 40, 300, -30, 610, 250, 0, 0, 1;
-  const std::array<Eigen::Vector2d, 3> uv3{map_point(A, xy[0]), map_point(A, xy[1]), map_point(A, xy[3])};
+  const std::array<Eigen::Vector2d, 3> uv3{map_point(A, xy[0]), map_point(A, xy[1]),
+                                           map_point(A, xy[3])};
   const std::optional<Eigen::Matrix3d> affine = affine_from_3(xy3, uv3);
   ASSERT_TRUE(affine.has_value());
   EXPECT_NEAR((*affine - A).norm() / A.norm(), 0.0, 1e-12);

@@ -30,7 +30,8 @@ class Finder {
   Finder(const BoardModel& board, const std::vector<Colour>& colours)
       : lut_(colours), finder_(board, lut_) {}
 
-  [[nodiscard]] std::vector<MarkerCandidate> find(const cv::Mat& bgr, std::uint8_t wanted = 0x0f) const {
+  [[nodiscard]] std::vector<MarkerCandidate> find(const cv::Mat& bgr,
+                                                  std::uint8_t wanted = 0x0f) const {
     cv::Mat classes;
     lut_.classify(bgr, {0, 0, bgr.cols, bgr.rows}, 1, classes);
     return finder_.find(bgr, find_blobs(classes, {0, 0}, 1, finder_.inner_classes()), wanted);
@@ -47,7 +48,8 @@ class Finder {
 void draw_marker(cv::Mat& img, cv::Point tl, int side, const cv::Scalar& inner = kRed,
                  const cv::Scalar& outer = kBlack) {
   const int ring = side / 2;
-  cv::rectangle(img, cv::Rect(tl.x - ring, tl.y - ring, side + 2 * ring, side + 2 * ring), outer, cv::FILLED);
+  cv::rectangle(img, cv::Rect(tl.x - ring, tl.y - ring, side + 2 * ring, side + 2 * ring), outer,
+                cv::FILLED);
   cv::rectangle(img, cv::Rect(tl.x, tl.y, side, side), inner, cv::FILLED);
 }
 
@@ -67,7 +69,8 @@ cv::Mat subpixel_marker(const Eigen::Vector2d& centre, double side, double angle
     const Eigen::Vector2d q = R_square_image * (uv - centre);
     const double reach = q.cwiseAbs().maxCoeff();
     if (reach <= 0.5 * side) {
-      p = {static_cast<std::uint8_t>(kRed[0]), static_cast<std::uint8_t>(kRed[1]), static_cast<std::uint8_t>(kRed[2])};
+      p = {static_cast<std::uint8_t>(kRed[0]), static_cast<std::uint8_t>(kRed[1]),
+           static_cast<std::uint8_t>(kRed[2])};
     } else if (reach <= side) {
       p = {static_cast<std::uint8_t>(kBlack[0]), static_cast<std::uint8_t>(kBlack[1]),
            static_cast<std::uint8_t>(kBlack[2])};
@@ -108,8 +111,9 @@ TEST(MarkerFinder, CentreAndSizeOfADrawnMarker) {
     EXPECT_EQ(c[0].markers, 0x01) << side;
     EXPECT_EQ(c[0].ring, 1.0) << side;
     // The shape maps the unit square onto the inner square: S S^T = side^2 I.
-    EXPECT_NEAR((c[0].shape * c[0].shape.transpose() - side * side * Eigen::Matrix2d::Identity()).norm(), 0.0,
-                0.02 * side * side)
+    EXPECT_NEAR(
+        (c[0].shape * c[0].shape.transpose() - side * side * Eigen::Matrix2d::Identity()).norm(),
+        0.0, 0.02 * side * side)
         << side;
   }
 }
@@ -206,8 +210,10 @@ TEST(MarkerFinder, AtTheImageBorder) {
       cv::Mat img = plate(100, 100);
       const int side = 12;
       const int lo = gap, hi = 100 - gap - side;
-      const cv::Point tl = edge == 0 ? cv::Point(lo, 44) : edge == 1 ? cv::Point(44, lo)
-                         : edge == 2 ? cv::Point(hi, 44) : cv::Point(44, hi);
+      const cv::Point tl = edge == 0   ? cv::Point(lo, 44)
+                           : edge == 1 ? cv::Point(44, lo)
+                           : edge == 2 ? cv::Point(hi, 44)
+                                       : cv::Point(44, hi);
       draw_marker(img, tl, side);
       const std::vector<MarkerCandidate> c = f.find(img);
       if (gap > 0) {

@@ -16,10 +16,10 @@
 #include <thread>
 #include <vector>
 
-#include "support/error_of.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/safety/control_loop.hpp"
 #include "markerservo/safety/enabling_device.hpp"
+#include "support/error_of.hpp"
 
 namespace markerservo {
 namespace {

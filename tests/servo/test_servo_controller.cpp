@@ -9,10 +9,10 @@
 #include "board_view.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/servo_controller.hpp"
-#include "markerservo/synth/synth_source.hpp"
 #include "markerservo/synth/lighting.hpp"
 #include "markerservo/synth/renderer.hpp"
 #include "markerservo/synth/scenario.hpp"
+#include "markerservo/synth/synth_source.hpp"
 
 namespace markerservo {
 namespace {

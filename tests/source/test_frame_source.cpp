@@ -26,9 +26,7 @@ using ::testing::HasSubstr;
 
 class FrameSourceTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = test::test_dir("source");
-  }
+  void SetUp() override { dir_ = test::test_dir("source"); }
   void TearDown() override { fs::remove_all(dir_); }
 
   // A frame whose colour encodes its index, so the order can be checked after decoding.

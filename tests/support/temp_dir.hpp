@@ -15,8 +15,8 @@ namespace markerservo::test {
 /// temporary directory, created when missing. The process id keeps parallel runs of the
 /// same program apart; the same call in one process returns the same directory.
 inline std::filesystem::path temp_dir(const std::string& tag) {
-  const std::filesystem::path p =
-      std::filesystem::temp_directory_path() / ("markerservo_" + tag + "_" + std::to_string(::getpid()));
+  const std::filesystem::path p = std::filesystem::temp_directory_path() /
+                                  ("markerservo_" + tag + "_" + std::to_string(::getpid()));
   std::filesystem::create_directories(p);
   return p;
 }

@@ -15,7 +15,8 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path temp_dir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("markerservo_test_" + std::to_string(::getpid()) + "_" + name);
+  const fs::path p =
+      fs::temp_directory_path() / ("markerservo_test_" + std::to_string(::getpid()) + "_" + name);
   fs::remove_all(p);
   fs::create_directories(p);
   return p;
@@ -42,10 +43,11 @@ FootageOptions small(const fs::path& dir, int threads) {
 TEST(Footage, WritesAVideoImagesAndTruthThatReadBack) {
   const fs::path dir = temp_dir("footage");
   int calls = 0;
-  const FootageSummary s = render_footage(default_config(), small(dir, 2), [&](int done, int total) {
-    EXPECT_LE(done, total);
-    ++calls;
-  });
+  const FootageSummary s =
+      render_footage(default_config(), small(dir, 2), [&](int done, int total) {
+        EXPECT_LE(done, total);
+        ++calls;
+      });
   EXPECT_EQ(s.frames, 12);
   EXPECT_GT(calls, 0);
   cv::VideoCapture cap((dir / "v.avi").string());

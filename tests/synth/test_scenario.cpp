@@ -31,10 +31,12 @@ TEST(Scenario, AxesMovesEachAxisOutAndBackAlone) {
         const double expected = i == j ? sign * amplitude[i] : 0.0;
         // Tremor and sway: a few millimetres, a fraction of a degree.
         const double tolerance = j < 3 ? 0.006 : 1.0 * kDeg;
-        EXPECT_NEAR(d[j], expected, tolerance) << "axis " << i << " at t = " << t << ", component " << j;
+        EXPECT_NEAR(d[j], expected, tolerance)
+            << "axis " << i << " at t = " << t << ", component " << j;
       }
     }
-    EXPECT_NEAR(displacement_at(s, start + 3.0).norm(), 0.0, 0.01) << "back at the end of axis " << i;
+    EXPECT_NEAR(displacement_at(s, start + 3.0).norm(), 0.0, 0.01)
+        << "back at the end of axis " << i;
   }
 }
 

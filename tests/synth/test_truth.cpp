@@ -11,7 +11,8 @@ namespace markerservo {
 namespace {
 
 std::filesystem::path temp_file(const std::string& name) {
-  return std::filesystem::temp_directory_path() / ("markerservo_test_" + std::to_string(::getpid()) + "_" + name);
+  return std::filesystem::temp_directory_path() /
+         ("markerservo_test_" + std::to_string(::getpid()) + "_" + name);
 }
 
 TEST(Truth, CsvRoundTrip) {
@@ -19,7 +20,8 @@ TEST(Truth, CsvRoundTrip) {
   const Scenario s("combined", 4);
   std::vector<FrameTruth> frames;
   for (int i = 0; i < 50; ++i) {
-    frames.push_back(compute_truth(c.camera, c.board, s.at(i * 0.2), s.at(0).T_camera_board, i, i * 0.2, 0.5 * i));
+    frames.push_back(compute_truth(c.camera, c.board, s.at(i * 0.2), s.at(0).T_camera_board, i,
+                                   i * 0.2, 0.5 * i));
   }
   const auto path = temp_file("truth.csv");
   write_truth_csv(path, frames);

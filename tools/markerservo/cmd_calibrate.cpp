@@ -14,13 +14,13 @@
 
 #include "commands.hpp"
 #include "common.hpp"
-#include "view_hooks.hpp"
 #include "markerservo/classify/auto_range.hpp"
 #include "markerservo/classify/hsv_threshold.hpp"
 #include "markerservo/config/config_edit.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/synth/synth_source.hpp"
 #include "markerservo/view/live_view.hpp"
+#include "view_hooks.hpp"
 
 namespace markerservo::cli {
 namespace {

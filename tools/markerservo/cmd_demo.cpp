@@ -12,12 +12,12 @@
 #include "markerservo/core/error.hpp"
 #include "markerservo/eval/detection_eval.hpp"
 #include "markerservo/eval/detection_run.hpp"
-#include "markerservo/view/overlay.hpp"
-#include "markerservo/sim/sim_run.hpp"
 #include "markerservo/eval/tool_path.hpp"
 #include "markerservo/eval/twist_eval.hpp"
-#include "markerservo/synth/synth_source.hpp"
+#include "markerservo/sim/sim_run.hpp"
 #include "markerservo/synth/footage.hpp"
+#include "markerservo/synth/synth_source.hpp"
+#include "markerservo/view/overlay.hpp"
 #include "progress.hpp"
 
 namespace markerservo::cli {

@@ -11,8 +11,8 @@
 #include "detection_job.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/eval/detection_csv.hpp"
-#include "markerservo/view/overlay.hpp"
 #include "markerservo/synth/footage.hpp"
+#include "markerservo/view/overlay.hpp"
 
 namespace markerservo::cli {
 namespace {

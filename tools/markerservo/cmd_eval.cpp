@@ -11,10 +11,10 @@
 #include "common.hpp"
 #include "detection_job.hpp"
 #include "markerservo/core/error.hpp"
-#include "markerservo/sim/closed_loop.hpp"
 #include "markerservo/eval/detection_csv.hpp"
 #include "markerservo/eval/detection_eval.hpp"
 #include "markerservo/eval/twist_eval.hpp"
+#include "markerservo/sim/closed_loop.hpp"
 #include "progress.hpp"
 
 namespace markerservo::cli {

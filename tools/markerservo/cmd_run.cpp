@@ -174,7 +174,8 @@ RunSinks open_sinks(const std::vector<std::string>& specs, const Config& config)
 /// slow render is a stall and is halted.
 bool runs_on_scene_clock(const RunArgs& a) {
   return a.detector.input.rfind("synth:", 0) == 0 && !a.sinks.empty() &&
-         std::all_of(a.sinks.begin(), a.sinks.end(), [](const std::string& s) { return s == "sim"; });
+         std::all_of(a.sinks.begin(), a.sinks.end(),
+                     [](const std::string& s) { return s == "sim"; });
 }
 
 /// Starts the control loop over the sinks, on the scene's clock or the steady one.
@@ -290,7 +291,8 @@ class RunFrames {
 void RunFrames::on_frame(int i, const cv::Mat& frame, const Detection& d) {
   update_enabled(i);
   // Arm at the first frame (from --arm-frame on) that shows the whole board.
-  if (!w_.a.no_auto_arm && armed_at < 0 && i >= std::max(0, w_.a.arm_frame) && w_.controller.arm(d)) {
+  if (!w_.a.no_auto_arm && armed_at < 0 && i >= std::max(0, w_.a.arm_frame) &&
+      w_.controller.arm(d)) {
     armed_at = i;
   }
   const ServoOutput out = w_.controller.update(d);
@@ -407,7 +409,8 @@ void RunFrames::show(int i, const cv::Mat& frame, const Detection& d, const Serv
 
 /// Says on stderr when a live camera stopped delivering frames before the run's end.
 void warn_if_camera_lost(const StoppableSource& source, const RunArgs& a, int frames) {
-  if (source.live() && !source.stopped() && (a.detector.frames == 0 || frames < a.detector.frames)) {
+  if (source.live() && !source.stopped() &&
+      (a.detector.frames == 0 || frames < a.detector.frames)) {
     fmt::print(stderr,
                "run: the camera delivered no frame after {} (unplugged?): the sinks were "
                "halted\n",
@@ -521,14 +524,24 @@ int run_run(const RunArgs& a) {
   }
   const bool realtime = a.pace == "realtime" || (a.pace == "auto" && (loop.has_value() || window));
   const double fps = setup.source->fps() > 0 ? setup.source->fps() : kDefaultFps;
-  const RunWiring wiring{.a = a, .config = config, .controller = controller, .source = *source,
-                         .csv = csv, .loop = loop, .device = device, .keys = keys,
-                         .screenshot = screenshot, .window = window,
+  const RunWiring wiring{.a = a,
+                         .config = config,
+                         .controller = controller,
+                         .source = *source,
+                         .csv = csv,
+                         .loop = loop,
+                         .device = device,
+                         .keys = keys,
+                         .screenshot = screenshot,
+                         .window = window,
                          .window_key = window && !a.enable && !enable_code,
-                         .scene_clock = scene_clock, .realtime = realtime, .fps = fps};
+                         .scene_clock = scene_clock,
+                         .realtime = realtime,
+                         .fps = fps};
   RunFrames run(wiring);
-  (void)run_with_progress(setup, a.detector, "run",
-                          [&](int i, const cv::Mat& frame, const Detection& d) { run.on_frame(i, frame, d); });
+  (void)run_with_progress(
+      setup, a.detector, "run",
+      [&](int i, const cv::Mat& frame, const Detection& d) { run.on_frame(i, frame, d); });
   stop_signal.frames_done();
   device.reset();
   if (loop) loop->stop();
@@ -539,7 +552,8 @@ int run_run(const RunArgs& a) {
   print_sinks(sinks, loop);
   if (sinks.sim != nullptr) report_sim_arm(*sinks.sim, a);
   if (stop_signal.signal() != 0) {
-    fmt::print(stderr, "run: stopped by {}\n", stop_signal.signal() == SIGINT ? "SIGINT" : "SIGTERM");
+    fmt::print(stderr, "run: stopped by {}\n",
+               stop_signal.signal() == SIGINT ? "SIGINT" : "SIGTERM");
   }
   return stop_signal.exit_code();
 }

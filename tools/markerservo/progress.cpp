@@ -26,8 +26,8 @@ void ProgressLine::update(int done) {
     last_print_ = elapsed;
     if (total_) {
       const double left = done > 0 ? elapsed * (*total_ - done) / done : 0.0;
-      fmt::print(stderr, "\r{}: {}/{} {} ({:3d} %), {:.1f} s elapsed, {:.1f} s left ", name_,
-                 done, *total_, unit_, 100 * done / std::max(1, *total_), elapsed, left);
+      fmt::print(stderr, "\r{}: {}/{} {} ({:3d} %), {:.1f} s elapsed, {:.1f} s left ", name_, done,
+                 *total_, unit_, 100 * done / std::max(1, *total_), elapsed, left);
     } else {
       fmt::print(stderr, "\r{}: {} {}, {:.1f} s elapsed ", name_, done, unit_, elapsed);
     }

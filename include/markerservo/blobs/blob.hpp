@@ -10,11 +10,11 @@ namespace markerservo {
 
 /// A connected region of one colour class, with its moments in image pixels.
 struct Blob {
-  std::uint8_t cls = 0;  ///< colour class (ColourLut numbering)
-  double area = 0;       ///< area [px^2] (cells times step^2)
-  Eigen::Vector2d centroid{0, 0};           ///< [px]
+  std::uint8_t cls = 0;                                  ///< colour class (ColourLut numbering)
+  double area = 0;                                       ///< area [px^2] (cells times step^2)
+  Eigen::Vector2d centroid{0, 0};                        ///< [px]
   Eigen::Matrix2d covariance = Eigen::Matrix2d::Zero();  ///< second central moments [px^2]
-  cv::Rect box;          ///< bounding box [px], inclusive of the sampled cells
+  cv::Rect box;                 ///< bounding box [px], inclusive of the sampled cells
   bool touches_border = false;  ///< reaches the edge of the searched region
 };
 

@@ -8,8 +8,8 @@ namespace markerservo {
 
 /// How a board is laid out on paper.
 struct BoardPrintOptions {
-  double dpi = 300.0;          ///< raster resolution of the PNG [dots per inch]
-  double scale_bar_mm = 100.0; ///< length of the printed scale bar [mm]
+  double dpi = 300.0;           ///< raster resolution of the PNG [dots per inch]
+  double scale_bar_mm = 100.0;  ///< length of the printed scale bar [mm]
 };
 
 /// The page the board is printed on, width and height [mm]: A4 portrait or landscape when

@@ -15,12 +15,12 @@ namespace markerservo {
 /// is colours[i]. Where HSV ranges overlap, the colour listed first wins.
 ///
 /// The table has 2^15 cells, one per 5-bit BGR cube: 32 KiB, which stays in the cache
-/// even when other work runs between frames (a 2^18 table measured 1.6 times slower so). A cell whose
-/// 64 colours all fall in the same class holds that class; a cell crossed by a range
-/// boundary holds the class of most of its colours and a mark. classify() then decides the
-/// pixel exactly (bgr_to_hsv and the ranges), so its answer always equals the per-pixel HSV
-/// test; the sparse grid of a blob search takes the majority class instead, which moves a
-/// blob's outline by at most a few levels of colour and costs nothing.
+/// even when other work runs between frames (a 2^18 table measured 1.6 times slower so). A cell
+/// whose 64 colours all fall in the same class holds that class; a cell crossed by a range boundary
+/// holds the class of most of its colours and a mark. classify() then decides the pixel exactly
+/// (bgr_to_hsv and the ranges), so its answer always equals the per-pixel HSV test; the sparse grid
+/// of a blob search takes the majority class instead, which moves a blob's outline by at most a few
+/// levels of colour and costs nothing.
 class ColourLut {
  public:
   /// Builds the table for up to 127 colours (a fraction of a second; the table is built
@@ -49,7 +49,7 @@ class ColourLut {
 
  private:
   static constexpr std::uint8_t kMixed = 0x80;  // flag bit on a cell's majority class
-  static constexpr int kBits = 5;  // per channel
+  static constexpr int kBits = 5;               // per channel
   static constexpr int kShift = 8 - kBits;
   static std::size_t cell(std::uint8_t b, std::uint8_t g, std::uint8_t r) {
     return (static_cast<std::size_t>(b >> kShift) << (2 * kBits)) |

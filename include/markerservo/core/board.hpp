@@ -17,10 +17,10 @@ inline constexpr std::array<char, 4> kMarkerNames{'A', 'B', 'C', 'D'};
 /// One square marker on the board: an inner square of one colour centred in an outer
 /// square of another, optionally inside a third "filter" square shared by all markers.
 struct MarkerSpec {
-  char name = 'A';            ///< 'A'..'D'
-  Eigen::Vector2d position;   ///< centre in the board frame [m]
-  std::string inner;          ///< colour name of the inner square
-  std::string outer;          ///< colour name of the outer square
+  char name = 'A';                    ///< 'A'..'D'
+  Eigen::Vector2d position;           ///< centre in the board frame [m]
+  std::string inner;                  ///< colour name of the inner square
+  std::string outer;                  ///< colour name of the outer square
   std::optional<std::string> filter;  ///< colour name of the optional third, outermost square
   bool operator==(const MarkerSpec&) const = default;
 };
@@ -29,12 +29,12 @@ struct MarkerSpec {
 /// D, z = x cross y (away from the camera for a board facing it); metres.
 struct BoardModel {
   std::string name = "default";
-  double width = 0.21;         ///< plate width along x [m]
-  double height = 0.148;       ///< plate height along y [m]
-  Rgb plate{245, 245, 240};    ///< printed colour of the plate
-  double inner_size = 0.02;    ///< side of each inner square [m]
-  double outer_size = 0.04;    ///< side of each outer square [m]
-  double filter_size = 0.0;    ///< side of the filter squares [m]; 0 when markers have none
+  double width = 0.21;                ///< plate width along x [m]
+  double height = 0.148;              ///< plate height along y [m]
+  Rgb plate{245, 245, 240};           ///< printed colour of the plate
+  double inner_size = 0.02;           ///< side of each inner square [m]
+  double outer_size = 0.04;           ///< side of each outer square [m]
+  double filter_size = 0.0;           ///< side of the filter squares [m]; 0 when markers have none
   std::array<MarkerSpec, 4> markers;  ///< A, B, C, D in that order
   std::vector<Colour> colours;        ///< every colour the markers name
   bool operator==(const BoardModel&) const = default;

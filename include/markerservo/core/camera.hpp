@@ -10,12 +10,12 @@ namespace markerservo {
 /// pixels with u right and v down, origin at the centre of the top-left pixel; the camera
 /// frame has x right, y down and z along the optical axis, in metres.
 struct CameraModel {
-  int width = 640;   ///< image width [px]
-  int height = 480;  ///< image height [px]
-  double fx = 554.26;  ///< focal length along u [px]
-  double fy = 554.26;  ///< focal length along v [px]
-  double cx = 319.5;   ///< principal point u [px]
-  double cy = 239.5;   ///< principal point v [px]
+  int width = 640;                     ///< image width [px]
+  int height = 480;                    ///< image height [px]
+  double fx = 554.26;                  ///< focal length along u [px]
+  double fy = 554.26;                  ///< focal length along v [px]
+  double cx = 319.5;                   ///< principal point u [px]
+  double cy = 239.5;                   ///< principal point v [px]
   std::array<double, 5> distortion{};  ///< k1, k2, p1, p2, k3 (OpenCV order) [-]
 
   /// A distortion-free camera of the given size and horizontal field of view [deg],

@@ -110,8 +110,8 @@ struct Feel {
   Vector6d jitter = Vector6d::Constant(std::numeric_limits<double>::quiet_NaN());
   std::array<int, 6> jitter_frames{};  ///< frames the jitter is over [-]
   /// Delay of the command behind the true displacement less its dead zone: the shift that
-  /// maximises their cross-correlation, refined between frames by a parabola through the peak [frames]; NaN
-  /// where the axis did not move enough (TwistRegressionOptions ranges).
+  /// maximises their cross-correlation, refined between frames by a parabola through the peak
+  /// [frames]; NaN where the axis did not move enough (TwistRegressionOptions ranges).
   Vector6d lag_frames = Vector6d::Constant(std::numeric_limits<double>::quiet_NaN());
   double frame_ms = std::numeric_limits<double>::quiet_NaN();  ///< median frame period [ms]
   /// Median |true displacement| at the frames where the axis's command started, after
@@ -131,9 +131,9 @@ struct Feel {
 /// command behind the true displacement less its zone, which a delay-free command follows).
 /// Throws Error when the three differ in length.
 [[nodiscard]] Feel measure_feel(const std::vector<Vector6d>& twist,
-                                const std::vector<Vector6d>& truth,
-                                const std::vector<double>& time, const Vector6d& gain,
-                                const Vector6d& zone, const FeelOptions& options = {});
+                                const std::vector<Vector6d>& truth, const std::vector<double>& time,
+                                const Vector6d& gain, const Vector6d& zone,
+                                const FeelOptions& options = {});
 
 /// A control law run over footage with truth.
 struct TwistEval {
@@ -142,10 +142,10 @@ struct TwistEval {
   int arm_frame = -1;  ///< first frame with all four markers found, where arming began; -1 for none
   int frames = 0;      ///< frames from the one that completed arming on
   int valid = 0;       ///< of those, frames with a command
-  std::vector<double> time;     ///< per frame from the arm frame on [s]
-  std::vector<Vector6d> twist;  ///< commanded controller twist per frame; NaN when invalid
-  std::vector<Vector6d> truth;  ///< true displacement from the armed pose (the mean true pose
-                                ///< over the arming window) [m, rad]
+  std::vector<double> time;        ///< per frame from the arm frame on [s]
+  std::vector<Vector6d> twist;     ///< commanded controller twist per frame; NaN when invalid
+  std::vector<Vector6d> truth;     ///< true displacement from the armed pose (the mean true pose
+                                   ///< over the arming window) [m, rad]
   std::vector<std::string> phase;  ///< the scenario phase per frame, as `time`
   TwistRegression regression;
   Creep creep;  ///< commands while the board was held still

@@ -17,13 +17,15 @@ enum class MarkerStatus : std::uint8_t {
 struct MarkerObservation {
   MarkerStatus status = MarkerStatus::missing;
   Eigen::Vector2d uv{0, 0};  ///< centre [px], meaningful unless missing
-  double size_px = 0;        ///< apparent side of the outer square [px] (sqrt of its area); 0 when predicted
+  double size_px =
+      0;  ///< apparent side of the outer square [px] (sqrt of its area); 0 when predicted
 };
 
 /// The board in one frame: markers A..D.
 struct Detection {
   std::array<MarkerObservation, 4> markers;
-  bool tracked = false;  ///< found in search windows around the last positions, no full-frame search
+  bool tracked =
+      false;  ///< found in search windows around the last positions, no full-frame search
 
   /// Number of markers with status found.
   [[nodiscard]] int found() const {

@@ -14,10 +14,10 @@ namespace markerservo {
 
 /// A marker seen in a frame, before it is known which of A..D it is.
 struct MarkerCandidate {
-  std::uint8_t markers = 0;        ///< bit k set when it has the colours of marker k
-  Eigen::Vector2d uv{0, 0};        ///< sub-pixel centre of the inner square [px]
-  double size_px = 0;              ///< apparent side of the outer square [px]
-  double ring = 0;                 ///< fraction of the ring samples in the outer colour [0..1]
+  std::uint8_t markers = 0;  ///< bit k set when it has the colours of marker k
+  Eigen::Vector2d uv{0, 0};  ///< sub-pixel centre of the inner square [px]
+  double size_px = 0;        ///< apparent side of the outer square [px]
+  double ring = 0;           ///< fraction of the ring samples in the outer colour [0..1]
   Eigen::Matrix2d shape = Eigen::Matrix2d::Identity();  ///< maps the unit inner square to pixels
 };
 
@@ -43,11 +43,11 @@ class MarkerFinder {
  private:
   struct Kind {
     std::uint8_t inner = 0, outer = 0, filter = 0;
-    std::uint8_t markers = 0;  // which markers have these colours
+    std::uint8_t markers = 0;                               // which markers have these colours
     Eigen::Vector3f outer_print = Eigen::Vector3f::Zero();  // printed outer colour, linear BGR
     Eigen::Vector3f plate_print = Eigen::Vector3f::Zero();  // printed plate colour, linear BGR
     float inner_print_luma = 0;                             // printed inner colour's luminance
-    float print_contrast = 0;       // colour_contrast of the inner and outer prints
+    float print_contrast = 0;  // colour_contrast of the inner and outer prints
   };
   [[nodiscard]] bool refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind,
                             MarkerCandidate& c) const;

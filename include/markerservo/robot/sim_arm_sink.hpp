@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "markerservo/config/config.hpp"
-#include "markerservo/robot/sim_arm.hpp"
 #include "markerservo/core/sink.hpp"
+#include "markerservo/robot/sim_arm.hpp"
 
 namespace markerservo {
 

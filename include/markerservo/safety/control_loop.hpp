@@ -13,8 +13,8 @@
 
 #include "markerservo/config/config.hpp"
 #include "markerservo/core/pose.hpp"
-#include "markerservo/safety/safety_filter.hpp"
 #include "markerservo/core/sink.hpp"
+#include "markerservo/safety/safety_filter.hpp"
 
 namespace markerservo {
 

@@ -4,10 +4,10 @@
 #include <vector>
 
 #include "markerservo/config/config.hpp"
+#include "markerservo/core/sink.hpp"
 #include "markerservo/robot/sim_arm_sink.hpp"
 #include "markerservo/safety/safety_filter.hpp"
 #include "markerservo/servo_controller.hpp"
-#include "markerservo/core/sink.hpp"
 
 namespace markerservo {
 

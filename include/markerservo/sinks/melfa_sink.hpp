@@ -15,8 +15,8 @@
 
 #include "markerservo/config/config.hpp"
 #include "markerservo/core/pose.hpp"
-#include "markerservo/sinks/melfa_packet.hpp"
 #include "markerservo/core/sink.hpp"
+#include "markerservo/sinks/melfa_packet.hpp"
 
 namespace markerservo {
 

@@ -9,8 +9,8 @@ namespace markerservo {
 
 /// What stands behind the board.
 struct BackgroundOptions {
-  bool clutter = true;    ///< a room: shelves, books, posters, cables, the operator
-  bool distractors = true; ///< blobs in the marker colours and two look-alike markers
+  bool clutter = true;      ///< a room: shelves, books, posters, cables, the operator
+  bool distractors = true;  ///< blobs in the marker colours and two look-alike markers
 };
 
 /// Renders the static scene behind the board as an sRGB BGR image of the given size,

@@ -16,16 +16,16 @@ struct Lighting {
   double ambient = 0.45;          ///< irradiance from everywhere [-]
   double diffuse = 0.55;          ///< irradiance of the point light on a facing surface [-]
   Eigen::Vector3d light_position{0.3, -0.6, -0.2};  ///< point light in the camera frame [m]
-  double gradient = 0.0;          ///< illumination change across the image width [-]
+  double gradient = 0.0;                     ///< illumination change across the image width [-]
   Eigen::Vector2d gradient_direction{1, 0};  ///< direction of increasing light (image axes)
-  double vignette = 0.0;          ///< fractional light loss at the image corners [-]
-  double specular = 0.0;          ///< peak of the glossy highlight on the board [-]
-  double specular_sigma = 0.03;   ///< radius of the highlight on the board [m]
-  double read_noise = 0.0;        ///< sensor noise standard deviation, linear units [-]
-  double shot_noise = 0.0;        ///< photon noise: variance per unit signal [-]
-  double lens_blur = 0.0;         ///< optical blur, Gaussian standard deviation [px]
-  int jpeg_quality = 0;           ///< JPEG round trip of every frame, 0 for none [1..100]
-  double exposure_time = 0.0;     ///< shutter time, source of motion blur [s]
+  double vignette = 0.0;                     ///< fractional light loss at the image corners [-]
+  double specular = 0.0;                     ///< peak of the glossy highlight on the board [-]
+  double specular_sigma = 0.03;              ///< radius of the highlight on the board [m]
+  double read_noise = 0.0;                   ///< sensor noise standard deviation, linear units [-]
+  double shot_noise = 0.0;                   ///< photon noise: variance per unit signal [-]
+  double lens_blur = 0.0;                    ///< optical blur, Gaussian standard deviation [px]
+  int jpeg_quality = 0;        ///< JPEG round trip of every frame, 0 for none [1..100]
+  double exposure_time = 0.0;  ///< shutter time, source of motion blur [s]
 };
 
 /// The preset called `name` (morning, afternoon, evening, clean); throws Error otherwise.

@@ -47,8 +47,8 @@ class SceneRenderer {
   Lighting lighting_;
   RenderOptions options_;
   std::uint64_t seed_;
-  cv::Mat illumination_;       // CV_32F, the light field over the image [-]
-  cv::Mat background_linear_;  // CV_32FC3, linear irradiance of the room
+  cv::Mat illumination_;                      // CV_32F, the light field over the image [-]
+  cv::Mat background_linear_;                 // CV_32FC3, linear irradiance of the room
   std::vector<Eigen::Vector2f> corner_rays_;  // (w+1) x (h+1) normalised rays at pixel corners
   std::vector<Eigen::Vector3f> albedo_;       // linear BGR albedo per region id
 };

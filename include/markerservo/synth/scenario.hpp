@@ -53,7 +53,7 @@ class Scenario {
 
   struct Segment {
     std::string phase;
-    double duration = 0;  // [s]
+    double duration = 0;                           // [s]
     std::function<Vector6d(double)> displacement;  // from home, of local time [s]
     std::function<HandState(double)> hand;         // of local time [s]
   };

@@ -1,13 +1,12 @@
 // Uses the installed core alone (markerservo::core): the default config, a board drawn with
 // OpenCV here (no renderer of the library's), and a ServoController armed on one frame that
 // commands +vx when the board moves right on the next.
-#include <markerservo/config/config.hpp>
-#include <markerservo/servo_controller.hpp>
-
 #include <Eigen/Geometry>
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <markerservo/config/config.hpp>
+#include <markerservo/servo_controller.hpp>
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
@@ -20,8 +19,8 @@ void fill_square(cv::Mat& image, const markerservo::CameraModel& camera,
                  const Eigen::Isometry3d& T_camera_board, const Eigen::Vector2d& centre,
                  double side_x, double side_y, const cv::Scalar& colour) {
   std::vector<cv::Point> corners;
-  for (const auto& [sx, sy] : std::array<std::array<double, 2>, 4>{
-           {{-0.5, -0.5}, {0.5, -0.5}, {0.5, 0.5}, {-0.5, 0.5}}}) {
+  for (const auto& [sx, sy] :
+       std::array<std::array<double, 2>, 4>{{{-0.5, -0.5}, {0.5, -0.5}, {0.5, 0.5}, {-0.5, 0.5}}}) {
     const Eigen::Vector3d p(centre.x() + sx * side_x, centre.y() + sy * side_y, 0.0);
     const Eigen::Vector2d uv = camera.project(T_camera_board * p);
     corners.emplace_back(int(std::lround(uv.x())), int(std::lround(uv.y())));
