@@ -13,7 +13,7 @@ packages=(
   libcairo2-dev libpng-dev libspnav-dev libevdev-dev cyclonedds-dev cyclonedds-tools
   libgtest-dev libgmock-dev libbenchmark-dev
   libopencv-contrib-dev libapriltag-dev
-  xvfb xauth
+  xvfb xauth clang-format
 )
 
 missing=()

@@ -85,6 +85,9 @@ add_test(NAME layers.includes
          COMMAND ${CMAKE_COMMAND} -DLAYERS_FILE=${PROJECT_BINARY_DIR}/markerservo_layers.cmake
                  -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layers.cmake)
 
+# Every C and C++ file is formatted as .clang-format says (scripts/check-format.sh --fix).
+add_test(NAME format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-format.sh)
+
 # The installed package works for a program outside the project.
 add_test(NAME package.install_and_consume
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/check_install.sh ${PROJECT_BINARY_DIR}
