@@ -170,16 +170,17 @@ TEST(CliDemoSummary, TheTwistPlotHoldsEveryAxis) {
   EXPECT_LT(lowest, bottom - 4) << "rz runs off the bottom of the axes at row " << bottom;
 }
 
-// Files written after the work are checked before it: no frame is processed.
+// Files written after the work are checked before it: no frame is processed. An output that
+// cannot be written is a run-time failure (exit 1), named by its flag.
 TEST(CliRunSummary, OutputsWrittenAtTheEndAreCheckedBeforeTheFirstFrame) {
   for (const std::string args :
        {"run --input synth:still --headless --sink sim --frames 5 --tool-path /nonexistent/t.csv",
         "run --input synth:still --headless --sink sim --frames 5 --tool-plot /nonexistent/t.png",
         "synth --frames 5 -o '' --truth /nonexistent/t.csv"}) {
     const auto r = run_cli(args);
-    EXPECT_EQ(r.code, 2) << args << ": " << r.output;
+    EXPECT_EQ(r.code, 1) << args << ": " << r.output;
     EXPECT_NE(r.output.find(": cannot write this file"), std::string::npos) << args << r.output;
-    EXPECT_NE(r.output.find("markerservo: error: --t"), std::string::npos) << args << r.output;
+    EXPECT_NE(r.output.find("markerservo: failed: --t"), std::string::npos) << args << r.output;
     EXPECT_EQ(r.output.find("frames ("), std::string::npos) << args << ": " << r.output;
   }
 }

@@ -87,8 +87,8 @@ TEST(Footage, BadOptionsAreErrorsThatNameTheOption) {
     static_cast<void>(render_footage(default_config(), o));
     FAIL();
   } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()).substr(0, 50),
-              "out.webm: unknown video type \".webm\"; use .avi (");
+    const std::string prefix = "out.webm: unknown video type \".webm\"; use .avi (";
+    EXPECT_EQ(std::string(e.what()).substr(0, prefix.size()), prefix);
   }
   o.video = "";
   o.fps = 0;

@@ -113,7 +113,7 @@ std::optional<unsigned> check_run_args(const RunArgs& a, bool window, bool scree
     throw Error("--keys/--screenshot: act on the live window; drop --headless");
   }
   if (window && !display_available()) {
-    throw Error("no display: use --headless (neither DISPLAY nor WAYLAND_DISPLAY is set)");
+    throw Error("no display (neither DISPLAY nor WAYLAND_DISPLAY is set): use --headless");
   }
   if ((!a.tool_csv.empty() || !a.tool_plot.empty()) &&
       std::find(a.sinks.begin(), a.sinks.end(), "sim") == a.sinks.end()) {
