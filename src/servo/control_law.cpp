@@ -469,8 +469,20 @@ class PoseLaw final : public ControlLaw {
           cv::solvePnPGeneric(object, image, K_, distortion_, rvecs, tvecs, false,
                               cv::SOLVEPNP_IPPE, cv::noArray(), cv::noArray(), reprojection);
       if (found < 1) return false;
+      // Each closed-form solution refined by least squares: IPPE's own differs from the
+      // least-squares fit along the weakly seen tilt by several times the fit's noise, and
+      // the noise-aware zones assume the least-squares fit's covariance.
       std::vector<double> errors;
-      for (int k = 0; k < found; ++k) errors.push_back(reprojection.at<double>(k));
+      for (int k = 0; k < found; ++k) {
+        cv::Mat r = rvecs[k].clone(), t = tvecs[k].clone();
+        if (cv::solvePnP(object, image, K_, distortion_, r, t, true, cv::SOLVEPNP_ITERATIVE)) {
+          rvecs[k] = r;
+          tvecs[k] = t;
+          errors.push_back(rms_error(object, image, r, t));
+        } else {
+          errors.push_back(reprojection.at<double>(k));
+        }
+      }
       if (guess != nullptr) {
         cv::Mat r = to_rvec(*guess), t = to_tvec(*guess);
         if (cv::solvePnP(object, image, K_, distortion_, r, t, true, cv::SOLVEPNP_ITERATIVE)) {
