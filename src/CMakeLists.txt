@@ -71,6 +71,7 @@ markerservo_layer(core
   features/point_features.cpp
   servo/interaction.cpp
   servo/control_law.cpp
+  servo/centre_noise.cpp
   shaping/twist_shaping.cpp
   detector.cpp
   servo_controller.cpp

@@ -100,7 +100,7 @@ markerservo_test(test_blobs blobs/test_run_blobs.cpp)
 markerservo_test(test_markers markers/test_marker_finder.cpp)
 markerservo_test(test_identity identity/test_board_match.cpp)
 markerservo_test(test_view view/test_live_view.cpp)
-markerservo_test(test_servo servo/test_interaction.cpp servo/test_control_law.cpp
+markerservo_test(test_servo servo/test_interaction.cpp servo/test_control_law.cpp servo/test_centre_noise.cpp
                             servo/test_twist_shaping.cpp servo/test_servo_controller.cpp
                  SLOW "ServoController.AStillBoardOverRenderedFramesCommandsNothing")
 markerservo_test(test_safety safety/test_safety_filter.cpp safety/test_control_loop.cpp

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "markerservo/core/error.hpp"
+#include "markerservo/servo/centre_noise.hpp"
 
 namespace markerservo {
 
@@ -241,12 +242,13 @@ class PoseLaw final : public ControlLaw {
         distortion_(camera.distortion.begin(), camera.distortion.end()),
         points_(board.marker_points()),
         camera_(camera),
-        noise_px_(servo.noise_px) {}
+        noise_floor_px_(servo.noise_px) {}
 
   bool arm(const Detection& detection) override {
     if (measured(detection) < 4) return false;
     Eigen::Isometry3d T;
     if (!solve(detection, nullptr, T)) return false;
+    noise_.add(residual_ss(detection, T));
     T_armed_ = T;
     T_last_ = T;
     armed_frames_ = 1;
@@ -260,7 +262,9 @@ class PoseLaw final : public ControlLaw {
     for (const Detection& d : window) {
       if (measured(d) < 4) continue;
       std::vector<Candidate> c = planar_solutions(d);
-      if (!c.empty()) frames.push_back(std::move(c));
+      if (c.empty()) continue;
+      noise_.add(4 * c.front().error * c.front().error);  // the best fit's residual
+      frames.push_back(std::move(c));
     }
     if (frames.empty()) return false;
     // One chain per solution of the first frame, each frame taking the solution nearest the
@@ -312,17 +316,24 @@ class PoseLaw final : public ControlLaw {
   }
 
   LawResult displacement(const Detection& detection) override {
-    if (!armed_) return fail(LawStatus::not_armed);
     const int n = measured(detection);
+    if (!armed_) {
+      // The centres' noise is measured before arming too, so the first commands have it.
+      Eigen::Isometry3d T;
+      if (n == 4 && solve(detection, nullptr, T)) noise_.add(residual_ss(detection, T));
+      return fail(LawStatus::not_armed);
+    }
     if (n < 3) return fail(LawStatus::too_few_markers, n);
     Eigen::Isometry3d T;
     if (!solve(detection, &T_last_, T)) return fail(LawStatus::singular, n);
     T_last_ = T;
+    if (n == 4) noise_.add(residual_ss(detection, T));
     LawResult r;
     r.status = LawStatus::ok;
     r.points = n;
     r.displacement = board_displacement(T_armed_, T);
     r.sigma = sigma(detection, T);
+    r.noise_px = noise_px();
     return r;
   }
 
@@ -392,8 +403,23 @@ class PoseLaw final : public ControlLaw {
     return out;
   }
 
-  /// Per displacement axis, the standard deviation that centre noise of noise_px_ gives the
-  /// pose at T (first-order, from the Jacobian of the measured markers' projections by the
+  /// The sum of squares of the found markers' reprojection errors for the pose T [px^2].
+  double residual_ss(const Detection& d, const Eigen::Isometry3d& T) const {
+    double sum = 0;
+    for (int i = 0; i < 4; ++i) {
+      const MarkerObservation& m = d.markers[i];
+      if (m.status != MarkerStatus::found || !m.uv.allFinite()) continue;
+      sum += (camera_.project(T * points_[i]) - m.uv).squaredNorm();
+    }
+    return sum;
+  }
+
+  /// The centres' noise the zones assume: the measured one, never below servo.noise_px (nor,
+  /// before enough frames are measured, other than it) [px].
+  double noise_px() const { return std::max(noise_floor_px_, noise_.sigma().value_or(0.0)); }
+
+  /// Per displacement axis, the standard deviation that the centres' noise (noise_px()) gives
+  /// the pose at T (first-order, from the Jacobian of the measured markers' projections by the
   /// displacement), times sqrt(1 + 1 / armed frames) for the armed pose's own noise [m, rad].
   Vector6d sigma(const Detection& d, const Eigen::Isometry3d& T) const {
     std::vector<int> ids;
@@ -424,7 +450,8 @@ class PoseLaw final : public ControlLaw {
     }
     const Eigen::Matrix<double, 6, 6> cov = JtJ.inverse();
     const double armed = 1.0 + 1.0 / std::max(1, armed_frames_);
-    return (noise_px_ * noise_px_ * armed * cov.diagonal()).cwiseSqrt();
+    const double noise = noise_px();
+    return (noise * noise * armed * cov.diagonal()).cwiseSqrt();
   }
 
   /// Found markers with finite centres.
@@ -562,8 +589,9 @@ class PoseLaw final : public ControlLaw {
   std::vector<double> distortion_;
   std::array<Eigen::Vector3d, 4> points_;
   CameraModel camera_;
-  double noise_px_ = 0;
-  int armed_frames_ = 1;  // frames the armed pose was averaged over
+  double noise_floor_px_ = 0;  // servo.noise_px [px]
+  CentreNoise noise_;          // kept across arming: it belongs to the camera and the light
+  int armed_frames_ = 1;       // frames the armed pose was averaged over
   bool armed_ = false;
   bool tracked_ = false;  // T_last_ holds a pose (kept by disarm, for re-arming)
   Eigen::Isometry3d T_armed_ = Eigen::Isometry3d::Identity();

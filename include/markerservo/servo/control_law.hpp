@@ -48,9 +48,12 @@ struct LawResult {
   /// v_c = -L_e^+ e (eq. 4.5, lambda = 1 per second), moved to the board centre.
   Vector6d displacement = Vector6d::Zero();
   int points = 0;  ///< measured markers the law used
-  /// Standard deviation of each displacement axis from the centres' noise (servo.noise_px),
-  /// the armed pose's included [m, rad]; zero when the law does not estimate it.
+  /// Standard deviation of each displacement axis from the centres' noise (noise_px), the
+  /// armed pose's included [m, rad]; zero when the law does not estimate it.
   Vector6d sigma = Vector6d::Zero();
+  /// The centres' noise sigma assumes: measured from the pose fit's residuals (CentreNoise),
+  /// at least servo.noise_px [px]; zero when the law does not estimate it.
+  double noise_px = 0;
 };
 
 /// Turns the markers of a frame into the board's displacement from the armed pose.
