@@ -44,9 +44,9 @@ servo:
   dead_zone_linear: 0.01  # [m]
   dead_zone_angular: 0.035  # [rad]
   arm_frames: 10          # frames the armed pose is averaged over, outliers rejected
-  noise_px: 0.09          # [px]: a marker centre's noise (one sigma), for each axis's own noise
-  start_sigmas: 3.0       # an axis starts beyond this many of its own sigmas (and its dead zone)
-  stop_sigmas: 2.0        # and stops below this many (and its dead zone)
+  noise_px: 0.02          # [px]: least centre noise (one sigma); the pose law measures it, takes the larger
+  start_sigmas: 3.0       # an axis starts beyond hypot(dead zone, this many of its own sigmas)
+  stop_sigmas: 1.0        # and stops start_sigmas - stop_sigmas of its sigmas below that
   sensitivity: [1, 1, 1, 1, 1, 1]  # per-axis factor on the gains: x, y, z, rx, ry, rz
   normalise: false        # the thesis's normalisation: each part at its maximum speed
 

@@ -35,8 +35,9 @@ Vector6d DeadZone::apply(const Vector6d& displacement, const Vector6d& sigma) {
   for (int k = 0; k < 6; ++k) {
     const double floor = k < 3 ? servo_.dead_zone_linear : servo_.dead_zone_angular;
     const double s = std::isfinite(sigma[k]) ? std::max(0.0, sigma[k]) : 0.0;
-    const double start = std::max(floor, servo_.start_sigmas * s);
-    const double stop = std::max(floor, servo_.stop_sigmas * s);
+    // The still hand's motion (the zone) and the frame's noise add in quadrature.
+    const double start = std::hypot(floor, servo_.start_sigmas * s);
+    const double stop = std::max(0.0, start - (servo_.start_sigmas - servo_.stop_sigmas) * s);
     const double a = std::abs(displacement[k]);
     bool& on = active_[static_cast<std::size_t>(k)];
     on = on ? a > stop : a > start;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <random>
 #include <thread>
 
 #include "board_view.hpp"
@@ -276,12 +277,89 @@ TEST(ServoController, AStillBoardOverRenderedFramesCommandsNothing) {
   const std::unique_ptr<Detector> detector = make_detector(config.board, config.camera);
   for (int k = 0; k < 120; ++k) detections.push_back(detector->detect(*source->next()));
   EXPECT_EQ(creeping_frames(config, detections), 0);
-  // The same frames with the old one-frame arm and fixed dead zones alone do creep: the test
-  // can fail.
+  // The same frames with a one-frame arm and an angular zone of half a degree (less than the
+  // hand sways) without the noise's margin do creep: the test can fail.
   Config old = config;
   old.servo.arm_frames = 1;
+  old.servo.dead_zone_angular = 0.5 * std::numbers::pi / 180;
   old.servo.start_sigmas = old.servo.stop_sigmas = 0;
   EXPECT_GT(creeping_frames(old, detections), 10);
+}
+
+/// The board at the home pose displaced by `d`, each centre with Gaussian noise `noise_px`
+/// [px] drawn from `rng`.
+Detection noisy_detection(const Config& config, const Vector6d& d, double noise_px,
+                          std::mt19937& rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  Detection det = perfect_detection(config, apply_displacement(home_pose(), d));
+  for (MarkerObservation& m : det.markers) m.uv += noise_px * Eigen::Vector2d(n(rng), n(rng));
+  return det;
+}
+
+/// Frames with a command over 300 of a still board under centre noise `noise_px`, after 60
+/// frames seen before arming and the arming window.
+int creeping_under_noise(const Config& config, double noise_px) {
+  const Vector6d still = Vector6d::Zero();
+  ServoController controller(config, nullptr);
+  std::mt19937 rng(42);
+  for (int k = 0; k < 60; ++k)
+    (void)controller.update(noisy_detection(config, still, noise_px, rng));
+  EXPECT_TRUE(controller.arm(noisy_detection(config, still, noise_px, rng)));
+  for (int k = 0; k < config.servo.arm_frames; ++k) {
+    (void)controller.update(noisy_detection(config, still, noise_px, rng));
+  }
+  EXPECT_TRUE(controller.armed());
+  int creeping = 0;
+  for (int k = 0; k < 300; ++k) {
+    const ServoOutput out = controller.update(noisy_detection(config, still, noise_px, rng));
+    EXPECT_TRUE(out.valid());
+    if ((out.twist.array() != 0).any()) ++creeping;
+  }
+  return creeping;
+}
+
+TEST(ServoController, AStillBoardUnderEveningNoiseCommandsNothing) {
+  // 0.1 px: a little more than the evening preset's measured 0.064 px per centre.
+  const Config config = default_config();
+  EXPECT_EQ(creeping_under_noise(config, 0.1), 0);
+  // The zones of the configured floor (0.02 px) alone, close to the fixed dead zones, creep
+  // on the same frames: the measured noise is what keeps the board still.
+  Config fixed = config;
+  fixed.servo.start_sigmas = fixed.servo.stop_sigmas = 0;
+  EXPECT_GT(creeping_under_noise(fixed, 0.1), 10);
+}
+
+/// The command about `axis` after a tilt of 3 degrees held for 10 frames, the board still
+/// before it, under centre noise `noise_px`.
+double command_after_three_degrees(const Config& config, int axis, double noise_px) {
+  const Vector6d still = Vector6d::Zero();
+  ServoController controller(config, nullptr);
+  std::mt19937 rng(42);
+  for (int k = 0; k < 60; ++k)
+    (void)controller.update(noisy_detection(config, still, noise_px, rng));
+  EXPECT_TRUE(controller.arm(noisy_detection(config, still, noise_px, rng)));
+  for (int k = 0; k < config.servo.arm_frames + 30; ++k) {
+    const ServoOutput out = controller.update(noisy_detection(config, still, noise_px, rng));
+    EXPECT_EQ(out.twist[axis], 0.0);
+  }
+  Vector6d d = Vector6d::Zero();
+  d[axis] = 3 * std::numbers::pi / 180;
+  ServoOutput out;
+  for (int k = 0; k < 10; ++k) out = controller.update(noisy_detection(config, d, noise_px, rng));
+  EXPECT_TRUE(out.valid());
+  return out.twist[axis];
+}
+
+TEST(ServoController, AThreeDegreeTiltUnderMorningNoiseStartsACommand) {
+  // 0.03 px: the morning preset's measured noise per centre.
+  const Config config = default_config();
+  EXPECT_GT(command_after_three_degrees(config, 3, 0.03), 0);
+  EXPECT_GT(command_after_three_degrees(config, 4, 0.03), 0);
+  // Zones from a noise assumed five times the true one (0.15 px) would need more.
+  Config assumed = config;
+  assumed.servo.noise_px = 0.15;
+  EXPECT_EQ(command_after_three_degrees(assumed, 3, 0.03), 0);
+  EXPECT_EQ(command_after_three_degrees(assumed, 4, 0.03), 0);
 }
 
 TEST(ServoController, ArmingOverAWindowRejectsASingleOutlierFrame) {

@@ -142,22 +142,25 @@ int switches(const ServoConfig& servo, double centre) {
   return n;
 }
 
-TEST(DeadZone, StartsBeyondItsSigmasStopsBelowFewerAndEndsAtZero) {
-  ServoConfig s;  // dead zone 0.035 rad, start 3 sigma, stop 2 sigma
+TEST(DeadZone, StartsBeyondZoneAndSigmasInQuadratureStopsSigmasBelowAndEndsAtZero) {
+  ServoConfig s;  // dead zone 0.035 rad, start 3 sigma, stop 1 sigma
   DeadZone zone(s);
   Vector6d sigma = Vector6d::Zero();
-  sigma[4] = 0.02;  // start beyond 0.06 rad, stop below 0.04 rad
+  sigma[4] = 0.02;
+  const double start = std::hypot(0.035, 0.06);  // 0.0695 rad
+  const double stop = start - 0.04;              // 2 sigma below: 0.0295 rad
   const auto ry = [&](double value) {
     Vector6d d = Vector6d::Zero();
     d[4] = value;
     return zone.apply(d, sigma)[4];
   };
-  EXPECT_EQ(ry(0.055), 0.0);             // beyond the fixed zone, within 3 sigma
-  EXPECT_NEAR(ry(0.061), 0.021, 1e-12);  // starts: the stop zone is subtracted
-  EXPECT_NEAR(ry(0.045), 0.005, 1e-12);  // still commanding below the start
-  EXPECT_NEAR(ry(-0.050), -0.010, 1e-12);
-  EXPECT_EQ(ry(0.039), 0.0);  // stops below 2 sigma
-  EXPECT_EQ(ry(0.055), 0.0);  // and needs 3 sigma again to start
+  EXPECT_EQ(ry(0.065), 0.0);                    // beyond the fixed zone and 3 sigma, within both
+  EXPECT_NEAR(ry(0.070), 0.070 - stop, 1e-12);  // starts: the stop zone is subtracted
+  EXPECT_NEAR(ry(0.045), 0.045 - stop, 1e-12);  // still commanding below the start
+  EXPECT_NEAR(ry(-0.050), -0.050 + stop, 1e-12);
+  EXPECT_EQ(ry(0.029), 0.0);  // stops 2 sigma below the start
+  EXPECT_EQ(ry(0.065), 0.0);  // and needs the start again
+  EXPECT_GT(ry(start + 1e-9), 0.0);
   // With no sigma the fixed zones alone, as apply_dead_zone.
   Vector6d d;
   d << 0.02, -0.005, 0.011, 0.04, -0.03, 0.0;
@@ -168,13 +171,14 @@ TEST(DeadZone, StartsBeyondItsSigmasStopsBelowFewerAndEndsAtZero) {
 
 TEST(DeadZone, HysteresisDoesNotChatterOnNoiseAboutTheStart) {
   ServoConfig s;
-  // Noise about the start (0.06 rad): it starts once and stays on, as 0.045 > stop (0.04).
-  EXPECT_EQ(switches(s, 0.06), 1);
-  // Noise about the stop (0.04 rad) from rest: it never starts.
-  EXPECT_EQ(switches(s, 0.04), 0);
+  const double start = std::hypot(s.dead_zone_angular, 3 * 0.02);
+  // Noise about the start: it starts once and stays on, as start - 0.015 > stop.
+  EXPECT_EQ(switches(s, start), 1);
+  // Noise just under the start from rest: it never starts.
+  EXPECT_EQ(switches(s, start - 0.016), 0);
   // Without hysteresis the same noise chatters.
   s.stop_sigmas = s.start_sigmas;
-  EXPECT_GT(switches(s, 0.06), 100);
+  EXPECT_GT(switches(s, start), 100);
 }
 
 TEST(OneEuroFilter, OffPassesThroughAndOnSmoothsRestButFollowsAFastMove) {

@@ -23,13 +23,15 @@ struct ServoConfig {
   double dead_zone_angular = 0.035;  ///< rotation below which an axis reads zero [rad]
   /// Frames the armed pose is averaged over, outliers rejected (1: the arming frame alone) [-]
   int arm_frames = 10;
-  /// Standard deviation of a marker centre's noise, for the pose law's per-axis noise [px]
-  double noise_px = 0.09;
-  /// An axis starts commanding when its displacement exceeds this many of its own standard
-  /// deviations (and its dead zone) [-]
+  /// Least standard deviation of a marker centre's noise the pose law assumes; it measures
+  /// the noise from the pose fit's residuals and takes the larger [px]
+  double noise_px = 0.02;
+  /// An axis starts commanding when its displacement exceeds hypot(dead zone, this many of
+  /// its own standard deviations) [-]
   double start_sigmas = 3.0;
-  /// A commanding axis stops when its displacement falls below this many (and its dead zone) [-]
-  double stop_sigmas = 2.0;
+  /// A commanding axis stops when its displacement falls start_sigmas - stop_sigmas of its
+  /// standard deviations below its start [-]
+  double stop_sigmas = 1.0;
   /// The One Euro filter (Casiez et al., CHI 2012) on the displacement before the dead zones:
   /// its cut-off at rest; 0 turns it off [Hz]
   double smooth_min_cutoff_hz = 0.0;

@@ -24,11 +24,13 @@ namespace markerservo {
                                   const LimitsConfig& limits);
 
 /// The noise-aware dead zone with hysteresis. Per axis, a resting axis starts commanding when
-/// |displacement| exceeds max(dead zone, servo.start_sigmas * sigma) and a commanding one
-/// stops when it falls below max(dead zone, servo.stop_sigmas * sigma), sigma the axis's own
-/// standard deviation [m, rad] (zero: the fixed dead zones alone). While commanding, the
-/// stop zone is subtracted, so the command ends at zero; it starts with the step between the
-/// two zones.
+/// |displacement| exceeds start = hypot(dead zone, servo.start_sigmas * sigma) and a
+/// commanding one stops when it falls below start - (start_sigmas - stop_sigmas) * sigma,
+/// sigma the axis's own standard deviation [m, rad] (zero: the fixed dead zones alone). The
+/// dead zone covers what a still hand does (tremor, sway, the armed pose's offset) and the
+/// sigmas the frame's noise, independent, hence in quadrature; the hysteresis is in sigmas,
+/// so it stays wide when the dead zone dominates. While commanding, the stop zone is
+/// subtracted, so the command ends at zero; it starts with the step between the two zones.
 class DeadZone {
  public:
   explicit DeadZone(const ServoConfig& servo);
