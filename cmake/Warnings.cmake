@@ -16,9 +16,19 @@ if(MARKERSERVO_SANITIZE)
   # tables builds as fast as -O0 (a third of -O2 -g), yet inlines Eigen's small functions,
   # without which Eigen code runs ten times slower; reports still name the file and line.
   set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-Og -g1 -DNDEBUG")
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
-                      -fno-omit-frame-pointer)
+  # Every check of UndefinedBehaviorSanitizer but three:
+  # - null and alignment check `this` and every reference at each member call. In Eigen code
+  #   that halves the speed of the renderer, where the suite spends most of its time, and
+  #   AddressSanitizer reports a null or wild access anyway.
+  # - vptr checks the dynamic type at each virtual call; it costs a third of the compile
+  #   time, and the polymorphic objects (sources, sinks, detectors) are owned by unique_ptr
+  #   and never cast down.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize=null,alignment,vptr
+                      -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   # Tests that render much footage render less of it under the sanitizers (10x slower).
   add_compile_definitions(MARKERSERVO_SANITIZED=1)
-  add_link_options(-fsanitize=address,undefined)
+  # GCC leaves out Debian's default --as-needed when it links a sanitizer runtime. Without
+  # it every program loads every library its layers name (270 with OpenCV's highgui and
+  # videoio), which costs each test process half a second.
+  add_link_options(-fsanitize=address,undefined -Wl,--as-needed)
 endif()
