@@ -23,6 +23,10 @@ target_link_libraries(markerservo_test_support INTERFACE GTest::gtest)
 function(markerservo_test name)
   cmake_parse_arguments(PARSE_ARGV 1 arg "" "SLOW" "LABELS;FIXTURES")
   add_executable(${name} ${arg_UNPARSED_ARGUMENTS})
+  # libstdc++ first: GoogleTest's archive refers to std::string's members, which GCC 12 in
+  # C++20 instantiates in every object. Found first in the library's archives, they would
+  # pull in objects the test never calls, and with them every library those objects need.
+  target_link_libraries(${name} PRIVATE stdc++)
   target_link_libraries(${name} PRIVATE markerservo::markerservo markerservo_test_support
                                         markerservo_warnings
                                         GTest::gtest GTest::gtest_main GTest::gmock)
