@@ -333,14 +333,20 @@ TEST(Detector, BadFramesFindNothingAndNeverThrow) {
 
 // Seeded random frames: noise, random rectangles in the marker colours, random sizes down
 // to 8 x 8. Nothing may crash, and a marker reported found must at least lie in the frame.
-TEST(Detector, HundredThousandRandomFrames) {
+// 100000 frames; 20000 under the sanitizers, whose checks make each frame many times slower.
+TEST(Detector, RandomSmallFramesNeitherCrashNorFindOutsideTheFrame) {
+#ifdef MARKERSERVO_SANITIZED
+  constexpr int kFrames = 20000;
+#else
+  constexpr int kFrames = 100000;
+#endif
   const Config c = default_config();
   auto fast = make_detector(c.board, c.camera, {"fast", true});
   cv::RNG rng(42);
   std::vector<cv::Scalar> palette;
   for (const Colour& col : c.board.colours)
     palette.emplace_back(col.print.b, col.print.g, col.print.r);
-  for (int i = 0; i < 100000; ++i) {
+  for (int i = 0; i < kFrames; ++i) {
     const int w = rng.uniform(8, 48);
     const int h = rng.uniform(8, 48);
     cv::Mat f(h, w, CV_8UC3);
