@@ -19,9 +19,9 @@ int main(int argc, char** argv) {
   MelfaSimOptions sim_options;
   sim_options.port = 0;  // any free port
   MelfaSim sim(sim_options);
-  MelfaConfig config;  // the defaults of sinks.melfa
+  MelfaSinkSettings config;  // the defaults of sinks.melfa
   config.port = sim.port();
-  const LimitsConfig limits;  // the defaults of limits
+  const LimitsSettings limits;  // the defaults of limits
   MelfaSink sink(config, limits);
   ControlLoop loop(limits, {std::ref<Sink>(sink)}, 100.0);
   loop.set_enabled(true);

@@ -28,8 +28,8 @@ markerservo::SpnavServer& server() {
     if (::mkdtemp(dir.data()) == nullptr) std::abort();
     return dir + "/spnav.sock";
   }();
-  static markerservo::SpnavServer s(markerservo::SpnavSinkConfig{path, 350},
-                                    markerservo::LimitsConfig{});
+  static markerservo::SpnavServer s(markerservo::SpnavSinkSettings{path, 350},
+                                    markerservo::LimitsSettings{});
   return s;
 }
 

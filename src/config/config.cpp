@@ -314,8 +314,8 @@ BoardModel read_board(const Section& s, std::vector<Colour> colours) {
   return b;
 }
 
-ServoConfig read_servo(const Section& s) {
-  ServoConfig c;
+ServoSettings read_servo(const Section& s) {
+  ServoSettings c;
   c.law = s.choice("law", c.law, {"triangles", "least_squares", "pose", "geometric"});
   c.interaction = s.choice("interaction", c.interaction, {"current", "desired", "mean"});
   c.depth = s.choice("depth", c.depth, {"measured", "per_marker", "constant"});
@@ -341,8 +341,8 @@ ServoConfig read_servo(const Section& s) {
   return c;
 }
 
-LimitsConfig read_limits(const Section& s) {
-  LimitsConfig c;
+LimitsSettings read_limits(const Section& s) {
+  LimitsSettings c;
   c.linear_speed = s.number("linear_speed", c.linear_speed, 0.0, 10.0, true);
   c.angular_speed = s.number("angular_speed", c.angular_speed, 0.0, 10.0, true);
   c.linear_accel = s.number("linear_accel", c.linear_accel, 0.0, 100.0, true);
@@ -351,8 +351,8 @@ LimitsConfig read_limits(const Section& s) {
   return c;
 }
 
-AxesConfig read_axes(const Section& s) {
-  AxesConfig c;
+AxesSettings read_axes(const Section& s) {
+  AxesSettings c;
   if (!s.has("map")) return c;
   const YAML::Node n = s.raw("map");
   const std::string rule =
@@ -376,8 +376,8 @@ AxesConfig read_axes(const Section& s) {
   return c;
 }
 
-RobotConfig read_robot(const Section& s) {
-  RobotConfig c;
+RobotSettings read_robot(const Section& s) {
+  RobotSettings c;
   c.rate_hz = s.number("rate_hz", c.rate_hz, 1.0, 1000.0);
   if (s.has("home_deg")) {
     const YAML::Node n = s.raw("home_deg");
@@ -397,8 +397,8 @@ RobotConfig read_robot(const Section& s) {
   return c;
 }
 
-SpnavSinkConfig read_spnav_sink(const Section& s) {
-  SpnavSinkConfig c;
+SpnavSinkSettings read_spnav_sink(const Section& s) {
+  SpnavSinkSettings c;
   if (s.has("socket")) {
     const YAML::Node n = s.raw("socket");
     const std::string rule = "must be auto or an absolute path of at most 107 bytes";
@@ -413,16 +413,16 @@ SpnavSinkConfig read_spnav_sink(const Section& s) {
   return c;
 }
 
-UdpSinkConfig read_udp_sink(const Section& s) {
-  UdpSinkConfig c;
+UdpSinkSettings read_udp_sink(const Section& s) {
+  UdpSinkSettings c;
   c.host = s.text("host", c.host);
   c.port = s.integer("port", c.port, 1, 65535);
   c.format = s.choice("format", c.format, {"json", "binary"});
   return c;
 }
 
-DdsSinkConfig read_sinks_dds(const Section& s) {
-  DdsSinkConfig c;
+DdsSinkSettings read_sinks_dds(const Section& s) {
+  DdsSinkSettings c;
   c.topic = s.text("topic", c.topic);
   if (!is_ros_topic_name(c.topic)) fail(s.key("topic"), s.raw("topic"), ros_topic_name_rule());
   c.frame_id = s.text("frame_id", c.frame_id);
@@ -439,8 +439,8 @@ DdsSinkConfig read_sinks_dds(const Section& s) {
   return c;
 }
 
-MelfaConfig read_melfa(const Section& s) {
-  MelfaConfig c;
+MelfaSinkSettings read_melfa(const Section& s) {
+  MelfaSinkSettings c;
   c.host = s.text("host", c.host);
   c.port = s.integer("port", c.port, 1, 65535);
   if (s.has("cycle_ms")) {
@@ -457,8 +457,8 @@ MelfaConfig read_melfa(const Section& s) {
   return c;
 }
 
-SinksConfig read_sinks(const Section& s) {
-  SinksConfig c;
+SinksSettings read_sinks(const Section& s) {
+  SinksSettings c;
   if (s.has("spnav")) c.spnav = read_spnav_sink(s.section("spnav", {"socket", "full_scale"}));
   if (s.has("udp")) c.udp = read_udp_sink(s.section("udp", {"host", "port", "format"}));
   // Each sink's entry is optional; what is left out takes the defaults.
@@ -473,7 +473,7 @@ SinksConfig read_sinks(const Section& s) {
   return c;
 }
 
-void emit_melfa(YAML::Emitter& e, const MelfaConfig& m) {
+void emit_melfa(YAML::Emitter& e, const MelfaSinkSettings& m) {
   e << YAML::Key << "melfa" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "host" << YAML::Value << m.host;
   e << YAML::Key << "port" << YAML::Value << m.port;

@@ -40,7 +40,7 @@ std::string motion_text(int axis, double value) {
 }
 
 /// Per axis, the gain times the axis's sensitivity [1/s].
-Vector6d axis_gains(const ServoConfig& servo) {
+Vector6d axis_gains(const ServoSettings& servo) {
   Vector6d g;
   for (int i = 0; i < 6; ++i) {
     g[i] = (i < 3 ? servo.gain_linear : servo.gain_angular) *
@@ -344,8 +344,8 @@ Feel measure_feel(const std::vector<Vector6d>& twist, const std::vector<Vector6d
   return f;
 }
 
-ServoConfig thesis_servo(const ServoConfig& configured) {
-  ServoConfig s = configured;
+ServoSettings thesis_servo(const ServoSettings& configured) {
+  ServoSettings s = configured;
   s.law = "triangles";
   s.interaction = "desired";
   s.depth = "constant";
@@ -354,7 +354,7 @@ ServoConfig thesis_servo(const ServoConfig& configured) {
 
 TwistEval evaluate_twist(const std::vector<Detection>& detections,
                          const std::vector<FrameTruth>& truth, const Config& config,
-                         const ServoConfig& servo, const std::string& label) {
+                         const ServoSettings& servo, const std::string& label) {
   if (detections.size() != truth.size()) {
     throw Error(fmt::format("twist evaluation: {} frames of detections but {} of truth",
                             detections.size(), truth.size()));
@@ -423,7 +423,7 @@ std::vector<TwistEval> evaluate_laws(const std::vector<Detection>& detections,
       evaluate_twist(detections, truth, config, config.servo, config.servo.law + " (configured)"));
   for (const char* law : {"pose", "least_squares", "triangles", "geometric"}) {
     if (config.servo.law == law) continue;
-    ServoConfig s = config.servo;
+    ServoSettings s = config.servo;
     s.law = law;
     evals.push_back(evaluate_twist(detections, truth, config, s, law));
   }

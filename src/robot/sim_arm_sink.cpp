@@ -10,7 +10,7 @@
 
 namespace markerservo {
 
-SimArmSink::SimArmSink(SimArm arm, const LimitsConfig& limits, double max_hold_s,
+SimArmSink::SimArmSink(SimArm arm, const LimitsSettings& limits, double max_hold_s,
                        std::size_t max_log_samples)
     : arm_(std::move(arm)), limits_(limits), max_hold_s_(max_hold_s), max_log_(max_log_samples) {
   const auto positive = [](const char* key, double v) {

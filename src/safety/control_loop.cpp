@@ -35,7 +35,7 @@ struct ControlLoop::Lane {
   std::thread thread;
 };
 
-ControlLoop::ControlLoop(const LimitsConfig& limits,
+ControlLoop::ControlLoop(const LimitsSettings& limits,
                          std::vector<std::reference_wrapper<Sink>> sinks, double rate_hz,
                          LoopClock clock)
     : sinks_(std::move(sinks)),

@@ -47,7 +47,7 @@ Eigen::Vector3d limit_norm(const Eigen::Vector3d& v, double max_norm) {
   return u * (max_norm / n_u);
 }
 
-SafetyFilter::SafetyFilter(const LimitsConfig& limits, double period_s)
+SafetyFilter::SafetyFilter(const LimitsSettings& limits, double period_s)
     : limits_(limits), period_s_(period_s), watchdog_s_(limits.watchdog_ms / 1000.0) {
   require_positive("limits.linear_speed", limits.linear_speed);
   require_positive("limits.angular_speed", limits.angular_speed);

@@ -92,7 +92,7 @@ LawResult fail(LawStatus status, int points = 0) {
 /// board centre.
 class FeatureLaw : public ControlLaw {
  public:
-  FeatureLaw(const ServoConfig& servo, const CameraModel& camera, const BoardModel& board)
+  FeatureLaw(const ServoSettings& servo, const CameraModel& camera, const BoardModel& board)
       : camera_(camera),
         board_(board),
         depth_(parse_depth(servo.depth)),
@@ -140,7 +140,7 @@ class FeatureLaw : public ControlLaw {
 /// of the solutions per axis.
 class TrianglesLaw final : public FeatureLaw {
  public:
-  TrianglesLaw(const ServoConfig& servo, const CameraModel& camera, const BoardModel& board)
+  TrianglesLaw(const ServoSettings& servo, const CameraModel& camera, const BoardModel& board)
       : FeatureLaw(servo, camera, board), at_(parse_interaction(servo.interaction)) {}
 
   LawResult displacement(const Detection& detection) override {
@@ -194,7 +194,7 @@ class TrianglesLaw final : public FeatureLaw {
 /// layout gives a small command instead of a huge one.
 class LeastSquaresLaw final : public FeatureLaw {
  public:
-  LeastSquaresLaw(const ServoConfig& servo, const CameraModel& camera, const BoardModel& board)
+  LeastSquaresLaw(const ServoSettings& servo, const CameraModel& camera, const BoardModel& board)
       : FeatureLaw(servo, camera, board), at_(parse_interaction(servo.interaction)) {}
 
   LawResult displacement(const Detection& detection) override {
@@ -236,7 +236,7 @@ class PoseLaw final : public ControlLaw {
   /// about twice the centres' RMS error in the evening footage [px].
   static constexpr double kAmbiguityPx = 0.3;
 
-  PoseLaw(const ServoConfig& servo, const CameraModel& camera, const BoardModel& board)
+  PoseLaw(const ServoSettings& servo, const CameraModel& camera, const BoardModel& board)
       : K_(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1),
         distortion_(camera.distortion.begin(), camera.distortion.end()),
         points_(board.marker_points()),
@@ -610,7 +610,7 @@ class GeometricLaw final : public FeatureLaw {
 
 }  // namespace
 
-std::unique_ptr<ControlLaw> make_control_law(const ServoConfig& servo, const CameraModel& camera,
+std::unique_ptr<ControlLaw> make_control_law(const ServoSettings& servo, const CameraModel& camera,
                                              const BoardModel& board) {
   switch (parse_law(servo.law)) {
     case LawKind::triangles:

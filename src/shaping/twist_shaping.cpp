@@ -22,13 +22,13 @@ Vector6d apply_dead_zone(const Vector6d& displacement, double linear, double ang
   return out;
 }
 
-Vector6d shape_twist(const Vector6d& displacement, const ServoConfig& servo,
-                     const LimitsConfig& limits) {
+Vector6d shape_twist(const Vector6d& displacement, const ServoSettings& servo,
+                     const LimitsSettings& limits) {
   return gain_twist(apply_dead_zone(displacement, servo.dead_zone_linear, servo.dead_zone_angular),
                     servo, limits);
 }
 
-DeadZone::DeadZone(const ServoConfig& servo) : servo_(servo) {}
+DeadZone::DeadZone(const ServoSettings& servo) : servo_(servo) {}
 
 Vector6d DeadZone::apply(const Vector6d& displacement, const Vector6d& sigma) {
   Vector6d out = Vector6d::Zero();
@@ -45,7 +45,7 @@ Vector6d DeadZone::apply(const Vector6d& displacement, const Vector6d& sigma) {
   return out;
 }
 
-OneEuroFilter::OneEuroFilter(const ServoConfig& servo) : servo_(servo) {}
+OneEuroFilter::OneEuroFilter(const ServoSettings& servo) : servo_(servo) {}
 
 Vector6d OneEuroFilter::apply(const Vector6d& x, Vector6d& sigma) {
   if (!enabled()) return x;
@@ -73,7 +73,7 @@ Vector6d OneEuroFilter::apply(const Vector6d& x, Vector6d& sigma) {
   return x_;
 }
 
-Vector6d gain_twist(const Vector6d& d, const ServoConfig& servo, const LimitsConfig& limits) {
+Vector6d gain_twist(const Vector6d& d, const ServoSettings& servo, const LimitsSettings& limits) {
   Vector6d twist;
   for (int k = 0; k < 6; ++k) {
     twist[k] = (k < 3 ? servo.gain_linear : servo.gain_angular) * servo.sensitivity[k] * d[k];
@@ -98,7 +98,7 @@ int axis_index(const std::string& bare) {
 
 }  // namespace
 
-Vector6d map_axes(const AxesConfig& axes, const Vector6d& twist_camera) {
+Vector6d map_axes(const AxesSettings& axes, const Vector6d& twist_camera) {
   Vector6d out;
   for (int i = 0; i < 6; ++i) {
     const std::string& a = axes.map[i];
@@ -109,9 +109,9 @@ Vector6d map_axes(const AxesConfig& axes, const Vector6d& twist_camera) {
   return out;
 }
 
-AxesConfig axes_from_rotation(const Eigen::Matrix3d& R, double tolerance) {
+AxesSettings axes_from_rotation(const Eigen::Matrix3d& R, double tolerance) {
   static const char* names[] = {"x", "y", "z"};
-  AxesConfig axes;
+  AxesSettings axes;
   bool ok = std::abs(R.determinant() - 1) < 3 * tolerance;
   for (int i = 0; i < 3 && ok; ++i) {
     // Base axis i takes the one camera axis k with R(i, k) = +-1.

@@ -45,7 +45,7 @@ struct DdsSink::Entities {
   dds_entity_t writer = 0;
 };
 
-DdsSink::DdsSink(const DdsSinkConfig& config) : config_(config) {
+DdsSink::DdsSink(const DdsSinkSettings& config) : config_(config) {
   dds_topic_ = ros_topic_to_dds(config_.topic);
   if (config_.frame_id.empty()) {
     throw Error("frame_id = \"\": must be a non-empty text (the robot's base frame)");

@@ -28,7 +28,7 @@ using Clock = std::chrono::steady_clock;
 constexpr std::size_t kMinIntervals = 16;
 constexpr double kCycleTolerance = 0.2;
 
-void check_limits(const LimitsConfig& l) {
+void check_limits(const LimitsSettings& l) {
   const auto check = [](const char* key, double v) {
     if (!std::isfinite(v) || v <= 0) {
       throw Error(fmt::format("limits.{} = {}: must be a finite number > 0", key, v));
@@ -40,7 +40,7 @@ void check_limits(const LimitsConfig& l) {
 
 double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
-void check_config(const MelfaConfig& c) {
+void check_config(const MelfaSinkSettings& c) {
   const auto bad = [](const char* key, double v, const char* rule) {
     throw Error(fmt::format("sinks.melfa.{} = {}: {}", key, v, rule));
   };
@@ -95,7 +95,7 @@ std::string describe(const MelfaStatus& s, std::string_view name) {
   return out;
 }
 
-MelfaConfig melfa_config_from_spec(std::string_view spec, MelfaConfig base) {
+MelfaSinkSettings melfa_config_from_spec(std::string_view spec, MelfaSinkSettings base) {
   const auto fail = [&](std::string_view rule) { throw Error(fmt::format("{}: {}", spec, rule)); };
   if (spec.substr(0, 5) != "melfa" || (spec.size() > 5 && spec[5] != ':')) {
     fail("must be melfa, melfa:HOST or melfa:HOST:PORT");
@@ -118,7 +118,7 @@ MelfaConfig melfa_config_from_spec(std::string_view spec, MelfaConfig base) {
   return base;
 }
 
-MelfaSink::MelfaSink(const MelfaConfig& config, const LimitsConfig& limits)
+MelfaSink::MelfaSink(const MelfaSinkSettings& config, const LimitsSettings& limits)
     : config_(config), limits_(limits), cycle_s_(config.cycle_ms / 1000.0) {
   check_config(config_);
   check_limits(limits_);

@@ -245,7 +245,7 @@ struct SpnavServer::Impl {
   }
 };
 
-SpnavServer::SpnavServer(const SpnavSinkConfig& config, const LimitsConfig& limits)
+SpnavServer::SpnavServer(const SpnavSinkSettings& config, const LimitsSettings& limits)
     : impl_(std::make_unique<Impl>()) {
   Impl& s = *impl_;
   s.path = resolve_spnav_socket(config.socket);

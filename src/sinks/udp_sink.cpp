@@ -108,7 +108,7 @@ std::optional<TwistCommand> decode_twist(std::span<const std::uint8_t> datagram)
   return decode_json(datagram);
 }
 
-UdpSink::UdpSink(const UdpSinkConfig& config) {
+UdpSink::UdpSink(const UdpSinkSettings& config) {
   if (config.format != "json" && config.format != "binary") {
     throw Error(fmt::format("sinks.udp.format = {}: must be one of json, binary", config.format));
   }

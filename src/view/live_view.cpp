@@ -29,7 +29,7 @@ void outlined_text(cv::Mat& image, const std::string& text, cv::Point at, double
 
 cv::Mat compose_live_view(const cv::Mat& frame, const Detection& detection,
                           const std::optional<Detection>& armed, const Vector6d& twist,
-                          const LimitsConfig& limits, const LiveStatus& status) {
+                          const LimitsSettings& limits, const LiveStatus& status) {
   cv::Mat image = frame.clone();
   if (armed) draw_armed(image, *armed);
   draw_detection(image, detection);

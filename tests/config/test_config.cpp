@@ -200,7 +200,7 @@ TEST(Config, RobotSection) {
   const Config d = default_config();
   EXPECT_DOUBLE_EQ(d.robot.rate_hz, 100.0);
   EXPECT_EQ(d.robot.home_deg, (std::array<double, 6>{0, 0, 45, 0, 45, 0}));
-  EXPECT_EQ(d.robot, RobotConfig{});
+  EXPECT_EQ(d.robot, RobotSettings{});
   const Config c = parse_config("robot: {rate_hz: 50, home_deg: [0, 10, 80, 0, -60, 180]}");
   EXPECT_DOUBLE_EQ(c.robot.rate_hz, 50.0);
   EXPECT_DOUBLE_EQ(c.robot.home_deg[5], 180.0);
@@ -218,14 +218,14 @@ TEST(Config, RobotSection) {
 }
 
 TEST(Config, SinksDdsSection) {
-  const DdsSinkConfig d = default_config().sinks.dds;
-  EXPECT_EQ(d, DdsSinkConfig{});
+  const DdsSinkSettings d = default_config().sinks.dds;
+  EXPECT_EQ(d, DdsSinkSettings{});
   EXPECT_EQ(d.topic, "/servo_node/delta_twist_cmds");
   EXPECT_EQ(d.frame_id, "base_link");
   EXPECT_EQ(d.domain_id, 0);
   EXPECT_DOUBLE_EQ(d.rate_hz, 0.0);
   // The section and each key are optional.
-  EXPECT_EQ(parse_config("sinks: {}").sinks.dds, DdsSinkConfig{});
+  EXPECT_EQ(parse_config("sinks: {}").sinks.dds, DdsSinkSettings{});
   const Config c = parse_config("sinks: {dds: {topic: /ns/twist, domain_id: 232, rate_hz: 1}}");
   EXPECT_EQ(c.sinks.dds.topic, "/ns/twist");
   EXPECT_EQ(c.sinks.dds.frame_id, "base_link");

@@ -16,8 +16,8 @@ std::string melfa_error_of(const std::string& yaml) {
 }
 
 TEST(ConfigMelfa, DefaultsAreTheNotes) {
-  const MelfaConfig& m = default_config().sinks.melfa;
-  EXPECT_EQ(m, MelfaConfig{});
+  const MelfaSinkSettings& m = default_config().sinks.melfa;
+  EXPECT_EQ(m, MelfaSinkSettings{});
   EXPECT_EQ(m.host, "127.0.0.1");
   EXPECT_EQ(m.port, 10000);
   EXPECT_DOUBLE_EQ(m.cycle_ms, 7.11);
@@ -31,7 +31,7 @@ TEST(ConfigMelfa, ParsesEveryKey) {
       "sinks:\n  melfa: {host: 192.168.0.20, port: 10001, cycle_ms: 3.5, reply_timeout_cycles: 3,"
       " max_missed: 4, filter_ms: 0, command_timeout_ms: 50, max_deviation_mm: 20,"
       " max_deviation_deg: 5}\n");
-  const MelfaConfig& m = c.sinks.melfa;
+  const MelfaSinkSettings& m = c.sinks.melfa;
   EXPECT_EQ(m.host, "192.168.0.20");
   EXPECT_EQ(m.port, 10001);
   EXPECT_DOUBLE_EQ(m.cycle_ms, 3.5);

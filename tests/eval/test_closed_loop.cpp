@@ -207,7 +207,7 @@ TEST(ClosedLoopArm, TheIdentityAxisMapDoesNotConverge) {
   o.config_axes = true;
   o.max_steps = 100;
   const ClosedLoopResult r = run_closed_loop(default_config(), o);
-  EXPECT_EQ(r.axes.map, AxesConfig{}.map);
+  EXPECT_EQ(r.axes.map, AxesSettings{}.map);
   EXPECT_EQ(r.converged, 0);
   for (const ClosedLoopTrial& t : r.trials) {
     EXPECT_NE(t.outcome, TrialOutcome::converged);

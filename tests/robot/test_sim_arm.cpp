@@ -46,7 +46,7 @@ void drive(SimArmSink& sink, const Vector6d& t, double seconds, double t0 = 0) {
 TEST(SimArm, FollowsAConstantLinearTwistWithOrientationUnchanged) {
   for (const Vector6d& v : {twist(0.05, 0, 0, 0, 0, 0), twist(0, -0.05, 0, 0, 0, 0),
                             twist(0, 0, 0.05, 0, 0, 0), twist(-0.03, 0.02, -0.04, 0, 0, 0)}) {
-    SimArmSink sink(home_arm(), LimitsConfig{});
+    SimArmSink sink(home_arm(), LimitsSettings{});
     const Eigen::Isometry3d start = sink.tool_pose();
     drive(sink, v, 1.0);
     const Eigen::Isometry3d end = sink.tool_pose();
@@ -62,7 +62,7 @@ TEST(SimArm, FollowsAConstantLinearTwistWithOrientationUnchanged) {
 TEST(SimArm, ARotationTwistTurnsTheToolAboutItsCentre) {
   for (const Vector6d& w :
        {twist(0, 0, 0, 0, 0, 0.3), twist(0, 0, 0, 0.3, 0, 0), twist(0, 0, 0, 0, -0.2, 0.1)}) {
-    SimArmSink sink(home_arm(), LimitsConfig{});
+    SimArmSink sink(home_arm(), LimitsSettings{});
     const Eigen::Isometry3d start = sink.tool_pose();
     drive(sink, w, 1.0);
     const Eigen::Isometry3d end = sink.tool_pose();
@@ -303,7 +303,7 @@ TEST(SimArm, StopsAtTheWristSingularityInsteadOfFlippingTheWrist) {
 }
 
 TEST(SimArmSink, HaltsOnInvalidCommandsAndHoldsACommandAtMostMaxHold) {
-  SimArmSink sink(home_arm(), LimitsConfig{}, 0.1);
+  SimArmSink sink(home_arm(), LimitsSettings{}, 0.1);
   const double x0 = sink.tool_pose().translation().x();
   TwistCommand c;
   c.valid = true;
@@ -344,7 +344,7 @@ TEST(SimArmSink, HaltsOnInvalidCommandsAndHoldsACommandAtMostMaxHold) {
 
 // A sender that asks for four times the limits gets the limits, in the commands' own time.
 TEST(SimArmSink, CutsEveryTwistToTheLimits) {
-  const LimitsConfig limits;  // 0.25 m/s, 0.5 rad/s
+  const LimitsSettings limits;  // 0.25 m/s, 0.5 rad/s
   SimArmSink sink(home_arm(), limits);
   const Eigen::Isometry3d start = sink.tool_pose();
   drive(sink, twist(0.6, 0.8, 0, 0, 0, 2.0), 0.2);
@@ -360,7 +360,7 @@ TEST(SimArmSink, CutsEveryTwistToTheLimits) {
     EXPECT_LE((log[k].p_base_tool - log[k - 1].p_base_tool).norm(), limits.linear_speed * dt + 1e-9)
         << k;
   }
-  LimitsConfig bad;
+  LimitsSettings bad;
   bad.angular_speed = std::numeric_limits<double>::infinity();
   try {
     SimArmSink s(home_arm(), bad);
@@ -373,7 +373,7 @@ TEST(SimArmSink, CutsEveryTwistToTheLimits) {
 // 10 000 commands into a log of at most 64: the whole span is kept (first and last command,
 // evenly spaced between), the memory is bounded, and the travelled length counts every step.
 TEST(SimArmSink, PoseLogIsBoundedAndKeepsTheWholeRun) {
-  SimArmSink sink(home_arm(), LimitsConfig{}, 0.1, 64);
+  SimArmSink sink(home_arm(), LimitsSettings{}, 0.1, 64);
   const Eigen::Vector3d start = sink.tool_pose().translation();
   drive(sink, twist(0.001, 0, 0, 0, 0, 0), 99.99);  // 10 000 commands, 0.1 m
   const std::vector<ToolPoseSample> log = sink.pose_log();
@@ -390,7 +390,7 @@ TEST(SimArmSink, PoseLogIsBoundedAndKeepsTheWholeRun) {
   EXPECT_NEAR(sink.travelled_m(), (sink.tool_pose().translation() - start).norm(), 1e-6);
   EXPECT_NEAR(sink.travelled_m(), 0.001 * 99.99, 1e-5);
   try {
-    SimArmSink s(home_arm(), LimitsConfig{}, 0.1, 1);
+    SimArmSink s(home_arm(), LimitsSettings{}, 0.1, 1);
     FAIL() << "no Error";
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(), "max_log_samples = 1: must be >= 2");
@@ -402,7 +402,7 @@ TEST(SimArmSink, CameraPoseIsTheFlangeTimesTheMountTransform) {
   T_flange_camera.translation() = Eigen::Vector3d(0.05, 0, 0.02);
   T_flange_camera.linear() = exp_so3(Eigen::Vector3d(0, 0, std::numbers::pi / 2));
   SimArmSink sink(SimArm(ArmKinematics::rv6s(), SimArm::rv6s_home(), {}, T_flange_camera),
-                  LimitsConfig{});
+                  LimitsSettings{});
   const SimArm arm = sink.arm();
   EXPECT_TRUE(sink.camera_pose().isApprox(arm.kinematics().T_base_flange(arm.q()) * T_flange_camera,
                                           1e-12));

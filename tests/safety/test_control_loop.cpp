@@ -71,7 +71,7 @@ Vector6d vx(double v) {
 
 TEST(ControlLoop, SendsOneNumberedCommandPerPeriodAndAFinalZeroOnStop) {
   RecordingSink a, b;
-  ControlLoop loop(LimitsConfig{}, {a, b}, 100.0);
+  ControlLoop loop(LimitsSettings{}, {a, b}, 100.0);
   EXPECT_DOUBLE_EQ(loop.period_s(), 0.01);
   std::this_thread::sleep_for(300ms);
   loop.stop();
@@ -100,7 +100,7 @@ TEST(ControlLoop, SendsOneNumberedCommandPerPeriodAndAFinalZeroOnStop) {
 
 TEST(ControlLoop, WatchdogHaltsEverySinkWhenTheProducerHangs) {
   RecordingSink sink;
-  LimitsConfig limits;  // watchdog 100 ms
+  LimitsSettings limits;  // watchdog 100 ms
   ControlLoop loop(limits, {sink}, 100.0);
   loop.set_enabled(true);
   // The producer runs at about 50 Hz for 0.3 s, then hangs (submits nothing at all).
@@ -150,7 +150,7 @@ TEST(ControlLoop, AThrowingSinkDoesNotStopTheOthers) {
   RecordingSink good;
   ThrowingSink bad;
   {
-    ControlLoop loop(LimitsConfig{}, {bad, good}, 200.0);
+    ControlLoop loop(LimitsSettings{}, {bad, good}, 200.0);
     std::this_thread::sleep_for(100ms);
     loop.stop();
     ASSERT_FALSE(loop.sink_errors().empty());
@@ -163,7 +163,7 @@ TEST(ControlLoop, AThrowingSinkDoesNotStopTheOthers) {
 // The producer asks for four times the speed limit: every command the loop sends is within
 // the speed and acceleration limits, and the arm moves no faster than the limit.
 TEST(ControlLoop, DrivesTheSimulatedArmWithinTheSpeedLimit) {
-  const LimitsConfig limits;  // 0.25 m/s, 1 m/s^2
+  const LimitsSettings limits;  // 0.25 m/s, 1 m/s^2
   SimArmSink arm(SimArm(ArmKinematics::rv6s(), SimArm::rv6s_home()), limits);
   RecordingSink commands;
   const Eigen::Vector3d start = arm.tool_pose().translation();
@@ -205,7 +205,7 @@ TEST(ControlLoop, DrivesTheSimulatedArmWithinTheSpeedLimit) {
 // clock took between frames, so the watchdog never sees the rendering time.
 TEST(ControlLoop, ASimulatedClockRunsThePeriodsBeforeEachFrame) {
   RecordingSink sink;
-  ControlLoop loop(LimitsConfig{}, {sink}, 100.0, ControlLoop::LoopClock::simulated);
+  ControlLoop loop(LimitsSettings{}, {sink}, 100.0, ControlLoop::LoopClock::simulated);
   loop.set_enabled(true);
   std::this_thread::sleep_for(50ms);
   EXPECT_TRUE(sink.entries().empty()) << "no thread ticks on its own";
@@ -231,7 +231,7 @@ TEST(ControlLoop, ASimulatedClockRunsThePeriodsBeforeEachFrame) {
 TEST(ControlLoop, RejectsABadRate) {
   RecordingSink sink;
   try {
-    ControlLoop loop(LimitsConfig{}, {sink}, 0.0);
+    ControlLoop loop(LimitsSettings{}, {sink}, 0.0);
     FAIL();
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(), "rate_hz = 0: must be a number in (0, 1000]");
@@ -308,15 +308,15 @@ class FrameAge : public ::testing::TestWithParam<StaleCase> {};
 // coming. The same camera with fresh frames moves them all, so the halt is the frames' age.
 TEST_P(FrameAge, ACameraDeliveringOldFramesHaltsEverySink) {
   const StaleCase c = GetParam();
-  SimArmSink arm(SimArm(ArmKinematics::rv6s(), SimArm::rv6s_home()), LimitsConfig{});
+  SimArmSink arm(SimArm(ArmKinematics::rv6s(), SimArm::rv6s_home()), LimitsSettings{});
   UdpReceiver receiver;
-  UdpSinkConfig udp_config;
+  UdpSinkSettings udp_config;
   udp_config.port = receiver.port();
   UdpSink udp(udp_config);
   RecordingSink recording;
   const Eigen::Vector3d start = arm.tool_pose().translation();
   BufferingCamera camera{std::chrono::milliseconds(c.age_ms)};
-  LimitsConfig limits;  // watchdog 100 ms
+  LimitsSettings limits;  // watchdog 100 ms
   {
     ControlLoop loop(limits, {arm, udp, recording}, 100.0);
     loop.set_enabled(true);
@@ -364,7 +364,7 @@ INSTANTIATE_TEST_SUITE_P(Camera, FrameAge,
 // is already too old, so the next tick halts.
 TEST(ControlLoop, HaltsAtTheNextTickWhenFramesTurnOld) {
   RecordingSink sink;
-  ControlLoop loop(LimitsConfig{}, {sink}, 100.0);
+  ControlLoop loop(LimitsSettings{}, {sink}, 100.0);
   loop.set_enabled(true);
   BufferingCamera fresh{0ms}, buffering{300ms};
   auto until = ControlLoop::Clock::now() + 300ms;
@@ -425,7 +425,7 @@ class SlowSink final : public Sink {
 TEST(ControlLoop, ASlowSinkHoldsUpNeitherTheOthersNorTheirHalt) {
   SlowSink slow(150ms);
   RecordingSink fast;
-  ControlLoop loop(LimitsConfig{}, {slow, fast}, 100.0);
+  ControlLoop loop(LimitsSettings{}, {slow, fast}, 100.0);
   loop.set_enabled(true);
   const auto until = ControlLoop::Clock::now() + 400ms;
   double last_frame_s = 0;
@@ -484,7 +484,7 @@ TEST(ControlLoop, ASlowSinkHoldsUpNeitherTheOthersNorTheirHalt) {
 TEST(ControlLoop, CountsSendsLongerThanAQuarterOfThePeriod) {
   SlowSink slow(30ms);
   RecordingSink fast;
-  ControlLoop loop(LimitsConfig{}, {fast, slow}, 10.0);  // period 100 ms: 30 ms is slow
+  ControlLoop loop(LimitsSettings{}, {fast, slow}, 10.0);  // period 100 ms: 30 ms is slow
   std::this_thread::sleep_for(350ms);
   loop.stop();
   const std::vector<SlowSends> report = loop.slow_sends();

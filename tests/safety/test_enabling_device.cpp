@@ -137,7 +137,7 @@ class RecordingSink : public Sink {
 /// A 100 Hz control loop fed a fresh twist every 5 ms, so only the dead-man halts it.
 struct Rig {
   RecordingSink sink;
-  ControlLoop loop{LimitsConfig{}, {sink}, 100.0};
+  ControlLoop loop{LimitsSettings{}, {sink}, 100.0};
   std::atomic<bool> done{false};
   std::thread producer{[this] {
     Vector6d t = Vector6d::Zero();

@@ -32,7 +32,7 @@ TwistCommand run_constant(SafetyFilter& f, const Vector6d& t, double& now, int s
 }
 
 TEST(SafetyFilter, StartsHaltedUntilInputAndDeadMan) {
-  SafetyFilter f(LimitsConfig{}, kPeriod);
+  SafetyFilter f(LimitsSettings{}, kPeriod);
   TwistCommand c = f.step(0.0);
   EXPECT_FALSE(c.valid);
   EXPECT_EQ(f.halt_reason(), HaltReason::watchdog);
@@ -53,7 +53,7 @@ TEST(SafetyFilter, StartsHaltedUntilInputAndDeadMan) {
 // time, so nobody needs to call in to end it; a renewal extends it, set_enabled(false) and a
 // NaN deadline end it at once.
 TEST(SafetyFilter, AnEnableLeaseEndsAtItsDeadlineWithoutAnyCall) {
-  SafetyFilter f(LimitsConfig{}, kPeriod);
+  SafetyFilter f(LimitsSettings{}, kPeriod);
   double now = 0;
   f.set_enabled_until(0.495);
   EXPECT_TRUE(run_constant(f, twist(0.1, 0, 0, 0, 0, 0), now, 49).valid);  // now = 0.49
@@ -72,7 +72,7 @@ TEST(SafetyFilter, AnEnableLeaseEndsAtItsDeadlineWithoutAnyCall) {
 }
 
 TEST(SafetyFilter, ReachesATargetWithinLimitsAndKeepsTheDirectionOfAnOverSpeedOne) {
-  const LimitsConfig limits;  // 0.25 m/s, 0.5 rad/s, 1 m/s^2, 2 rad/s^2
+  const LimitsSettings limits;  // 0.25 m/s, 0.5 rad/s, 1 m/s^2, 2 rad/s^2
   SafetyFilter f(limits, kPeriod);
   f.set_enabled(true);
   double now = 0;
@@ -91,7 +91,7 @@ TEST(SafetyFilter, ReachesATargetWithinLimitsAndKeepsTheDirectionOfAnOverSpeedOn
 }
 
 TEST(SafetyFilter, RampsUpAndDownAtTheAccelerationLimit) {
-  LimitsConfig limits;
+  LimitsSettings limits;
   SafetyFilter f(limits, kPeriod);
   f.set_enabled(true);
   double now = 0;
@@ -115,7 +115,7 @@ TEST(SafetyFilter, RampsUpAndDownAtTheAccelerationLimit) {
 
 TEST(SafetyFilter, StopsAtOnceOnInvalidNotSeenOrReleasedDeadMan) {
   for (int which = 0; which < 5; ++which) {
-    SafetyFilter f(LimitsConfig{}, kPeriod);
+    SafetyFilter f(LimitsSettings{}, kPeriod);
     f.set_enabled(true);
     double now = 0;
     TwistCommand c = run_constant(f, twist(0.2, 0, 0, 0, 0.4, 0), now, 50);
@@ -161,7 +161,7 @@ TEST(SafetyFilter, StopsAtOnceOnInvalidNotSeenOrReleasedDeadMan) {
 TEST(SafetyFilter, WatchdogFiresWithinWatchdogPlusOnePeriodOfInjectedTime) {
   for (const double period : {0.01, 0.004, 0.007, 0.02}) {
     for (const double watchdog_ms : {100.0, 30.0}) {
-      LimitsConfig limits;
+      LimitsSettings limits;
       limits.watchdog_ms = watchdog_ms;
       SafetyFilter f(limits, period);
       f.set_enabled(true);
@@ -184,7 +184,7 @@ TEST(SafetyFilter, WatchdogFiresWithinWatchdogPlusOnePeriodOfInjectedTime) {
 }
 
 TEST(SafetyFilter, WatchdogWatchesTheFrameAgeAsWellAsTheTwist) {
-  SafetyFilter f(LimitsConfig{}, kPeriod);
+  SafetyFilter f(LimitsSettings{}, kPeriod);
   f.set_enabled(true);
   // A pipeline that keeps re-sending the twist of a frame from 0 s: halted at 0.1 s.
   for (int k = 0; k <= 12; ++k) {
@@ -209,7 +209,7 @@ TEST(SafetyFilter, NeverExceedsItsLimitsAndNeverEmitsNonFiniteOverSeededHostileI
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
   for (int run = 0; run < 20; ++run) {
-    LimitsConfig limits;
+    LimitsSettings limits;
     limits.linear_speed = 0.05 + 0.5 * std::abs(u(rng));
     limits.angular_speed = 0.05 + 1.0 * std::abs(u(rng));
     limits.linear_accel = 0.2 + 3 * std::abs(u(rng));
@@ -299,7 +299,7 @@ TEST(SafetyFilter, LimitNormKeepsDirectionAndSurvivesHugeComponents) {
 }
 
 TEST(SafetyFilter, ErrorsNameTheValueAndTheRule) {
-  LimitsConfig bad;
+  LimitsSettings bad;
   bad.linear_speed = 0;
   try {
     SafetyFilter f(bad, kPeriod);
@@ -308,12 +308,12 @@ TEST(SafetyFilter, ErrorsNameTheValueAndTheRule) {
     EXPECT_STREQ(e.what(), "limits.linear_speed = 0: must be a finite number > 0");
   }
   try {
-    SafetyFilter f(LimitsConfig{}, -1);
+    SafetyFilter f(LimitsSettings{}, -1);
     FAIL();
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(), "period_s = -1: must be a finite number > 0");
   }
-  SafetyFilter f(LimitsConfig{}, kPeriod);
+  SafetyFilter f(LimitsSettings{}, kPeriod);
   static_cast<void>(f.step(1.0));
   try {
     static_cast<void>(f.step(0.5));

@@ -170,7 +170,7 @@ TEST(ServoController, NewPositionRejectsAPeriodThatIsNotFiniteAndPositive) {
 // the target still moves at most the limits times the time that really passed, and starts
 // under the acceleration limit.
 TEST(ServoController, NewPositionHoldsTheLimitsInTheCallersRealTime) {
-  const LimitsConfig limits;                     // 0.25 m/s, 0.5 rad/s, 1 m/s^2, 2 rad/s^2
+  const LimitsSettings limits;                   // 0.25 m/s, 0.5 rad/s, 1 m/s^2, 2 rad/s^2
   TargetMode m(displacement(0.06, 0.08), 10.0);  // at gain 10/s: 0.6 m/s, 0.8 rad/s wanted
   Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
   const double dt = 0.01;

@@ -28,7 +28,7 @@ TEST(DeadZone, IsContinuousAndPerAxis) {
 }
 
 TEST(Shaping, GainsTimesSensitivities) {
-  ServoConfig servo;
+  ServoSettings servo;
   servo.dead_zone_linear = 0;
   servo.dead_zone_angular = 0;
   servo.gain_linear = 2.0;
@@ -36,16 +36,16 @@ TEST(Shaping, GainsTimesSensitivities) {
   servo.sensitivity = {1, 1, 3, 1, 1, 0.5};
   Vector6d d;
   d << 0.01, -0.02, 0.01, 0.1, 0.2, -0.4;
-  const Vector6d t = shape_twist(d, servo, LimitsConfig{});
+  const Vector6d t = shape_twist(d, servo, LimitsSettings{});
   Vector6d want;
   want << 0.02, -0.04, 0.06, 0.05, 0.1, -0.1;
   EXPECT_TRUE(t.isApprox(want, 1e-12)) << t.transpose();
 }
 
 TEST(Shaping, TheThesisNormalisationGivesTheMaximumSpeedInTheSameDirection) {
-  ServoConfig servo;
+  ServoSettings servo;
   servo.normalise = true;
-  LimitsConfig limits;
+  LimitsSettings limits;
   Vector6d d;
   d << 0.03, 0.04, 0.01, 0, 0, 0.5;
   const Vector6d t = shape_twist(d, servo, limits);
@@ -58,14 +58,14 @@ TEST(Shaping, TheThesisNormalisationGivesTheMaximumSpeedInTheSameDirection) {
 }
 
 TEST(AxisMap, SignedPermutation) {
-  AxesConfig axes;
+  AxesSettings axes;
   axes.map = {"-x", "z", "+y", "-rx", "rz", "ry"};
   Vector6d t;
   t << 1, 2, 3, 4, 5, 6;
   Vector6d want;
   want << -1, 3, 2, -4, 6, 5;
   EXPECT_EQ(map_axes(axes, t), want);
-  EXPECT_EQ(map_axes(AxesConfig{}, t), t);
+  EXPECT_EQ(map_axes(AxesSettings{}, t), t);
 }
 
 // Every one of the 24 axis-aligned rotations gives the map that rotates the twist by it.
@@ -96,7 +96,7 @@ TEST(AxisMap, FromTheForwardLookingCamera) {
   R.col(0) = -Eigen::Vector3d::UnitY();
   R.col(1) = -Eigen::Vector3d::UnitZ();
   R.col(2) = Eigen::Vector3d::UnitX();
-  const AxesConfig axes = axes_from_rotation(R);
+  const AxesSettings axes = axes_from_rotation(R);
   const std::array<std::string, 6> want{"z", "-x", "-y", "rz", "-rx", "-ry"};
   EXPECT_EQ(axes.map, want);
 }
@@ -124,7 +124,7 @@ namespace {
 
 /// Frames in which axis ry switched between resting and commanding, over a displacement
 /// hovering about `centre` by +-0.015 rad (seeded), with sigma 0.02 rad.
-int switches(const ServoConfig& servo, double centre) {
+int switches(const ServoSettings& servo, double centre) {
   DeadZone zone(servo);
   Vector6d sigma = Vector6d::Zero();
   sigma[4] = 0.02;
@@ -143,7 +143,7 @@ int switches(const ServoConfig& servo, double centre) {
 }
 
 TEST(DeadZone, StartsBeyondItsSigmasStopsBelowFewerAndEndsAtZero) {
-  ServoConfig s;  // dead zone 0.035 rad, start 3 sigma, stop 2 sigma
+  ServoSettings s;  // dead zone 0.035 rad, start 3 sigma, stop 2 sigma
   DeadZone zone(s);
   Vector6d sigma = Vector6d::Zero();
   sigma[4] = 0.02;  // start beyond 0.06 rad, stop below 0.04 rad
@@ -167,7 +167,7 @@ TEST(DeadZone, StartsBeyondItsSigmasStopsBelowFewerAndEndsAtZero) {
 }
 
 TEST(DeadZone, HysteresisDoesNotChatterOnNoiseAboutTheStart) {
-  ServoConfig s;
+  ServoSettings s;
   // Noise about the start (0.06 rad): it starts once and stays on, as 0.045 > stop (0.04).
   EXPECT_EQ(switches(s, 0.06), 1);
   // Noise about the stop (0.04 rad) from rest: it never starts.
@@ -178,7 +178,7 @@ TEST(DeadZone, HysteresisDoesNotChatterOnNoiseAboutTheStart) {
 }
 
 TEST(OneEuroFilter, OffPassesThroughAndOnSmoothsRestButFollowsAFastMove) {
-  ServoConfig servo;
+  ServoSettings servo;
   Vector6d sigma = Vector6d::Constant(0.01);
   OneEuroFilter off(servo);
   const Vector6d x = Vector6d::Constant(0.2);

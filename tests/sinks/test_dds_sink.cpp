@@ -41,9 +41,9 @@ constexpr const char* kLoopbackConfig =
 
 /// A domain id and a topic of this process alone: ctest runs each test in its own process,
 /// possibly in parallel with others, and the pid keeps them apart twice over.
-DdsSinkConfig test_config() {
+DdsSinkSettings test_config() {
   ::setenv("CYCLONEDDS_URI", kLoopbackConfig, 1);
-  DdsSinkConfig c;
+  DdsSinkSettings c;
   c.domain_id = 1 + static_cast<int>(::getpid() % 230);
   c.topic = "/markerservo_test_" + std::to_string(::getpid()) + "/delta_twist_cmds";
   c.frame_id = "test_base";
@@ -202,7 +202,7 @@ TEST(DdsSink, TopicAndTypeNamesAreRos2s) {
 }
 
 TEST(DdsSink, ConstructorRejectsABadConfigByKey) {
-  auto error_of = [](const DdsSinkConfig& c) -> std::string {
+  auto error_of = [](const DdsSinkSettings& c) -> std::string {
     try {
       DdsSink sink(c);
     } catch (const Error& e) {
@@ -210,7 +210,7 @@ TEST(DdsSink, ConstructorRejectsABadConfigByKey) {
     }
     return "";
   };
-  DdsSinkConfig c = test_config();
+  DdsSinkSettings c = test_config();
   c.domain_id = 233;
   EXPECT_EQ(error_of(c), "domain_id = 233: must be an integer in [0, 232]");
   c = test_config();
@@ -245,7 +245,7 @@ TEST(DdsSink, NoSubscriberIsNotAnError) {
 }
 
 TEST(DdsSink, RateHzPublishesOnAScheduleAndHaltsAtOnce) {
-  DdsSinkConfig c = test_config();
+  DdsSinkSettings c = test_config();
   c.rate_hz = 30;  // from a 100 Hz loop: 10 ms ticks do not divide 33.3 ms
   DdsSink sink(c);
   for (std::uint64_t i = 0; i < 300; ++i) sink.send(command(i));  // 3 s of commands
@@ -465,7 +465,7 @@ TEST(DdsSink, DrivenByTheControlLoop) {
   const int n = 40;  // the ramp reaches the limit at the 25th
   Listener listener(sink, n, 60, "normal");
   connect(sink, listener);
-  const LimitsConfig limits;
+  const LimitsSettings limits;
   {
     ControlLoop loop(limits, {sink}, 100.0);
     loop.set_enabled(true);

@@ -33,8 +33,8 @@ MelfaSimOptions sim_options() {
   return o;
 }
 
-MelfaConfig sink_config(int port) {
-  MelfaConfig c;
+MelfaSinkSettings sink_config(int port) {
+  MelfaSinkSettings c;
   c.port = port;
   c.max_missed = 5;
   return c;
@@ -84,7 +84,7 @@ bool streaming(const MelfaSink& s) { return s.status().state == MelfaLinkState::
 TEST(MelfaSink, SendsOnlyNullBeforeAValidReply) {
   test::RawPeer controller;  // listens, never answers
   ASSERT_TRUE(controller.ok());
-  MelfaSink sink(sink_config(controller.port()), LimitsConfig{});
+  MelfaSink sink(sink_config(controller.port()), LimitsSettings{});
   Feeder feeder(sink);
   feeder.set(twist(0.1, 0, 0, 0, 0, 0));
   int seen = 0;
@@ -118,7 +118,7 @@ TEST(MelfaSink, SendsOnlyNullBeforeAValidReply) {
 TEST(MelfaSink, SeedsFromFeedbackAndHoldsWithoutCommand) {
   MelfaSim sim(sim_options());
   const Eigen::Isometry3d home = sim.tool_pose();
-  MelfaSink sink(sink_config(sim.port()), LimitsConfig{});
+  MelfaSink sink(sink_config(sim.port()), LimitsSettings{});
   ASSERT_TRUE(wait_for([&] { return streaming(sink); }));
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const MelfaStatus s = sink.status();
@@ -135,11 +135,11 @@ TEST(MelfaSink, SeedsFromFeedbackAndHoldsWithoutCommand) {
 
 TEST(MelfaSink, ToolFollowsTheTwistOfTheControlLoop) {
   MelfaSim sim(sim_options());
-  MelfaSink sink(sink_config(sim.port()), LimitsConfig{});
+  MelfaSink sink(sink_config(sim.port()), LimitsSettings{});
   ASSERT_TRUE(wait_for([&] { return streaming(sink); }));
   const Eigen::Isometry3d start = sim.tool_pose();
   const Vector6d v = twist(0.04, -0.03, 0.02, 0, 0, 0.2);
-  LimitsConfig limits;
+  LimitsSettings limits;
   {
     // The real control loop at 100 Hz (not the MXT cycle): the two rates meet in the sink.
     ControlLoop loop(limits, {std::ref<Sink>(sink)}, 100.0);
@@ -180,7 +180,7 @@ TEST(MelfaSink, ToolFollowsTheTwistOfTheControlLoop) {
 
 TEST(MelfaSink, EndStopsTheRobotAndLaterCommandsDoNothing) {
   MelfaSim sim(sim_options());
-  MelfaSink sink(sink_config(sim.port()), LimitsConfig{});
+  MelfaSink sink(sink_config(sim.port()), LimitsSettings{});
   ASSERT_TRUE(wait_for([&] { return streaming(sink); }));
   {
     Feeder feeder(sink);
@@ -203,7 +203,7 @@ TEST(MelfaSink, EndStopsTheRobotAndLaterCommandsDoNothing) {
 
 TEST(MelfaSink, LostRepliesHoldThenReseedWithoutAJump) {
   MelfaSim sim(sim_options());
-  MelfaSink sink(sink_config(sim.port()), LimitsConfig{});
+  MelfaSink sink(sink_config(sim.port()), LimitsSettings{});
   ASSERT_TRUE(wait_for([&] { return streaming(sink); }));
   Feeder feeder(sink);
   feeder.set(twist(0.05, 0, 0, 0, 0, 0));
@@ -234,7 +234,7 @@ TEST(MelfaSink, SingleMissesHoldOneCycleAndKeepStreaming) {
   MelfaSimOptions o = sim_options();
   o.drop_every = 4;
   MelfaSim sim(o);
-  MelfaSink sink(sink_config(sim.port()), LimitsConfig{});
+  MelfaSink sink(sink_config(sim.port()), LimitsSettings{});
   ASSERT_TRUE(wait_for([&] { return streaming(sink); }));
   Feeder feeder(sink);
   feeder.set(twist(0, 0, 0.05, 0, 0, 0));
@@ -252,7 +252,7 @@ TEST(MelfaSink, LateRepliesAreNeverUsed) {
   MelfaSimOptions o = sim_options();
   o.reply_delay_ms = 25;  // beyond two cycles (14.2 ms)
   MelfaSim sim(o);
-  MelfaSink sink(sink_config(sim.port()), LimitsConfig{});
+  MelfaSink sink(sink_config(sim.port()), LimitsSettings{});
   Feeder feeder(sink);
   feeder.set(twist(0.05, 0, 0, 0, 0, 0));
   ASSERT_TRUE(wait_for([&] { return sink.status().late > 10; }));
@@ -272,7 +272,7 @@ TEST(MelfaSink, RestartedSimulatorIsFollowedFromItsOwnPose) {
   MelfaSimOptions o = sim_options();
   auto sim = std::make_unique<MelfaSim>(o);
   const int port = sim->port();
-  MelfaSink sink(sink_config(port), LimitsConfig{});
+  MelfaSink sink(sink_config(port), LimitsSettings{});
   ASSERT_TRUE(wait_for([&] { return streaming(sink); }));
   Feeder feeder(sink);
   feeder.set(twist(0, 0.05, 0, 0, 0, 0));
@@ -298,7 +298,7 @@ TEST(MelfaSink, GarbageRepliesAreCountedAndIgnored) {
   MelfaSimOptions o = sim_options();
   o.garbage_every = 3;
   MelfaSim sim(o);
-  MelfaSink sink(sink_config(sim.port()), LimitsConfig{});
+  MelfaSink sink(sink_config(sim.port()), LimitsSettings{});
   Feeder feeder(sink);
   feeder.set(twist(0.05, 0, 0, 0, 0, 0));
   ASSERT_TRUE(wait_for([&] { return sink.status().moves > 60; }));
@@ -311,7 +311,7 @@ TEST(MelfaSink, GarbageRepliesAreCountedAndIgnored) {
 
 TEST(MelfaSink, UnreachableTargetsDoNotWindUp) {
   MelfaSim sim(sim_options());
-  MelfaSink sink(sink_config(sim.port()), LimitsConfig{});
+  MelfaSink sink(sink_config(sim.port()), LimitsSettings{});
   ASSERT_TRUE(wait_for([&] { return streaming(sink); }));
   Feeder feeder(sink);
   feeder.set(twist(0.25, 0, 0, 0, 0, 0));  // out of the RV-6S's reach within ~2 s
@@ -379,7 +379,7 @@ bool answer_until(test::RawPeer& controller, const Eigen::Vector3d& p_mm,
 // as cycle_ms, or at once, does not make the tool faster, and a twist above the limits is
 // cut to them. Measured on the simulator's side from the MOVE targets it received.
 TEST(MelfaSink, SpeedFollowsTimeNotRepliesAndIsCutToTheLimits) {
-  const LimitsConfig limits;  // 0.25 m/s
+  const LimitsSettings limits;  // 0.25 m/s
   for (const bool immediate : {false, true}) {
     MelfaSimOptions o = sim_options();
     o.cycle_ms = 3.5;  // the sink keeps cycle_ms 7.11
@@ -415,7 +415,7 @@ TEST(MelfaSink, SpeedFollowsTimeNotRepliesAndIsCutToTheLimits) {
 
 TEST(MelfaSink, AMatchingControllerIsNotReported) {
   MelfaSim sim(sim_options());  // 7.11 ms, as the sink
-  MelfaSink sink(sink_config(sim.port()), LimitsConfig{});
+  MelfaSink sink(sink_config(sim.port()), LimitsSettings{});
   ASSERT_TRUE(wait_for([&] { return sink.status().replies > 80; }));
   const MelfaStatus s = sink.status();
   EXPECT_NEAR(s.measured_cycle_ms, 7.11, 1.4);  // within the 20 %
@@ -429,7 +429,7 @@ TEST(MelfaSink, AMatchingControllerIsNotReported) {
 TEST(MelfaSink, OnlyTheControllerIsHeard) {
   test::RawPeer controller, intruder;
   ASSERT_TRUE(controller.ok() && intruder.ok());
-  MelfaSink sink(sink_config(controller.port()), LimitsConfig{});
+  MelfaSink sink(sink_config(controller.port()), LimitsSettings{});
   int sink_port = 0;
   std::optional<mxt::Packet> p = next_from_sink(controller, &sink_port);
   ASSERT_TRUE(p.has_value());
@@ -458,7 +458,7 @@ TEST(MelfaSink, CCountStartsAtARandomValue) {
   std::vector<std::uint32_t> first;
   for (int i = 0; i < 3; ++i) {
     test::RawPeer controller;
-    MelfaSink sink(sink_config(controller.port()), LimitsConfig{});
+    MelfaSink sink(sink_config(controller.port()), LimitsSettings{});
     const std::optional<mxt::Packet> p = next_from_sink(controller);
     ASSERT_TRUE(p.has_value());
     first.push_back(p->ccount);
@@ -473,7 +473,7 @@ TEST(MelfaSink, CCountStartsAtARandomValue) {
 // seeds nothing and moves nothing; a reachable one afterwards is taken.
 TEST(MelfaSink, FeedbackBeyondTheArmsReachIsRefused) {
   test::RawPeer controller;
-  MelfaSink sink(sink_config(controller.port()), LimitsConfig{});
+  MelfaSink sink(sink_config(controller.port()), LimitsSettings{});
   Feeder feeder(sink);
   feeder.set(twist(0.1, 0, 0, 0, 0, 0));
   int sink_port = 0;
@@ -504,11 +504,11 @@ TEST(MelfaSink, FeedbackBeyondTheArmsReachIsRefused) {
 }
 
 TEST(MelfaSink, SpecAndConfigErrors) {
-  const MelfaConfig base;
+  const MelfaSinkSettings base;
   EXPECT_EQ(melfa_config_from_spec("melfa", base), base);
   EXPECT_EQ(melfa_config_from_spec("melfa:192.168.0.20", base).host, "192.168.0.20");
   EXPECT_EQ(melfa_config_from_spec("melfa:192.168.0.20", base).port, 10000);
-  const MelfaConfig c = melfa_config_from_spec("melfa:robot.local:10001", base);
+  const MelfaSinkSettings c = melfa_config_from_spec("melfa:robot.local:10001", base);
   EXPECT_EQ(c.host, "robot.local");
   EXPECT_EQ(c.port, 10001);
   const auto error_of = [&](const char* spec) {
@@ -523,15 +523,15 @@ TEST(MelfaSink, SpecAndConfigErrors) {
   EXPECT_EQ(error_of("melfa:h:0"), "melfa:h:0: PORT must be an integer in [1, 65535]");
   EXPECT_EQ(error_of("melfa::10000"), "melfa::10000: HOST must not be empty");
   EXPECT_EQ(error_of("melfax"), "melfax: must be melfa, melfa:HOST or melfa:HOST:PORT");
-  MelfaConfig bad;
+  MelfaSinkSettings bad;
   bad.cycle_ms = 0.5;
   try {
-    MelfaSink sink(bad, LimitsConfig{});
+    MelfaSink sink(bad, LimitsSettings{});
     FAIL() << "no Error";
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(), "sinks.melfa.cycle_ms = 0.5: must be a number in [1, 50]");
   }
-  LimitsConfig no_speed;
+  LimitsSettings no_speed;
   no_speed.linear_speed = 0;
   try {
     MelfaSink sink(base, no_speed);
@@ -539,7 +539,7 @@ TEST(MelfaSink, SpecAndConfigErrors) {
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(), "limits.linear_speed = 0: must be a finite number > 0");
   }
-  MelfaSink sink(base, LimitsConfig{});
+  MelfaSink sink(base, LimitsSettings{});
   EXPECT_EQ(sink.name(), "melfa:127.0.0.1:10000");
   EXPECT_DOUBLE_EQ(sink.cycle_s(), 0.00711);
 }

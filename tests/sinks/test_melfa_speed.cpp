@@ -79,7 +79,7 @@ TEST_P(MelfaSpeed, CommandedToolNeverExceedsTheLimitOverAny100msWindow) {
 
   const Config config = test_config(saturated);
   test::StandInController controller(cycle_ms, home_pose_mxt());
-  MelfaConfig melfa = config.sinks.melfa;  // cycle_ms 7.11, whatever the stand-in does
+  MelfaSinkSettings melfa = config.sinks.melfa;  // cycle_ms 7.11, whatever the stand-in does
   melfa.port = controller.port();
   MelfaSink sink(melfa, config.limits);
   ASSERT_TRUE(test::wait_for([&] { return sink.status().state == MelfaLinkState::streaming; }));

@@ -28,7 +28,7 @@ using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
 SpnavServer make_server(const std::string& path) {
-  return SpnavServer(SpnavSinkConfig{path, 350}, LimitsConfig{});  // 0.25 m/s, 0.5 rad/s
+  return SpnavServer(SpnavSinkSettings{path, 350}, LimitsSettings{});  // 0.25 m/s, 0.5 rad/s
 }
 
 TwistCommand command(std::uint64_t seq, double t, Vector6d twist, bool valid = true) {
@@ -493,7 +493,7 @@ TEST(SpnavSocketPath, AutoWithoutRuntimeDirectoryCreatesAPrivateDirectoryAndClea
   const std::string dir = base.file("markerservo-" + std::to_string(::getuid()));
   const mode_t umask = ::umask(0);  // the most permissive umask must not leak into the mode
   std::optional<SpnavServer> server;
-  server.emplace(SpnavSinkConfig{"auto", 350}, LimitsConfig{});
+  server.emplace(SpnavSinkSettings{"auto", 350}, LimitsSettings{});
   ::umask(umask);
   EXPECT_EQ(server->path(), dir + "/spnav.sock");
   EXPECT_EQ(server->name(), "spnav:" + dir + "/spnav.sock");
@@ -511,7 +511,7 @@ TEST(SpnavSocketPath, AutoWithoutRuntimeDirectoryCreatesAPrivateDirectoryAndClea
   EXPECT_FALSE(std::filesystem::exists(dir + "/spnav.sock"));
   EXPECT_TRUE(std::filesystem::is_directory(dir));  // kept, and reused by the next run
   server.reset();
-  server.emplace(SpnavSinkConfig{"auto", 350}, LimitsConfig{});
+  server.emplace(SpnavSinkSettings{"auto", 350}, LimitsSettings{});
   EXPECT_TRUE(std::filesystem::exists(dir + "/spnav.sock"));
 }
 
@@ -561,7 +561,7 @@ TEST(SpnavSocketPath, TheServerRefusesAnUnsafeDirectory) {
   const std::string dir = base.file("markerservo-" + std::to_string(::getuid()));
   ASSERT_EQ(::symlink(elsewhere.file("").c_str(), dir.c_str()), 0);
   try {
-    SpnavServer server(SpnavSinkConfig{"auto", 350}, LimitsConfig{});
+    SpnavServer server(SpnavSinkSettings{"auto", 350}, LimitsSettings{});
     FAIL() << "bound at " << server.path();
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()), refusal(dir, "is a symbolic link"));

@@ -75,7 +75,7 @@ class UdpFormats : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(UdpFormats, ReceiverGetsEveryDatagramInOrderWithExactValues) {
   Receiver receiver;
-  UdpSink sink(UdpSinkConfig{"127.0.0.1", receiver.port(), GetParam()});
+  UdpSink sink(UdpSinkSettings{"127.0.0.1", receiver.port(), GetParam()});
   EXPECT_EQ(sink.name(), "udp:127.0.0.1:" + std::to_string(receiver.port()));
   std::mt19937 rng{42};
   std::vector<TwistCommand> sent;
@@ -115,7 +115,7 @@ TEST(UdpSink, NoReceiverIsNotAnError) {
   Receiver gone;
   const int port = gone.port();
   gone.close();  // nothing listens there now: every datagram draws "port unreachable"
-  UdpSink sink(UdpSinkConfig{"127.0.0.1", port, "json"});
+  UdpSink sink(UdpSinkSettings{"127.0.0.1", port, "json"});
   TwistCommand c;
   c.valid = true;
   for (std::uint64_t i = 0; i < 50; ++i) {
@@ -128,7 +128,7 @@ TEST(UdpSink, NoReceiverIsNotAnError) {
 
 TEST(UdpSink, HostNamesResolveAndFormatsAreChecked) {
   try {
-    UdpSink bad(UdpSinkConfig{"127.0.0.1", 9, "xml"});
+    UdpSink bad(UdpSinkSettings{"127.0.0.1", 9, "xml"});
     FAIL();
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(), "sinks.udp.format = xml: must be one of json, binary");
@@ -143,7 +143,7 @@ TEST(UdpSink, HostNamesResolveAndFormatsAreChecked) {
   }
   ::freeaddrinfo(found);
   Receiver receiver;
-  UdpSink sink(UdpSinkConfig{"localhost", receiver.port(), "binary"});
+  UdpSink sink(UdpSinkSettings{"localhost", receiver.port(), "binary"});
   TwistCommand c;
   c.sequence = 7;
   sink.send(c);
@@ -154,7 +154,7 @@ TEST(UdpSink, HostNamesResolveAndFormatsAreChecked) {
 
 TEST(UdpSink, AnUnknownHostIsAnErrorNamingIt) {
   try {
-    UdpSink sink(UdpSinkConfig{"no-such-host.invalid", 9, "json"});
+    UdpSink sink(UdpSinkSettings{"no-such-host.invalid", 9, "json"});
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(

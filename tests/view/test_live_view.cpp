@@ -35,10 +35,10 @@ TEST(LiveView, DrawsArmedRedCurrentGreenAndTheDeadManBox) {
   status.armed = true;
   status.found = 1;
   const cv::Mat off = compose_live_view(frame, one_marker(200, 100, 20), one_marker(150, 120, 20),
-                                        Vector6d::Zero(), LimitsConfig{}, status);
+                                        Vector6d::Zero(), LimitsSettings{}, status);
   status.enabled = true;
   const cv::Mat on = compose_live_view(frame, one_marker(200, 100, 20), one_marker(150, 120, 20),
-                                       Vector6d::Zero(), LimitsConfig{}, status);
+                                       Vector6d::Zero(), LimitsSettings{}, status);
   ASSERT_EQ(on.size(), frame.size());
   // The armed square's left edge at u = 140 is red, the current one's at u = 190 green; the
   // middle of the edges between them is neither.

@@ -36,7 +36,7 @@ struct EvalArgs {
 };
 
 /// "[z, -x, -y, rz, -rx, -ry]".
-std::string axes_text(const AxesConfig& axes) {
+std::string axes_text(const AxesSettings& axes) {
   return fmt::format("[{}]", fmt::join(axes.map, ", "));
 }
 

@@ -29,7 +29,7 @@ std::unique_ptr<Sink> make_sink(const std::string& spec, const Config& config) {
     return std::make_unique<SimArmSink>(SimArm(ArmKinematics::rv6s(), q_home), config.limits);
   }
   if (spec == "spnav" || spec.rfind("spnav:", 0) == 0) {
-    SpnavSinkConfig c = config.sinks.spnav;
+    SpnavSinkSettings c = config.sinks.spnav;
     if (spec.size() > 6) c.socket = spec.substr(6);
     if (c.socket != "auto" && (c.socket.empty() || c.socket[0] != '/' || c.socket.size() > 107)) {
       throw Error(
@@ -40,7 +40,7 @@ std::unique_ptr<Sink> make_sink(const std::string& spec, const Config& config) {
     return std::make_unique<SpnavServer>(c, config.limits);
   }
   if (spec == "udp" || spec.rfind("udp:", 0) == 0) {
-    UdpSinkConfig c = config.sinks.udp;
+    UdpSinkSettings c = config.sinks.udp;
     if (spec.size() > 4) {
       // HOST:PORT; the port is after the last colon, so an IPv6 host keeps its colons.
       const std::string rest = spec.substr(4);
@@ -67,7 +67,7 @@ std::unique_ptr<Sink> make_sink(const std::string& spec, const Config& config) {
   }
   if (spec == "dds" || spec.rfind("dds:", 0) == 0) {
     // ROS topic names have no colon, so the topic is everything after the first one.
-    DdsSinkConfig c = config.sinks.dds;
+    DdsSinkSettings c = config.sinks.dds;
     if (spec.size() > 4) c.topic = spec.substr(4);
     if (!is_ros_topic_name(c.topic)) {
       throw Error(fmt::format("--sink = {}: the topic {}", spec, ros_topic_name_rule()));

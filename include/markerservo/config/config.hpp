@@ -11,7 +11,7 @@
 namespace markerservo {
 
 /// How the control law turns feature errors into a twist (read by `run`).
-struct ServoConfig {
+struct ServoSettings {
   std::string law = "pose";          ///< triangles | least_squares | pose | geometric
   std::string interaction = "mean";  ///< where L_s is evaluated: current | desired | mean
   std::string depth =
@@ -39,50 +39,50 @@ struct ServoConfig {
   double frame_rate_hz = 30.0;      ///< frames per second the controller is given [Hz]
   std::array<double, 6> sensitivity{1, 1, 1, 1, 1, 1};  ///< per-axis factor on the gains x..rz [-]
   bool normalise = false;  ///< the thesis's normalisation: each part at its maximum speed
-  bool operator==(const ServoConfig&) const = default;
+  bool operator==(const ServoSettings&) const = default;
 };
 
 /// Limits enforced by the safety layer between the control law and every sink.
-struct LimitsConfig {
+struct LimitsSettings {
   double linear_speed = 0.25;  ///< maximum linear speed [m/s]
   double angular_speed = 0.5;  ///< maximum angular speed [rad/s]
   double linear_accel = 1.0;   ///< maximum linear acceleration [m/s^2]
   double angular_accel = 2.0;  ///< maximum angular acceleration [rad/s^2]
   double watchdog_ms = 100.0;  ///< stale frame or twist age that halts every sink [ms]
-  bool operator==(const LimitsConfig&) const = default;
+  bool operator==(const LimitsSettings&) const = default;
 };
 
 /// Axis map from the controller's camera axes to the robot's base axes: entry i names the
 /// signed camera axis that drives robot axis i (x, y, z, rx, ry, rz), e.g. "-x".
-struct AxesConfig {
+struct AxesSettings {
   std::array<std::string, 6> map{"x", "y", "z", "rx", "ry", "rz"};
-  bool operator==(const AxesConfig&) const = default;
+  bool operator==(const AxesSettings&) const = default;
 };
 
 /// The robot side: the control loop's rate (for every sink) and the simulated arm.
-struct RobotConfig {
+struct RobotSettings {
   double rate_hz = 100.0;  ///< control loop rate, commands per second to every sink [Hz]
   /// Home joint angles of the simulated RV-6S, J1..J6 [deg], within its joint limits.
   std::array<double, 6> home_deg{0, 0, 45, 0, 45, 0};
-  bool operator==(const RobotConfig&) const = default;
+  bool operator==(const RobotSettings&) const = default;
 };
 
 /// The space-mouse drop-in (SpnavServer): where its socket is and what full deflection reads.
-struct SpnavSinkConfig {
+struct SpnavSinkSettings {
   /// Socket path; `auto` is $XDG_RUNTIME_DIR/markerservo-spnav.sock, or without
   /// XDG_RUNTIME_DIR ${TMPDIR:-/tmp}/markerservo-UID/spnav.sock in a directory of mode 0700
   /// that the server creates and checks (see resolve_spnav_socket).
   std::string socket = "auto";
   int full_scale = 350;  ///< counts sent at limits.linear_speed / limits.angular_speed [counts]
-  bool operator==(const SpnavSinkConfig&) const = default;
+  bool operator==(const SpnavSinkSettings&) const = default;
 };
 
 /// The UDP twist stream (UdpSink).
-struct UdpSinkConfig {
+struct UdpSinkSettings {
   std::string host = "127.0.0.1";  ///< receiver: a host name or a numeric IPv4 / IPv6 address
   int port = 47800;                ///< receiver's UDP port
   std::string format = "json";     ///< json | binary (docs/sinks.md, "UDP twist stream")
-  bool operator==(const UdpSinkConfig&) const = default;
+  bool operator==(const UdpSinkSettings&) const = default;
 };
 
 // The DDS sink's rules live here, not in sinks/dds_sink: the reader checks sinks.dds also in a
@@ -102,23 +102,23 @@ inline constexpr std::size_t kMaxRosTopicLength = 200;
 /// The largest DDS domain id (the RTPS port mapping's limit, as ROS_DOMAIN_ID's).
 inline constexpr int kMaxDdsDomainId = 232;
 
-/// The rule for DdsSinkConfig::rate_hz, worded for error messages.
+/// The rule for DdsSinkSettings::rate_hz, worded for error messages.
 inline constexpr const char* kDdsRateRule = "must be 0 (every command) or a number in [1, 1000]";
 
 /// The ROS 2 sink: geometry_msgs/msg/TwistStamped over DDS (docs/sinks.md, "ROS 2 (DDS)").
-struct DdsSinkConfig {
+struct DdsSinkSettings {
   /// Absolute ROS 2 topic name; the DDS topic is "rt" + topic. The default is MoveIt Servo's
   /// twist input (its node servo_node, its topic ~/delta_twist_cmds).
   std::string topic = "/servo_node/delta_twist_cmds";
   std::string frame_id = "base_link";  ///< header.frame_id: the frame of the twist, the robot base
   int domain_id = 0;                   ///< DDS domain, what ROS 2 calls ROS_DOMAIN_ID, 0..232
   double rate_hz = 0;  ///< publications per second [Hz], 1..1000; 0: every command (robot.rate_hz)
-  bool operator==(const DdsSinkConfig&) const = default;
+  bool operator==(const DdsSinkSettings&) const = default;
 };
 
 /// A Mitsubishi MELFA controller driven by real-time external control (MXT) over UDP
 /// (docs/melfa.md): the `sinks.melfa` section.
-struct MelfaConfig {
+struct MelfaSinkSettings {
   std::string host = "127.0.0.1";  ///< the controller's IPv4 address or host name
   int port = 10000;                ///< the controller's UDP port (MXT listens on 10000)
   /// The controller's MXT cycle [ms]: 7.11 on CR750/CR751 and CR800-Q, 3.5 on CR800-R/D.
@@ -137,27 +137,27 @@ struct MelfaConfig {
   double max_deviation_mm = 50.0;
   /// The same for the orientation [deg].
   double max_deviation_deg = 10.0;
-  bool operator==(const MelfaConfig&) const = default;
+  bool operator==(const MelfaSinkSettings&) const = default;
 };
 
 /// The sinks' own settings, one struct per sink.
-struct SinksConfig {
-  SpnavSinkConfig spnav;
-  UdpSinkConfig udp;
-  DdsSinkConfig dds;
-  MelfaConfig melfa;
-  bool operator==(const SinksConfig&) const = default;
+struct SinksSettings {
+  SpnavSinkSettings spnav;
+  UdpSinkSettings udp;
+  DdsSinkSettings dds;
+  MelfaSinkSettings melfa;
+  bool operator==(const SinksSettings&) const = default;
 };
 
 /// The whole configuration file. See docs/configuration.md for every key.
 struct Config {
   CameraModel camera;
   BoardModel board;
-  ServoConfig servo;
-  LimitsConfig limits;
-  AxesConfig axes;
-  RobotConfig robot;
-  SinksConfig sinks;
+  ServoSettings servo;
+  LimitsSettings limits;
+  AxesSettings axes;
+  RobotSettings robot;
+  SinksSettings sinks;
   bool operator==(const Config&) const = default;
 };
 

@@ -137,8 +137,8 @@ struct Feel {
 
 /// A control law run over footage with truth.
 struct TwistEval {
-  std::string label;   ///< e.g. "least_squares (default)"
-  ServoConfig servo;   ///< the law, interaction, depth, gains and dead zones used
+  std::string label;    ///< e.g. "least_squares (default)"
+  ServoSettings servo;  ///< the law, interaction, depth, gains and dead zones used
   int arm_frame = -1;  ///< first frame with all four markers found, where arming began; -1 for none
   int frames = 0;      ///< frames from the one that completed arming on
   int valid = 0;       ///< of those, frames with a command
@@ -164,11 +164,11 @@ struct TwistEval {
 /// when the two differ in length.
 [[nodiscard]] TwistEval evaluate_twist(const std::vector<Detection>& detections,
                                        const std::vector<FrameTruth>& truth, const Config& config,
-                                       const ServoConfig& servo, const std::string& label);
+                                       const ServoSettings& servo, const std::string& label);
 
 /// The thesis's law for comparison: four triangles, L at the desired pose, a constant depth
 /// (servo.constant_depth), gains and dead zones as configured.
-[[nodiscard]] ServoConfig thesis_servo(const ServoConfig& configured);
+[[nodiscard]] ServoSettings thesis_servo(const ServoSettings& configured);
 
 /// Every law on the same detections: the configured one first (labelled "(configured)"),
 /// then the other three, then the thesis's.

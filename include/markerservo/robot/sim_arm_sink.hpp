@@ -34,7 +34,7 @@ class SimArmSink : public Sink {
   /// [s] (> 0; default 0.1 s, like a controller's communication timeout), so a silent sender
   /// cannot keep the arm moving. The pose log keeps at most `max_log_samples` (>= 2) entries
   /// (see pose_log()). Throws Error for limits that are not finite and > 0 or a bad hold.
-  SimArmSink(SimArm arm, const LimitsConfig& limits, double max_hold_s = 0.1,
+  SimArmSink(SimArm arm, const LimitsSettings& limits, double max_hold_s = 0.1,
              std::size_t max_log_samples = 65536);
 
   /// "sim".
@@ -76,7 +76,7 @@ class SimArmSink : public Sink {
  private:
   mutable std::mutex mutex_;
   SimArm arm_;
-  LimitsConfig limits_;
+  LimitsSettings limits_;
   double max_hold_s_;
   std::size_t max_log_;
   bool stopped_ = false;

@@ -64,7 +64,7 @@ class ControlLoop {
 
   /// Starts ticking at `rate_hz` [Hz] (in (0, 1000]) with `limits`; throws Error for a bad
   /// rate ("rate_hz = 0: must be a number in (0, 1000]") or bad limits (see SafetyFilter).
-  ControlLoop(const LimitsConfig& limits, std::vector<std::reference_wrapper<Sink>> sinks,
+  ControlLoop(const LimitsSettings& limits, std::vector<std::reference_wrapper<Sink>> sinks,
               double rate_hz = 100.0, LoopClock clock = LoopClock::steady);
 
   /// Stops the loop as stop() does.

@@ -40,7 +40,7 @@ class SafetyFilter {
   /// Checks the limits (each finite and > 0, watchdog_ms > 0) and the nominal control period
   /// [s] (finite, > 0), which also caps the dt of the acceleration limit. Throws Error naming
   /// the bad value, e.g. "limits.linear_speed = 0: must be > 0".
-  SafetyFilter(const LimitsConfig& limits, double period_s);
+  SafetyFilter(const LimitsSettings& limits, double period_s);
 
   /// Hands in the latest output of the control law: `twist` (vx vy vz [m/s], wx wy wz [rad/s],
   /// robot base frame), or nullopt when the controller was not seen. `frame_time_s` is the
@@ -68,12 +68,12 @@ class SafetyFilter {
   [[nodiscard]] HaltReason halt_reason() const { return reason_; }
 
   /// The limits in force.
-  [[nodiscard]] const LimitsConfig& limits() const { return limits_; }
+  [[nodiscard]] const LimitsSettings& limits() const { return limits_; }
 
  private:
   [[nodiscard]] HaltReason check(double now_s) const;
 
-  LimitsConfig limits_;
+  LimitsSettings limits_;
   double period_s_;
   double watchdog_s_;
 

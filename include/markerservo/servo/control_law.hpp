@@ -79,7 +79,7 @@ class ControlLaw {
 
 /// The law `servo.law` names, with the configured interaction and depth, for `board` seen by
 /// `camera`.
-[[nodiscard]] std::unique_ptr<ControlLaw> make_control_law(const ServoConfig& servo,
+[[nodiscard]] std::unique_ptr<ControlLaw> make_control_law(const ServoSettings& servo,
                                                            const CameraModel& camera,
                                                            const BoardModel& board);
 

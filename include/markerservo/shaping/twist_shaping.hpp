@@ -16,12 +16,12 @@ namespace markerservo {
 /// dead zones, then the gains times each axis's sensitivity (m/s per m, rad/s per rad), or,
 /// with servo.normalise, the thesis's normalisation: the translation and the rotation each
 /// scaled to the configured maximum speed in their own direction.
-[[nodiscard]] Vector6d shape_twist(const Vector6d& displacement, const ServoConfig& servo,
-                                   const LimitsConfig& limits);
+[[nodiscard]] Vector6d shape_twist(const Vector6d& displacement, const ServoSettings& servo,
+                                   const LimitsSettings& limits);
 
 /// The gains of shape_twist on a displacement already past its dead zones.
-[[nodiscard]] Vector6d gain_twist(const Vector6d& beyond_zone, const ServoConfig& servo,
-                                  const LimitsConfig& limits);
+[[nodiscard]] Vector6d gain_twist(const Vector6d& beyond_zone, const ServoSettings& servo,
+                                  const LimitsSettings& limits);
 
 /// The noise-aware dead zone with hysteresis. Per axis, a resting axis starts commanding when
 /// |displacement| exceeds max(dead zone, servo.start_sigmas * sigma) and a commanding one
@@ -31,7 +31,7 @@ namespace markerservo {
 /// two zones.
 class DeadZone {
  public:
-  explicit DeadZone(const ServoConfig& servo);
+  explicit DeadZone(const ServoSettings& servo);
 
   /// The displacement past the zones of each axis [m, rad]; updates which axes command.
   Vector6d apply(const Vector6d& displacement, const Vector6d& sigma);
@@ -43,7 +43,7 @@ class DeadZone {
   [[nodiscard]] bool active(int i) const { return active_[static_cast<std::size_t>(i)]; }
 
  private:
-  ServoConfig servo_;
+  ServoSettings servo_;
   std::array<bool, 6> active_{};
 };
 
@@ -54,7 +54,7 @@ class DeadZone {
 /// of 1 / servo.frame_rate_hz. Off (the input passed through) with smooth_min_cutoff_hz 0.
 class OneEuroFilter {
  public:
-  explicit OneEuroFilter(const ServoConfig& servo);
+  explicit OneEuroFilter(const ServoSettings& servo);
 
   /// The filtered displacement [m, rad]; scales each axis's `sigma` to the noise left after
   /// the filter (a low-pass with step factor a keeps sqrt(a / (2 - a)) of white noise).
@@ -66,7 +66,7 @@ class OneEuroFilter {
   [[nodiscard]] bool enabled() const { return servo_.smooth_min_cutoff_hz > 0; }
 
  private:
-  ServoConfig servo_;
+  ServoSettings servo_;
   bool primed_ = false;
   Vector6d x_ = Vector6d::Zero();   // filtered displacement [m, rad]
   Vector6d dx_ = Vector6d::Zero();  // filtered speed [m/s, rad/s]
@@ -74,13 +74,13 @@ class OneEuroFilter {
 
 /// The twist in the robot's base axes: robot axis i takes the signed camera axis
 /// axes.map[i] (e.g. "-x").
-[[nodiscard]] Vector6d map_axes(const AxesConfig& axes, const Vector6d& twist_camera);
+[[nodiscard]] Vector6d map_axes(const AxesSettings& axes, const Vector6d& twist_camera);
 
 /// The axis map of a camera whose axes are the robot's base axes up to order and sign, as
 /// R_base_camera says (columns: the camera's x, y, z in base axes): map_axes with it is the
 /// twist (v, w) rotated into the base frame, (R v, R w). Throws Error when R is not within
 /// `tolerance` (per entry) of a signed permutation matrix with determinant +1.
-[[nodiscard]] AxesConfig axes_from_rotation(const Eigen::Matrix3d& R_base_camera,
-                                            double tolerance = 1e-6);
+[[nodiscard]] AxesSettings axes_from_rotation(const Eigen::Matrix3d& R_base_camera,
+                                              double tolerance = 1e-6);
 
 }  // namespace markerservo

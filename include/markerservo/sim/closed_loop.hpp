@@ -113,7 +113,7 @@ struct ClosedLoopResult {
 
   std::array<int, kTrialOutcomes> outcomes{};  ///< trials per TrialOutcome
   // Arm camera only:
-  AxesConfig axes;  ///< the axis map the loop used (camera axes into base axes)
+  AxesSettings axes;  ///< the axis map the loop used (camera axes into base axes)
   /// Rejected starts whose Cartesian move from the armed pose met a joint limit, per joint.
   std::array<int, 6> redraws_joint_limit{};
   int redraws_not_reached = 0;             ///< rejected starts the arm could not reach otherwise

@@ -25,7 +25,7 @@ namespace markerservo {
 /// would, so MoveIt Servo or any ROS 2 subscriber receives it (docs/sinks.md, "ROS 2 (DDS)").
 ///
 /// The message: header.stamp is the wall-clock (system_clock) time of the publication, like a
-/// ROS node's now(); header.frame_id is DdsSinkConfig::frame_id; twist.linear is vx vy vz
+/// ROS node's now(); header.frame_id is DdsSinkSettings::frame_id; twist.linear is vx vy vz
 /// [m/s] and twist.angular wx wy wz [rad/s] of TwistCommand::twist in the robot's base frame.
 /// An invalid command is published as a zero twist (MoveIt Servo treats zeros as stop).
 /// QoS: reliable, volatile, keep last 10 (ROS 2's default publisher profile), XCDR1.
@@ -55,7 +55,7 @@ class DdsSink final : public Sink {
   /// "domain_id = 300: must be an integer in [0, 232]", "rate_hz = -1: must be 0 ...") and
   /// when Cyclone DDS cannot create an entity (the message has Cyclone's return code).
   /// Cyclone reads its own configuration from the environment variable CYCLONEDDS_URI.
-  explicit DdsSink(const DdsSinkConfig& config);
+  explicit DdsSink(const DdsSinkSettings& config);
 
   /// Stops as stop() does.
   ~DdsSink() override;
@@ -84,7 +84,7 @@ class DdsSink final : public Sink {
   [[nodiscard]] Stats stats() const;
 
   /// The configuration in use.
-  [[nodiscard]] const DdsSinkConfig& config() const { return config_; }
+  [[nodiscard]] const DdsSinkSettings& config() const { return config_; }
 
   /// The DDS topic name, e.g. "rt/servo_node/delta_twist_cmds".
   [[nodiscard]] const std::string& dds_topic() const { return dds_topic_; }
@@ -93,7 +93,7 @@ class DdsSink final : public Sink {
   struct Entities;
   void publish(const TwistCommand& command);
 
-  DdsSinkConfig config_;
+  DdsSinkSettings config_;
   std::string dds_topic_;
   double period_s_ = 0;  // 0: publish every command
 

@@ -69,7 +69,8 @@ struct MelfaStatus {
 /// Reads a command-line sink spec "melfa", "melfa:HOST" or "melfa:HOST:PORT" on top of
 /// `base` (the config's sinks.melfa). Throws Error for another prefix or a bad port
 /// ("melfa:h:x: PORT must be an integer in [1, 65535]").
-[[nodiscard]] MelfaConfig melfa_config_from_spec(std::string_view spec, MelfaConfig base);
+[[nodiscard]] MelfaSinkSettings melfa_config_from_spec(std::string_view spec,
+                                                       MelfaSinkSettings base);
 
 /// A Mitsubishi MELFA controller (CR750/CR800) driven by real-time external control over UDP
 /// (docs/melfa.md).
@@ -104,9 +105,9 @@ struct MelfaStatus {
 class MelfaSink : public Sink {
  public:
   /// Opens a UDP socket connected to config.host:port and starts the thread; throws Error
-  /// for a host that does not resolve, a config out of range (see MelfaConfig) or limits
+  /// for a host that does not resolve, a config out of range (see MelfaSinkSettings) or limits
   /// that are not finite and > 0 ("limits.linear_speed = 0: must be a finite number > 0").
-  MelfaSink(const MelfaConfig& config, const LimitsConfig& limits);
+  MelfaSink(const MelfaSinkSettings& config, const LimitsSettings& limits);
 
   /// Stops as stop() does.
   ~MelfaSink() override;
@@ -151,8 +152,8 @@ class MelfaSink : public Sink {
   [[nodiscard]] Vector6d current_twist();
   bool transmit(const mxt::Packet& p);
 
-  MelfaConfig config_;
-  LimitsConfig limits_;
+  MelfaSinkSettings config_;
+  LimitsSettings limits_;
   double cycle_s_;
   std::string name_;
   struct Io;  // the socket and the controller's address (src/sinks/melfa_sink.cpp)

@@ -38,7 +38,7 @@ class SpnavServer final : public Sink {
   /// `config.full_scale` counts. A stale socket file at the path is replaced; throws Error
   /// when the path is too long, is not a socket, another server listens there, or the
   /// socket cannot be created.
-  SpnavServer(const SpnavSinkConfig& config, const LimitsConfig& limits);
+  SpnavServer(const SpnavSinkSettings& config, const LimitsSettings& limits);
   ~SpnavServer() override;
   SpnavServer(const SpnavServer&) = delete;
   SpnavServer& operator=(const SpnavServer&) = delete;

@@ -42,7 +42,7 @@ class UdpSink final : public Sink {
   /// DNS here, never in send()) and opens the socket.
   /// Throws Error naming sinks.udp.host when the host cannot be resolved or the socket not
   /// opened, and sinks.udp.format for a format other than json or binary.
-  explicit UdpSink(const UdpSinkConfig& config);
+  explicit UdpSink(const UdpSinkSettings& config);
   ~UdpSink() override;
   UdpSink(const UdpSink&) = delete;
   UdpSink& operator=(const UdpSink&) = delete;

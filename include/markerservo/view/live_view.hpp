@@ -29,7 +29,7 @@ struct LiveStatus {
 /// right corner.
 [[nodiscard]] cv::Mat compose_live_view(const cv::Mat& frame, const Detection& detection,
                                         const std::optional<Detection>& armed,
-                                        const Vector6d& twist, const LimitsConfig& limits,
+                                        const Vector6d& twist, const LimitsSettings& limits,
                                         const LiveStatus& status);
 
 /// The calibration window's keys, drawn at its foot: q keeps what was accepted, Esc does not.
