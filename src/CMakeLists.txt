@@ -57,6 +57,7 @@ markerservo_layer(core
   core/camera.cpp
   core/colour.cpp
   core/pose.cpp
+  core/sink_settings.cpp
   config/config.cpp
   config/config_edit.cpp
   source/frame_source.cpp

@@ -4,14 +4,15 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <numbers>
+#include <optional>
 #include <set>
 #include <sstream>
 
 #include "default_config_text.hpp"
+#include "markerservo/core/enum_names.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/kinematics/arm_kinematics.hpp"
 
@@ -89,16 +90,16 @@ class Section {
     return to_integer(node_[k], key(k), lo, hi);
   }
 
-  std::string choice(const std::string& k, const std::string& fallback,
-                     const std::vector<std::string>& options) const {
+  /// One of E's names (its table in enum_names.hpp), read into E.
+  template <NamedEnum E>
+  E choice(const std::string& k, E fallback) const {
     if (!has(k)) return fallback;
     const YAML::Node n = node_[k];
-    const std::string rule = "must be one of " + fmt::format("{}", fmt::join(options, ", "));
+    const std::string rule = "must be one of " + enum_names_text<E>();
     if (!n.IsScalar()) fail(key(k), n, rule);
-    if (std::find(options.begin(), options.end(), n.Scalar()) == options.end()) {
-      fail(key(k), n, rule);
-    }
-    return n.Scalar();
+    const std::optional<E> value = parse_enum<E>(n.Scalar());
+    if (!value) fail(key(k), n, rule);
+    return *value;
   }
 
   bool flag(const std::string& k, bool fallback) const {
@@ -316,9 +317,9 @@ BoardModel read_board(const Section& s, std::vector<Colour> colours) {
 
 ServoSettings read_servo(const Section& s) {
   ServoSettings c;
-  c.law = s.choice("law", c.law, {"triangles", "least_squares", "pose", "geometric"});
-  c.interaction = s.choice("interaction", c.interaction, {"current", "desired", "mean"});
-  c.depth = s.choice("depth", c.depth, {"measured", "per_marker", "constant"});
+  c.law = s.choice("law", c.law);
+  c.interaction = s.choice("interaction", c.interaction);
+  c.depth = s.choice("depth", c.depth);
   c.constant_depth = s.number("constant_depth", c.constant_depth, 0.0, 100.0, true);
   c.gain_linear = s.number("gain_linear", c.gain_linear, 0.0, 100.0, true);
   c.gain_angular = s.number("gain_angular", c.gain_angular, 0.0, 100.0, true);
@@ -417,7 +418,7 @@ UdpSinkSettings read_udp_sink(const Section& s) {
   UdpSinkSettings c;
   c.host = s.text("host", c.host);
   c.port = s.integer("port", c.port, 1, 65535);
-  c.format = s.choice("format", c.format, {"json", "binary"});
+  c.format = s.choice("format", c.format);
   return c;
 }
 
@@ -488,33 +489,6 @@ void emit_melfa(YAML::Emitter& e, const MelfaSinkSettings& m) {
 }
 
 }  // namespace
-
-bool is_ros_topic_name(const std::string& t) {
-  if (t.size() < 2 || t.size() > kMaxRosTopicLength || t.front() != '/' || t.back() == '/') {
-    return false;
-  }
-  bool token_start = true;
-  for (std::size_t i = 1; i < t.size(); ++i) {
-    const auto c = static_cast<unsigned char>(t[i]);
-    if (c == '/') {
-      if (token_start) return false;  // "//"
-      token_start = true;
-      continue;
-    }
-    if (!(std::isalnum(c) || c == '_') || c > 127) return false;
-    if (token_start && std::isdigit(c)) return false;
-    token_start = false;
-  }
-  return true;
-}
-
-const std::string& ros_topic_name_rule() {
-  static const std::string rule =
-      "must be an absolute ROS 2 topic name: \"/\" and tokens of letters, digits and _ "
-      "separated by single \"/\", no token starting with a digit, no trailing \"/\", at most " +
-      std::to_string(kMaxRosTopicLength) + " characters";
-  return rule;
-}
 
 Config parse_config(const std::string& yaml_text, const std::string& origin) try {
   YAML::Node root;
@@ -628,9 +602,9 @@ std::string to_yaml(const Config& c) {
   e << YAML::EndMap << YAML::EndMap;
 
   e << YAML::Key << "servo" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "law" << YAML::Value << c.servo.law;
-  e << YAML::Key << "interaction" << YAML::Value << c.servo.interaction;
-  e << YAML::Key << "depth" << YAML::Value << c.servo.depth;
+  e << YAML::Key << "law" << YAML::Value << std::string(enum_name(c.servo.law));
+  e << YAML::Key << "interaction" << YAML::Value << std::string(enum_name(c.servo.interaction));
+  e << YAML::Key << "depth" << YAML::Value << std::string(enum_name(c.servo.depth));
   e << YAML::Key << "constant_depth" << YAML::Value << c.servo.constant_depth;
   e << YAML::Key << "gain_linear" << YAML::Value << c.servo.gain_linear;
   e << YAML::Key << "gain_angular" << YAML::Value << c.servo.gain_angular;
@@ -676,7 +650,7 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "udp" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "host" << YAML::Value << c.sinks.udp.host;
   e << YAML::Key << "port" << YAML::Value << c.sinks.udp.port;
-  e << YAML::Key << "format" << YAML::Value << c.sinks.udp.format;
+  e << YAML::Key << "format" << YAML::Value << std::string(enum_name(c.sinks.udp.format));
   e << YAML::EndMap;
   e << YAML::Key << "dds" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "topic" << YAML::Value << c.sinks.dds.topic;

@@ -346,9 +346,9 @@ Feel measure_feel(const std::vector<Vector6d>& twist, const std::vector<Vector6d
 
 ServoSettings thesis_servo(const ServoSettings& configured) {
   ServoSettings s = configured;
-  s.law = "triangles";
-  s.interaction = "desired";
-  s.depth = "constant";
+  s.law = LawKind::triangles;
+  s.interaction = InteractionAt::desired;
+  s.depth = DepthMode::constant;
   return s;
 }
 
@@ -419,13 +419,14 @@ TwistEval evaluate_twist(const std::vector<Detection>& detections,
 std::vector<TwistEval> evaluate_laws(const std::vector<Detection>& detections,
                                      const std::vector<FrameTruth>& truth, const Config& config) {
   std::vector<TwistEval> evals;
-  evals.push_back(
-      evaluate_twist(detections, truth, config, config.servo, config.servo.law + " (configured)"));
-  for (const char* law : {"pose", "least_squares", "triangles", "geometric"}) {
+  evals.push_back(evaluate_twist(detections, truth, config, config.servo,
+                                 fmt::format("{} (configured)", enum_name(config.servo.law))));
+  for (const LawKind law :
+       {LawKind::pose, LawKind::least_squares, LawKind::triangles, LawKind::geometric}) {
     if (config.servo.law == law) continue;
     ServoSettings s = config.servo;
     s.law = law;
-    evals.push_back(evaluate_twist(detections, truth, config, s, law));
+    evals.push_back(evaluate_twist(detections, truth, config, s, std::string(enum_name(law))));
   }
   evals.push_back(evaluate_twist(detections, truth, config, thesis_servo(config.servo),
                                  "thesis: triangles, L at desired, constant depth"));
@@ -596,7 +597,8 @@ void write_twist_plot(const TwistEval& e, const std::filesystem::path& png) {
   // One plot of six normalised traces: each axis's command and its true displacement times
   // the gain, offset vertically so the axes do not overlap.
   LinePlot plot;
-  plot.title = "Twist (thick), gain x true displacement (thin): " + e.servo.law;
+  plot.title =
+      "Twist (thick), gain x true displacement (thin): " + std::string(enum_name(e.servo.law));
   plot.x_label = "time [s]";
   plot.y_label = "axis (each scaled to its largest true value)";
   plot.x_min = e.time.front();
@@ -636,9 +638,9 @@ nlohmann::json twist_to_json(const std::vector<TwistEval>& evals) {
   for (const TwistEval& e : evals) {
     nlohmann::json j;
     j["label"] = e.label;
-    j["law"] = e.servo.law;
-    j["interaction"] = e.servo.interaction;
-    j["depth"] = e.servo.depth;
+    j["law"] = enum_name(e.servo.law);
+    j["interaction"] = enum_name(e.servo.interaction);
+    j["depth"] = enum_name(e.servo.depth);
     j["arm_frame"] = e.arm_frame;
     j["frames"] = e.frames;
     j["valid"] = e.valid;

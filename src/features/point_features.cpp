@@ -5,8 +5,6 @@
 #include <opencv2/calib3d.hpp>
 #include <vector>
 
-#include "markerservo/core/error.hpp"
-
 namespace markerservo {
 
 int PointFeatures::count() const {
@@ -28,13 +26,6 @@ Eigen::Vector2d normalise_pixel(const Eigen::Vector2d& uv, const CameraModel& ca
   std::vector<cv::Point2d> in{{uv.x(), uv.y()}}, out;
   cv::undistortPoints(in, out, K, camera.distortion);
   return {out[0].x, out[0].y};
-}
-
-DepthMode parse_depth(const std::string& name) {
-  if (name == "measured") return DepthMode::board;
-  if (name == "per_marker") return DepthMode::per_marker;
-  if (name == "constant") return DepthMode::constant;
-  throw Error("servo.depth = " + name + ": must be one of measured, per_marker, constant");
 }
 
 PointFeatures make_features(const Detection& detection, const CameraModel& camera,

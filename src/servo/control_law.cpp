@@ -8,33 +8,12 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "markerservo/core/error.hpp"
 
 namespace markerservo {
-
-LawKind parse_law(const std::string& name) {
-  if (name == "triangles") return LawKind::triangles;
-  if (name == "least_squares") return LawKind::least_squares;
-  if (name == "pose") return LawKind::pose;
-  if (name == "geometric") return LawKind::geometric;
-  throw Error("servo.law = " + name + ": must be one of triangles, least_squares, pose, geometric");
-}
-
-const char* law_name(LawKind kind) {
-  switch (kind) {
-    case LawKind::triangles:
-      return "triangles";
-    case LawKind::least_squares:
-      return "least_squares";
-    case LawKind::pose:
-      return "pose";
-    case LawKind::geometric:
-      return "geometric";
-  }
-  return "?";
-}
 
 const char* status_name(LawStatus status) {
   switch (status) {
@@ -95,7 +74,7 @@ class FeatureLaw : public ControlLaw {
   FeatureLaw(const ServoSettings& servo, const CameraModel& camera, const BoardModel& board)
       : camera_(camera),
         board_(board),
-        depth_(parse_depth(servo.depth)),
+        depth_(servo.depth),
         constant_depth_(servo.constant_depth) {}
 
   bool arm(const Detection& detection) override {
@@ -141,7 +120,7 @@ class FeatureLaw : public ControlLaw {
 class TrianglesLaw final : public FeatureLaw {
  public:
   TrianglesLaw(const ServoSettings& servo, const CameraModel& camera, const BoardModel& board)
-      : FeatureLaw(servo, camera, board), at_(parse_interaction(servo.interaction)) {}
+      : FeatureLaw(servo, camera, board), at_(servo.interaction) {}
 
   LawResult displacement(const Detection& detection) override {
     if (!armed_) return fail(LawStatus::not_armed);
@@ -195,7 +174,7 @@ class TrianglesLaw final : public FeatureLaw {
 class LeastSquaresLaw final : public FeatureLaw {
  public:
   LeastSquaresLaw(const ServoSettings& servo, const CameraModel& camera, const BoardModel& board)
-      : FeatureLaw(servo, camera, board), at_(parse_interaction(servo.interaction)) {}
+      : FeatureLaw(servo, camera, board), at_(servo.interaction) {}
 
   LawResult displacement(const Detection& detection) override {
     if (!armed_) return fail(LawStatus::not_armed);
@@ -612,7 +591,7 @@ class GeometricLaw final : public FeatureLaw {
 
 std::unique_ptr<ControlLaw> make_control_law(const ServoSettings& servo, const CameraModel& camera,
                                              const BoardModel& board) {
-  switch (parse_law(servo.law)) {
+  switch (servo.law) {
     case LawKind::triangles:
       return std::make_unique<TrianglesLaw>(servo, camera, board);
     case LawKind::least_squares:
@@ -622,7 +601,7 @@ std::unique_ptr<ControlLaw> make_control_law(const ServoSettings& servo, const C
     case LawKind::geometric:
       return std::make_unique<GeometricLaw>(servo, camera, board);
   }
-  throw Error("servo.law = " + servo.law + ": unknown");
+  throw Error("servo.law = " + std::to_string(static_cast<int>(servo.law)) + ": unknown");
 }
 
 }  // namespace markerservo

@@ -1,7 +1,5 @@
 #include "markerservo/servo/interaction.hpp"
 
-#include "markerservo/core/error.hpp"
-
 namespace markerservo {
 
 Eigen::Matrix<double, 2, 6> point_interaction(const Eigen::Vector2d& s, double Z) {
@@ -10,13 +8,6 @@ Eigen::Matrix<double, 2, 6> point_interaction(const Eigen::Vector2d& s, double Z
   L << -1 / Z, 0, x / Z, x * y, -(1 + x * x), y,  //
       0, -1 / Z, y / Z, 1 + y * y, -x * y, -x;
   return L;
-}
-
-InteractionAt parse_interaction(const std::string& name) {
-  if (name == "current") return InteractionAt::current;
-  if (name == "desired") return InteractionAt::desired;
-  if (name == "mean") return InteractionAt::mean;
-  throw Error("servo.interaction = " + name + ": must be one of current, desired, mean");
 }
 
 void stack_interaction(const PointFeatures& current, const PointFeatures& desired, const int* ids,

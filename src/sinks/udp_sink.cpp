@@ -109,10 +109,7 @@ std::optional<TwistCommand> decode_twist(std::span<const std::uint8_t> datagram)
 }
 
 UdpSink::UdpSink(const UdpSinkSettings& config) {
-  if (config.format != "json" && config.format != "binary") {
-    throw Error(fmt::format("sinks.udp.format = {}: must be one of json, binary", config.format));
-  }
-  binary_ = config.format == "binary";
+  binary_ = config.format == UdpFormat::binary;
   const std::string key = fmt::format("sinks.udp.host = {}", config.host);
   addrinfo hints{};
   hints.ai_family = AF_UNSPEC;

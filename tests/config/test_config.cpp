@@ -52,7 +52,9 @@ TEST(Config, RoundTripsThroughYaml) {
   for (auto& m : c.board.markers) m.filter = "blue";
   for (auto& m : c.board.markers) m.outer = "black";
   c.board.markers[3].inner = "red";
-  c.servo.law = "triangles";
+  c.servo.law = LawKind::triangles;
+  c.servo.interaction = InteractionAt::desired;
+  c.servo.depth = DepthMode::per_marker;
   c.servo.sensitivity = {1, 1, 2.5, 1, 1, 0.5};
   c.servo.normalise = true;
   c.limits.linear_speed = 0.1;
@@ -92,6 +94,12 @@ TEST(Config, ErrorsNameTheKeyTheValueAndWhatIsAllowed) {
             "servo.arm_frames = 0: must be an integer in [1, 300]");
   EXPECT_EQ(error_of("servo: {law: magic}"),
             "servo.law = \"magic\": must be one of triangles, least_squares, pose, geometric");
+  EXPECT_EQ(error_of("servo: {law: [pose]}"),
+            "servo.law = [pose]: must be one of triangles, least_squares, pose, geometric");
+  EXPECT_EQ(error_of("servo: {interaction: middle}"),
+            "servo.interaction = \"middle\": must be one of current, desired, mean");
+  EXPECT_EQ(error_of("servo: {depth: board}"),
+            "servo.depth = \"board\": must be one of measured, per_marker, constant");
   EXPECT_EQ(error_of("servo: {sensitivity: [1, 1, 1]}"),
             "servo.sensitivity = [1, 1, 1]: must be a list of 6 numbers in [0, 100]");
   EXPECT_EQ(error_of("servo: {sensitivity: [1, 1, 1, 1, 1, -2]}"),
@@ -147,11 +155,11 @@ TEST(Config, SinksDefaultsAndRoundTrip) {
   EXPECT_EQ(d.sinks.spnav.full_scale, 350);
   EXPECT_EQ(d.sinks.udp.host, "127.0.0.1");
   EXPECT_EQ(d.sinks.udp.port, 47800);
-  EXPECT_EQ(d.sinks.udp.format, "json");
+  EXPECT_EQ(d.sinks.udp.format, UdpFormat::json);
   Config c = d;
   c.sinks.spnav.socket = "/run/user/1000/spnav.sock";
   c.sinks.spnav.full_scale = 512;
-  c.sinks.udp = {"robot.local", 9000, "binary"};
+  c.sinks.udp = {"robot.local", 9000, UdpFormat::binary};
   EXPECT_EQ(parse_config(to_yaml(c)), c);
   const Config partial = parse_config("sinks: {udp: {port: 5000}}");
   EXPECT_EQ(partial.sinks.udp.port, 5000);

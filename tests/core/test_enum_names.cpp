@@ -5,6 +5,8 @@
 #include <vector>
 
 #include "markerservo/core/enum_names.hpp"
+#include "markerservo/core/sink_settings.hpp"
+#include "markerservo/servo/servo_settings.hpp"
 
 namespace markerservo {
 namespace {
@@ -60,6 +62,28 @@ TEST(EnumNames, NameParseAndList) {
 
 TEST(EnumNames, AValueOutsideTheTableHasNoName) {
   EXPECT_EQ(enum_name(static_cast<Fruit>(7)), "?");
+}
+
+// Every value of every table reads back as itself, and the messages list the names in the
+// order the configuration's errors give them.
+template <NamedEnum E>
+void expect_round_trip() {
+  for (const auto& [value, name] : enum_names(E{})) {
+    EXPECT_EQ(enum_name(value), name);
+    EXPECT_EQ(parse_enum<E>(name), value) << name;
+  }
+}
+
+TEST(EnumNames, TheSettingsTablesRoundTrip) {
+  expect_round_trip<LawKind>();
+  expect_round_trip<InteractionAt>();
+  expect_round_trip<DepthMode>();
+  expect_round_trip<UdpFormat>();
+  EXPECT_EQ(enum_names_text<LawKind>(), "triangles, least_squares, pose, geometric");
+  EXPECT_EQ(enum_names_text<InteractionAt>(), "current, desired, mean");
+  EXPECT_EQ(enum_names_text<DepthMode>(), "measured, per_marker, constant");
+  EXPECT_EQ(enum_names_text<UdpFormat>(), "json, binary");
+  EXPECT_EQ(enum_name(DepthMode::board), "measured");
 }
 
 }  // namespace

@@ -9,7 +9,7 @@
 namespace markerservo {
 namespace {
 
-class ClosedLoop : public ::testing::TestWithParam<const char*> {};
+class ClosedLoop : public ::testing::TestWithParam<LawKind> {};
 
 // Free camera: seeded random starts within 10 cm and 25 degrees converge to under 0.1 px.
 TEST_P(ClosedLoop, FreeCameraConvergesFromRandomStarts) {
@@ -20,7 +20,7 @@ TEST_P(ClosedLoop, FreeCameraConvergesFromRandomStarts) {
   o.trials = 60;
   const ClosedLoopResult r = run_closed_loop(config, o);
   ASSERT_EQ(r.trials.size(), 60u);
-  EXPECT_EQ(r.converged, 60) << GetParam();
+  EXPECT_EQ(r.converged, 60) << enum_name(GetParam());
   EXPECT_EQ(r.count(TrialOutcome::converged), 60);
   EXPECT_LT(r.max_final_error_px, 0.1);
   for (const ClosedLoopTrial& t : r.trials) {
@@ -41,7 +41,7 @@ TEST_P(ClosedLoop, ArmCameraConvergesFromRandomStarts) {
   o.trials = 40;
   const ClosedLoopResult r = run_closed_loop(config, o);
   ASSERT_EQ(r.trials.size(), 40u);
-  EXPECT_EQ(r.converged, 40) << GetParam();
+  EXPECT_EQ(r.converged, 40) << enum_name(GetParam());
   EXPECT_LT(r.max_final_error_px, 0.1);
   // The mount's map: camera z (forward) is base x, camera x (right) base -y, camera y (down)
   // base -z.
@@ -61,33 +61,34 @@ TEST_P(ClosedLoop, ArmCameraConvergesFromRandomStarts) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Laws, ClosedLoop,
-                         ::testing::Values("least_squares", "pose", "triangles", "geometric"));
+                         ::testing::Values(LawKind::least_squares, LawKind::pose,
+                                           LawKind::triangles, LawKind::geometric));
 
 // The free camera gives the figures it gave before the arm existed (seed 42, 12 trials per
 // law, recorded from that version): the same steps per trial, the same final errors.
 TEST(ClosedLoopFree, GivesTheResultOfTheFreeFlyingVersion) {
   struct Golden {
-    const char* law;
+    LawKind law;
     std::vector<int> steps;
     std::vector<double> final_px;
   };
   const std::vector<Golden> golden = {
-      {"least_squares",
+      {LawKind::least_squares,
        {29, 24, 25, 29, 25, 25, 25, 27, 27, 24, 28, 24},
        {0.097515654985336181, 0.085318453797120455, 0.099911838163680933, 0.088476688403216083,
         0.084542915566200694, 0.094314609250628748, 0.087978697096113764, 0.098182168698270469,
         0.089926280880743711, 0.08451347225925937, 0.086529027436640177, 0.084515470761718919}},
-      {"pose",
+      {LawKind::pose,
        {29, 24, 25, 29, 25, 25, 25, 28, 27, 25, 28, 24},
        {0.098825984211273005, 0.085987720889416919, 0.097083125546940471, 0.082087668843389666,
         0.092234697039112676, 0.099729787077762339, 0.092851189170622878, 0.080342603722119765,
         0.085597247338944665, 0.098497956049663465, 0.089215494893571223, 0.085786098665664223}},
-      {"triangles",
+      {LawKind::triangles,
        {29, 24, 25, 29, 25, 25, 25, 27, 27, 24, 28, 24},
        {0.097287386429166567, 0.085366369569580408, 0.099891788186568131, 0.088274143940333533,
         0.08450468536294789, 0.093877699867564099, 0.087873325472612618, 0.097452022638635685,
         0.088652088568967724, 0.084430803647927127, 0.086925009696138159, 0.085724407354038662}},
-      {"geometric",
+      {LawKind::geometric,
        {72, 51, 25, 68, 26, 26, 59, 99, 85, 77, 119, 100},
        {0.099272745861808537, 0.097946720215515259, 0.098105766108070605, 0.098684737017894125,
         0.094926645004059243, 0.096907043787489378, 0.099572371986791738, 0.099944147777218564,
@@ -103,8 +104,9 @@ TEST(ClosedLoopFree, GivesTheResultOfTheFreeFlyingVersion) {
     const ClosedLoopResult r = run_closed_loop(config, o);
     ASSERT_EQ(r.trials.size(), g.steps.size());
     for (std::size_t i = 0; i < g.steps.size(); ++i) {
-      EXPECT_EQ(r.trials[i].steps, g.steps[i]) << g.law << " trial " << i;
-      EXPECT_NEAR(r.trials[i].final_error_px, g.final_px[i], 1e-9) << g.law << " trial " << i;
+      EXPECT_EQ(r.trials[i].steps, g.steps[i]) << enum_name(g.law) << " trial " << i;
+      EXPECT_NEAR(r.trials[i].final_error_px, g.final_px[i], 1e-9)
+          << enum_name(g.law) << " trial " << i;
     }
   }
 }
@@ -162,7 +164,7 @@ TEST(ClosedLoopArm, NoReachableStartIsAnError) {
 // trials converges.
 TEST(ClosedLoopArm, TheStartThatStoppedAtJ4Converges) {
   Config config = default_config();
-  config.servo.law = "triangles";
+  config.servo.law = LawKind::triangles;
   ClosedLoopOptions o;
   o.trials = 50;
   const ClosedLoopResult r = run_closed_loop(config, o);
@@ -180,7 +182,7 @@ TEST(ClosedLoopArm, TheStartThatStoppedAtJ4Converges) {
 // left to run out of steps.
 TEST(ClosedLoopArm, AJointLimitStopIsReportedAndNamed) {
   Config config = default_config();
-  config.servo.law = "triangles";
+  config.servo.law = LawKind::triangles;
   ClosedLoopOptions o;
   o.trials = 42;
   o.seed = 7;

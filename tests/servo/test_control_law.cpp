@@ -14,12 +14,13 @@ using testing::home_pose;
 using testing::perfect_detection;
 
 struct LawCase {
-  std::string law;
-  std::string interaction;
+  LawKind law;
+  InteractionAt interaction;
 };
 
 std::string case_name(const ::testing::TestParamInfo<LawCase>& info) {
-  return info.param.law + "_" + info.param.interaction;
+  return std::string(enum_name(info.param.law)) + "_" +
+         std::string(enum_name(info.param.interaction));
 }
 
 class EveryLaw : public ::testing::TestWithParam<LawCase> {
@@ -106,23 +107,26 @@ TEST_P(EveryLaw, GivesNoCommandBelowThreeMarkersOrUnarmed) {
   EXPECT_FALSE(law_->armed());
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Laws, EveryLaw,
-    ::testing::Values(LawCase{"triangles", "mean"}, LawCase{"triangles", "desired"},
-                      LawCase{"triangles", "current"}, LawCase{"least_squares", "mean"},
-                      LawCase{"least_squares", "desired"}, LawCase{"least_squares", "current"},
-                      LawCase{"pose", "mean"}, LawCase{"geometric", "mean"}),
-    case_name);
+INSTANTIATE_TEST_SUITE_P(Laws, EveryLaw,
+                         ::testing::Values(LawCase{LawKind::triangles, InteractionAt::mean},
+                                           LawCase{LawKind::triangles, InteractionAt::desired},
+                                           LawCase{LawKind::triangles, InteractionAt::current},
+                                           LawCase{LawKind::least_squares, InteractionAt::mean},
+                                           LawCase{LawKind::least_squares, InteractionAt::desired},
+                                           LawCase{LawKind::least_squares, InteractionAt::current},
+                                           LawCase{LawKind::pose, InteractionAt::mean},
+                                           LawCase{LawKind::geometric, InteractionAt::mean}),
+                         case_name);
 
 // Three markers: the thesis's fallback (three cyclic orders of one triangle) and least
 // squares solve the same 6x6 system, and both still see every axis.
 TEST(ThreeMarkers, TrianglesAndLeastSquaresAgreeAndStayExact) {
   Config config = default_config();
-  config.servo.law = "triangles";
+  config.servo.law = LawKind::triangles;
   auto triangles = make_control_law(config.servo, config.camera, config.board);
-  config.servo.law = "least_squares";
+  config.servo.law = LawKind::least_squares;
   auto least = make_control_law(config.servo, config.camera, config.board);
-  config.servo.law = "pose";
+  config.servo.law = LawKind::pose;
   auto pose = make_control_law(config.servo, config.camera, config.board);
   for (auto* law : {triangles.get(), least.get(), pose.get()}) {
     ASSERT_TRUE(law->arm(perfect_detection(config, home_pose())));
@@ -148,7 +152,7 @@ TEST(ThreeMarkers, TrianglesAndLeastSquaresAgreeAndStayExact) {
 // The pose law is exact at any size, not only for small displacements.
 TEST(PoseLaw, IsExactForLargeDisplacements) {
   Config config = default_config();
-  config.servo.law = "pose";
+  config.servo.law = LawKind::pose;
   auto law = make_control_law(config.servo, config.camera, config.board);
   ASSERT_TRUE(law->arm(perfect_detection(config, home_pose())));
   Vector6d d;
@@ -159,17 +163,8 @@ TEST(PoseLaw, IsExactForLargeDisplacements) {
   EXPECT_LT((r.displacement - d).norm(), 1e-6);
 }
 
-TEST(LawNames, ParseAndReject) {
-  EXPECT_EQ(parse_law("geometric"), LawKind::geometric);
-  EXPECT_STREQ(law_name(LawKind::least_squares), "least_squares");
+TEST(LawNames, StatusNames) {
   EXPECT_STREQ(status_name(LawStatus::too_few_markers), "too_few_markers");
-  try {
-    (void)parse_law("ibvs");
-    FAIL();
-  } catch (const std::exception& e) {
-    EXPECT_STREQ(e.what(),
-                 "servo.law = ibvs: must be one of triangles, least_squares, pose, geometric");
-  }
 }
 
 }  // namespace
@@ -188,7 +183,7 @@ TEST(HostileDetections, NeverThrowNorGiveNonFiniteCommands) {
   std::mt19937 rng(42);
   std::uniform_real_distribution<double> unit(0, 1);
   Config config = default_config();
-  for (const char* law : {"triangles", "least_squares", "pose", "geometric"}) {
+  for (const auto& [law, name] : enum_names(LawKind{})) {
     config.servo.law = law;
     auto l = make_control_law(config.servo, config.camera, config.board);
     ASSERT_TRUE(l->arm(testing::perfect_detection(config, testing::home_pose())));
@@ -207,10 +202,10 @@ TEST(HostileDetections, NeverThrowNorGiveNonFiniteCommands) {
         finite_found += m.status == MarkerStatus::found && m.uv.allFinite() ? 1 : 0;
       }
       LawResult r;
-      ASSERT_NO_THROW(r = l->displacement(d)) << law << " trial " << trial;
-      EXPECT_TRUE(r.displacement.allFinite()) << law << " trial " << trial;
+      ASSERT_NO_THROW(r = l->displacement(d)) << name << " trial " << trial;
+      EXPECT_TRUE(r.displacement.allFinite()) << name << " trial " << trial;
       if (finite_found < 3) {
-        EXPECT_NE(r.status, LawStatus::ok) << law << " trial " << trial;
+        EXPECT_NE(r.status, LawStatus::ok) << name << " trial " << trial;
       }
       if (r.status != LawStatus::ok) {
         EXPECT_EQ(r.displacement, Vector6d::Zero());

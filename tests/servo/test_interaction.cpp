@@ -60,16 +60,6 @@ TEST(Interaction, StacksRowsPerPointAndTheError) {
   EXPECT_TRUE(L.middleRows<2>(2).isApprox(point_interaction(cur.s[0], 1.0)));
 }
 
-TEST(Interaction, ParsesItsNamesAndRejectsOthers) {
-  EXPECT_EQ(parse_interaction("desired"), InteractionAt::desired);
-  try {
-    (void)parse_interaction("middle");
-    FAIL();
-  } catch (const std::exception& e) {
-    EXPECT_STREQ(e.what(), "servo.interaction = middle: must be one of current, desired, mean");
-  }
-}
-
 TEST(Interaction, TwistAboutAPointKeepsTheRotation) {
   Vector6d t;
   t << 0, 0, 0, 0, 0.5, 0;

@@ -71,7 +71,7 @@ void expect_same(const TwistCommand& a, const TwistCommand& b) {
   EXPECT_EQ(a.twist, b.twist);
 }
 
-class UdpFormats : public ::testing::TestWithParam<std::string> {};
+class UdpFormats : public ::testing::TestWithParam<UdpFormat> {};
 
 TEST_P(UdpFormats, ReceiverGetsEveryDatagramInOrderWithExactValues) {
   Receiver receiver;
@@ -87,7 +87,7 @@ TEST_P(UdpFormats, ReceiverGetsEveryDatagramInOrderWithExactValues) {
     }
     for (std::size_t i = sent.size() - 20; i < sent.size(); ++i) {
       const auto d = receiver.next();
-      if (GetParam() == "binary") {
+      if (GetParam() == UdpFormat::binary) {
         EXPECT_EQ(d.size(), kTwistBinarySize);
       }
       const auto got = decode_twist(d);
@@ -109,13 +109,13 @@ TEST_P(UdpFormats, ReceiverGetsEveryDatagramInOrderWithExactValues) {
   EXPECT_EQ(sink.sent(), 201u);
 }
 
-INSTANTIATE_TEST_SUITE_P(Both, UdpFormats, ::testing::Values("json", "binary"));
+INSTANTIATE_TEST_SUITE_P(Both, UdpFormats, ::testing::Values(UdpFormat::json, UdpFormat::binary));
 
 TEST(UdpSink, NoReceiverIsNotAnError) {
   Receiver gone;
   const int port = gone.port();
   gone.close();  // nothing listens there now: every datagram draws "port unreachable"
-  UdpSink sink(UdpSinkSettings{"127.0.0.1", port, "json"});
+  UdpSink sink(UdpSinkSettings{"127.0.0.1", port, UdpFormat::json});
   TwistCommand c;
   c.valid = true;
   for (std::uint64_t i = 0; i < 50; ++i) {
@@ -126,13 +126,7 @@ TEST(UdpSink, NoReceiverIsNotAnError) {
   EXPECT_EQ(sink.dropped(), 0u);
 }
 
-TEST(UdpSink, HostNamesResolveAndFormatsAreChecked) {
-  try {
-    UdpSink bad(UdpSinkSettings{"127.0.0.1", 9, "xml"});
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_STREQ(e.what(), "sinks.udp.format = xml: must be one of json, binary");
-  }
+TEST(UdpSink, HostNamesResolve) {
   // A machine whose resolver does not know "localhost" (a bare chroot, say) cannot show
   // name resolution; the sink's error for that case is checked below.
   addrinfo hints{};
@@ -143,7 +137,7 @@ TEST(UdpSink, HostNamesResolveAndFormatsAreChecked) {
   }
   ::freeaddrinfo(found);
   Receiver receiver;
-  UdpSink sink(UdpSinkSettings{"localhost", receiver.port(), "binary"});
+  UdpSink sink(UdpSinkSettings{"localhost", receiver.port(), UdpFormat::binary});
   TwistCommand c;
   c.sequence = 7;
   sink.send(c);
@@ -154,7 +148,7 @@ TEST(UdpSink, HostNamesResolveAndFormatsAreChecked) {
 
 TEST(UdpSink, AnUnknownHostIsAnErrorNamingIt) {
   try {
-    UdpSink sink(UdpSinkSettings{"no-such-host.invalid", 9, "json"});
+    UdpSink sink(UdpSinkSettings{"no-such-host.invalid", 9, UdpFormat::json});
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(

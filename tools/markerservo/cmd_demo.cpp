@@ -95,7 +95,7 @@ int run_demo(const DemoArgs& a) {
       draw_detection(frame, o.detection);
       draw_twist_bars(frame, o.twist, config.limits.linear_speed, config.limits.angular_speed,
                       fmt::format("{} {}  law {}", status_name(o.status),
-                                  o.valid() ? "" : "(no command)", config.servo.law));
+                                  o.valid() ? "" : "(no command)", enum_name(config.servo.law)));
       video.write(frame);
       line.update(static_cast<int>(i) + 1);
     }
@@ -130,7 +130,7 @@ int run_demo(const DemoArgs& a) {
       "a wrong identity, centre error {:.3f} px RMS, {:.3f} ms per frame\n",
       100.0 * report.counts.detection_rate(), report.counts.wrong, report.error.rms,
       detections.mean_ms());
-  fmt::print("demo: twist ({} law): {}\n", config.servo.law,
+  fmt::print("demo: twist ({} law): {}\n", enum_name(config.servo.law),
              twist_summary(twists.front().regression));
   fmt::print(
       "demo: simulated arm: armed at frame {}, {} commands ({} halted), tool travelled "

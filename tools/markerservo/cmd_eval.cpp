@@ -43,8 +43,8 @@ std::string axes_text(const AxesSettings& axes) {
 int run_closed_loop_eval(const EvalArgs& a) {
   const Config config = config_or_default(a.detector.config);
   const bool on_arm = a.loop.camera == ClosedLoopCamera::arm;
-  fmt::print(stderr, "eval: closed loop, law {}, {} trials, camera {}\n", config.servo.law,
-             a.loop.trials, to_string(a.loop.camera));
+  fmt::print(stderr, "eval: closed loop, law {}, {} trials, camera {}\n",
+             enum_name(config.servo.law), a.loop.trials, to_string(a.loop.camera));
   ProgressLine line("eval", a.loop.trials, "trials");
   const ClosedLoopResult r =
       for_keys({{"--max-offset", "max_offset_m"}, {"--max-angle", "max_angle_deg"}},
@@ -59,10 +59,10 @@ int run_closed_loop_eval(const EvalArgs& a) {
       "eval: closed loop, law {} (L at {}, {} depth), gain {} /s, {} ms period, {}: {} of {} "
       "trials converged ({:.2f} %) from offsets up to {} m and {} deg; median {} steps; final "
       "feature error median {:.4f} px, worst converged {:.4f} px (threshold {} px)\n",
-      config.servo.law, config.servo.interaction, config.servo.depth, a.loop.gain,
-      a.loop.period_s * 1000, camera, r.converged, r.trials.size(), 100.0 * r.convergence_rate(),
-      a.loop.max_offset_m, a.loop.max_angle_deg, r.median_steps, r.median_final_error_px,
-      r.max_final_error_px, a.loop.converged_px);
+      enum_name(config.servo.law), enum_name(config.servo.interaction),
+      enum_name(config.servo.depth), a.loop.gain, a.loop.period_s * 1000, camera, r.converged,
+      r.trials.size(), 100.0 * r.convergence_rate(), a.loop.max_offset_m, a.loop.max_angle_deg,
+      r.median_steps, r.median_final_error_px, r.max_final_error_px, a.loop.converged_px);
   // Joints with a count, as "J4 3, J5 1"; "none" without.
   const auto per_joint = [](const std::array<int, 6>& n) {
     std::vector<std::string> parts;
@@ -110,7 +110,7 @@ int run_closed_loop_eval(const EvalArgs& a) {
   if (failed > shown) fmt::print("eval: ... and {} more (all in --json)\n", failed - shown);
   if (!a.json.empty()) {
     nlohmann::json j = closed_loop_to_json(r);
-    j["law"] = config.servo.law;
+    j["law"] = enum_name(config.servo.law);
     std::ofstream out(a.json);
     out << j.dump(1) << "\n";
     if (!out) throw Failure(fmt::format("--json = {}: cannot write this file", a.json));

@@ -420,8 +420,8 @@ void warn_if_camera_lost(const StoppableSource& source, const RunArgs& a, int fr
 
 /// The run's summary on stdout: frames, arming and the commands.
 void print_run_summary(const RunArgs& a, const Config& config, const RunFrames& f) {
-  fmt::print("run: {} frames, law {} (L at {}, {} depth), ", f.frames, config.servo.law,
-             config.servo.interaction, config.servo.depth);
+  fmt::print("run: {} frames, law {} (L at {}, {} depth), ", f.frames, enum_name(config.servo.law),
+             enum_name(config.servo.interaction), enum_name(config.servo.depth));
   if (f.armed_at < 0 && a.no_auto_arm) {
     fmt::print(
         "never armed: --no-auto-arm left arming to the window's key a, and it did not arm\n");

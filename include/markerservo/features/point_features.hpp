@@ -2,11 +2,11 @@
 
 #include <Eigen/Core>
 #include <array>
-#include <string>
 
 #include "markerservo/core/board.hpp"
 #include "markerservo/core/camera.hpp"
 #include "markerservo/markers/detection.hpp"
+#include "markerservo/servo/servo_settings.hpp"
 
 namespace markerservo {
 
@@ -36,18 +36,6 @@ struct PointFeatures {
 
 /// Normalised image coordinates of a pixel, distortion removed (eq. 4.6).
 [[nodiscard]] Eigen::Vector2d normalise_pixel(const Eigen::Vector2d& uv, const CameraModel& camera);
-
-/// Where the depth of each point comes from.
-enum class DepthMode {
-  board,       ///< the mean of the markers' depths from their sizes, for every point: the
-               ///< sizes measure the distance well but their differences, which carry the
-               ///< tilt, are below their noise (see docs/control-laws.md)
-  per_marker,  ///< each marker's own depth from its size
-  constant,    ///< one assumed depth for every point, the thesis's choice
-};
-
-/// Parses servo.depth: "measured" (board) | "per_marker" | "constant"; throws Error otherwise.
-[[nodiscard]] DepthMode parse_depth(const std::string& name);
 
 /// The features of a detection: found markers only (with a positive size unless the depth
 /// is constant), depths as `mode` says; `constant_depth` [m] for DepthMode::constant.

@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "markerservo/config/config.hpp"
 #include "markerservo/core/sink.hpp"
 #include "markerservo/robot/sim_arm.hpp"
+#include "markerservo/safety/limits_settings.hpp"
 
 namespace markerservo {
 

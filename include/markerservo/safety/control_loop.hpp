@@ -11,9 +11,9 @@
 #include <thread>
 #include <vector>
 
-#include "markerservo/config/config.hpp"
 #include "markerservo/core/pose.hpp"
 #include "markerservo/core/sink.hpp"
+#include "markerservo/safety/limits_settings.hpp"
 #include "markerservo/safety/safety_filter.hpp"
 
 namespace markerservo {

@@ -5,9 +5,9 @@
 #include <optional>
 #include <string_view>
 
-#include "markerservo/config/config.hpp"
 #include "markerservo/core/pose.hpp"
 #include "markerservo/core/sink.hpp"
+#include "markerservo/safety/limits_settings.hpp"
 
 namespace markerservo {
 

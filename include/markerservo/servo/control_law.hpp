@@ -3,29 +3,16 @@
 #include <Eigen/Geometry>
 #include <memory>
 #include <span>
-#include <string>
 
-#include "markerservo/config/config.hpp"
+#include "markerservo/core/board.hpp"
+#include "markerservo/core/camera.hpp"
 #include "markerservo/core/pose.hpp"
 #include "markerservo/features/point_features.hpp"
 #include "markerservo/markers/detection.hpp"
 #include "markerservo/servo/interaction.hpp"
+#include "markerservo/servo/servo_settings.hpp"
 
 namespace markerservo {
-
-/// The control laws of the thesis and their successors.
-enum class LawKind {
-  triangles,      ///< the thesis's four triangles, each a 6x6 solve, median of the solutions
-  least_squares,  ///< damped pseudo-inverse of the interaction matrix of every visible point
-  pose,           ///< board pose by PnP with the board model; displacement from the poses
-  geometric,      ///< the thesis's chapter 4.1: centre shift, triangle angle, distance ratios
-};
-
-/// Parses "triangles" | "least_squares" | "pose" | "geometric"; throws Error otherwise.
-[[nodiscard]] LawKind parse_law(const std::string& name);
-
-/// The name parse_law reads.
-[[nodiscard]] const char* law_name(LawKind kind);
 
 /// Why a law gave no answer, or that it gave one.
 enum class LawStatus {

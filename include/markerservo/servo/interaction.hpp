@@ -5,6 +5,7 @@
 
 #include "markerservo/core/pose.hpp"
 #include "markerservo/features/point_features.hpp"
+#include "markerservo/servo/servo_settings.hpp"
 
 namespace markerservo {
 
@@ -12,16 +13,6 @@ namespace markerservo {
 /// s = (x, y) for the camera's velocity v_c = (v, w) in its own frame, s_dot = L_p v_c.
 /// Precondition: Z > 0 [m].
 [[nodiscard]] Eigen::Matrix<double, 2, 6> point_interaction(const Eigen::Vector2d& s, double Z);
-
-/// Where L_e is evaluated (chapter 4.2.2).
-enum class InteractionAt {
-  current,  ///< L_x: the current features and depths
-  desired,  ///< L_e*: the armed features and depths (the thesis's choice)
-  mean,     ///< (L_x + L_e*) / 2
-};
-
-/// Parses "current" | "desired" | "mean"; throws Error for anything else.
-[[nodiscard]] InteractionAt parse_interaction(const std::string& name);
 
 /// Stacked interaction matrix (eq. 4.12) and error e = s - s* over the points `ids` (rows
 /// 2k, 2k+1 for ids[k]), evaluated as `at` says. Precondition: every id is valid in both.

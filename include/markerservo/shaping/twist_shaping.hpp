@@ -2,8 +2,10 @@
 
 #include <array>
 
-#include "markerservo/config/config.hpp"
 #include "markerservo/core/pose.hpp"
+#include "markerservo/safety/limits_settings.hpp"
+#include "markerservo/servo/servo_settings.hpp"
+#include "markerservo/shaping/axes_settings.hpp"
 
 namespace markerservo {
 

@@ -6,8 +6,8 @@
 #include <mutex>
 #include <string>
 
-#include "markerservo/config/config.hpp"
 #include "markerservo/core/sink.hpp"
+#include "markerservo/core/sink_settings.hpp"
 
 namespace markerservo {
 

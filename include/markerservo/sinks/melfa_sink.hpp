@@ -13,9 +13,10 @@
 #include <string_view>
 #include <thread>
 
-#include "markerservo/config/config.hpp"
 #include "markerservo/core/pose.hpp"
 #include "markerservo/core/sink.hpp"
+#include "markerservo/core/sink_settings.hpp"
+#include "markerservo/safety/limits_settings.hpp"
 #include "markerservo/sinks/melfa_packet.hpp"
 
 namespace markerservo {

@@ -5,8 +5,9 @@
 #include <memory>
 #include <string>
 
-#include "markerservo/config/config.hpp"
 #include "markerservo/core/sink.hpp"
+#include "markerservo/core/sink_settings.hpp"
+#include "markerservo/safety/limits_settings.hpp"
 
 namespace markerservo {
 

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "markerservo/config/config.hpp"
 #include "markerservo/core/sink.hpp"
+#include "markerservo/core/sink_settings.hpp"
 
 namespace markerservo {
 
@@ -41,7 +41,7 @@ class UdpSink final : public Sink {
   /// Resolves `config.host` (a name or a numeric IPv4 or IPv6 address; a name may wait for
   /// DNS here, never in send()) and opens the socket.
   /// Throws Error naming sinks.udp.host when the host cannot be resolved or the socket not
-  /// opened, and sinks.udp.format for a format other than json or binary.
+  /// opened.
   explicit UdpSink(const UdpSinkSettings& config);
   ~UdpSink() override;
   UdpSink(const UdpSink&) = delete;

@@ -4,10 +4,10 @@
 #include <optional>
 #include <string>
 
-#include "markerservo/config/config.hpp"
 #include "markerservo/core/colour.hpp"
 #include "markerservo/core/pose.hpp"
 #include "markerservo/markers/detection.hpp"
+#include "markerservo/safety/limits_settings.hpp"
 
 namespace markerservo {
 
