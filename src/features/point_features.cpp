@@ -43,7 +43,7 @@ PointFeatures make_features(const Detection& detection, const CameraModel& camer
     f.Z[i] = Z;
     sum += Z;
   }
-  if (mode == DepthMode::board && f.count() > 0) {
+  if (mode == DepthMode::measured && f.count() > 0) {
     const double Z = sum / f.count();
     for (int i = 0; i < 4; ++i) {
       if (f.valid[i]) f.Z[i] = Z;

@@ -83,7 +83,7 @@ TEST(EnumNames, TheSettingsTablesRoundTrip) {
   EXPECT_EQ(enum_names_text<InteractionAt>(), "current, desired, mean");
   EXPECT_EQ(enum_names_text<DepthMode>(), "measured, per_marker, constant");
   EXPECT_EQ(enum_names_text<UdpFormat>(), "json, binary");
-  EXPECT_EQ(enum_name(DepthMode::board), "measured");
+  EXPECT_EQ(enum_name(DepthMode::measured), "measured");
 }
 
 }  // namespace

@@ -40,7 +40,7 @@ static_assert(enum_names_valid<InteractionAt>());
 
 /// Where the depth of each point comes from (`servo.depth`).
 enum class DepthMode {
-  board,       ///< "measured": the mean of the markers' depths from their sizes, for every
+  measured,    ///< the mean of the markers' depths from their sizes, for every
                ///< point: the sizes measure the distance well but their differences, which
                ///< carry the tilt, are below their noise (see docs/control-laws.md)
   per_marker,  ///< each marker's own depth from its size
@@ -49,7 +49,7 @@ enum class DepthMode {
 
 /// servo.depth's names.
 constexpr std::array<EnumName<DepthMode>, 3> enum_names(DepthMode) {
-  return {{{DepthMode::board, "measured"},
+  return {{{DepthMode::measured, "measured"},
            {DepthMode::per_marker, "per_marker"},
            {DepthMode::constant, "constant"}}};
 }
@@ -60,12 +60,12 @@ static_assert(enum_names_valid<DepthMode>());
 struct ServoSettings {
   LawKind law = LawKind::pose;                      ///< the control law
   InteractionAt interaction = InteractionAt::mean;  ///< where L_s is evaluated
-  DepthMode depth = DepthMode::board;  ///< the points' depths; board: from the marker sizes
-  double constant_depth = 0.8;         ///< depth used when depth = constant [m]
-  double gain_linear = 1.0;            ///< commanded speed per displacement [1/s]
-  double gain_angular = 1.0;           ///< commanded rate per rotation [1/s]
-  double dead_zone_linear = 0.01;      ///< displacement below which an axis reads zero [m]
-  double dead_zone_angular = 0.035;    ///< rotation below which an axis reads zero [rad]
+  DepthMode depth = DepthMode::measured;  ///< the points' depths; measured: from the marker sizes
+  double constant_depth = 0.8;            ///< depth used when depth = constant [m]
+  double gain_linear = 1.0;               ///< commanded speed per displacement [1/s]
+  double gain_angular = 1.0;              ///< commanded rate per rotation [1/s]
+  double dead_zone_linear = 0.01;         ///< displacement below which an axis reads zero [m]
+  double dead_zone_angular = 0.035;       ///< rotation below which an axis reads zero [rad]
   /// Frames the armed pose is averaged over, outliers rejected (1: the arming frame alone) [-]
   int arm_frames = 10;
   /// Standard deviation of a marker centre's noise, for the pose law's per-axis noise [px]
