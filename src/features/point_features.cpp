@@ -5,8 +5,6 @@
 #include <opencv2/calib3d.hpp>
 #include <vector>
 
-#include "markerservo/core/error.hpp"
-
 namespace markerservo {
 
 int PointFeatures::count() const {
@@ -30,13 +28,6 @@ Eigen::Vector2d normalise_pixel(const Eigen::Vector2d& uv, const CameraModel& ca
   return {out[0].x, out[0].y};
 }
 
-DepthMode parse_depth(const std::string& name) {
-  if (name == "measured") return DepthMode::board;
-  if (name == "per_marker") return DepthMode::per_marker;
-  if (name == "constant") return DepthMode::constant;
-  throw Error("servo.depth = " + name + ": must be one of measured, per_marker, constant");
-}
-
 PointFeatures make_features(const Detection& detection, const CameraModel& camera,
                             const BoardModel& board, DepthMode mode, double constant_depth) {
   PointFeatures f;
@@ -52,7 +43,7 @@ PointFeatures make_features(const Detection& detection, const CameraModel& camer
     f.Z[i] = Z;
     sum += Z;
   }
-  if (mode == DepthMode::board && f.count() > 0) {
+  if (mode == DepthMode::measured && f.count() > 0) {
     const double Z = sum / f.count();
     for (int i = 0; i < 4; ++i) {
       if (f.valid[i]) f.Z[i] = Z;

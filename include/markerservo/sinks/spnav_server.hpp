@@ -5,8 +5,9 @@
 #include <memory>
 #include <string>
 
-#include "markerservo/config/config.hpp"
 #include "markerservo/core/sink.hpp"
+#include "markerservo/core/sink_settings.hpp"
+#include "markerservo/safety/limits_settings.hpp"
 
 namespace markerservo {
 
@@ -38,7 +39,7 @@ class SpnavServer final : public Sink {
   /// `config.full_scale` counts. A stale socket file at the path is replaced; throws Error
   /// when the path is too long, is not a socket, another server listens there, or the
   /// socket cannot be created.
-  SpnavServer(const SpnavSinkConfig& config, const LimitsConfig& limits);
+  SpnavServer(const SpnavSinkSettings& config, const LimitsSettings& limits);
   ~SpnavServer() override;
   SpnavServer(const SpnavServer&) = delete;
   SpnavServer& operator=(const SpnavServer&) = delete;
