@@ -11,9 +11,9 @@
 #include <thread>
 #include <vector>
 
-#include "markerservo/config/config.hpp"
 #include "markerservo/core/pose.hpp"
 #include "markerservo/core/sink.hpp"
+#include "markerservo/safety/limits_settings.hpp"
 #include "markerservo/safety/safety_filter.hpp"
 
 namespace markerservo {
@@ -64,7 +64,7 @@ class ControlLoop {
 
   /// Starts ticking at `rate_hz` [Hz] (in (0, 1000]) with `limits`; throws Error for a bad
   /// rate ("rate_hz = 0: must be a number in (0, 1000]") or bad limits (see SafetyFilter).
-  ControlLoop(const LimitsConfig& limits, std::vector<std::reference_wrapper<Sink>> sinks,
+  ControlLoop(const LimitsSettings& limits, std::vector<std::reference_wrapper<Sink>> sinks,
               double rate_hz = 100.0, LoopClock clock = LoopClock::steady);
 
   /// Stops the loop as stop() does.

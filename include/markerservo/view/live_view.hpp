@@ -4,10 +4,10 @@
 #include <optional>
 #include <string>
 
-#include "markerservo/config/config.hpp"
 #include "markerservo/core/colour.hpp"
 #include "markerservo/core/pose.hpp"
 #include "markerservo/markers/detection.hpp"
+#include "markerservo/safety/limits_settings.hpp"
 
 namespace markerservo {
 
@@ -29,7 +29,7 @@ struct LiveStatus {
 /// right corner.
 [[nodiscard]] cv::Mat compose_live_view(const cv::Mat& frame, const Detection& detection,
                                         const std::optional<Detection>& armed,
-                                        const Vector6d& twist, const LimitsConfig& limits,
+                                        const Vector6d& twist, const LimitsSettings& limits,
                                         const LiveStatus& status);
 
 /// The calibration window's keys, drawn at its foot: q keeps what was accepted, Esc does not.
