@@ -42,29 +42,11 @@ double feature_error_px(const Detection& a, const Detection& b) {
 
 }  // namespace
 
-std::string_view to_string(TrialOutcome outcome) {
-  switch (outcome) {
-    case TrialOutcome::converged:
-      return "converged";
-    case TrialOutcome::lost:
-      return "lost";
-    case TrialOutcome::joint_limit:
-      return "joint_limit";
-    case TrialOutcome::singular:
-      return "singular";
-    case TrialOutcome::timeout:
-      return "timeout";
-  }
-  return "?";
-}
+std::string_view to_string(TrialOutcome outcome) { return enum_name(outcome); }
 
-std::string_view to_string(ClosedLoopCamera camera) {
-  return camera == ClosedLoopCamera::arm ? "arm" : "free";
-}
+std::string_view to_string(ClosedLoopCamera camera) { return enum_name(camera); }
 
-std::string_view to_string(ClosedLoopTcp tcp) {
-  return tcp == ClosedLoopTcp::board ? "board" : "flange";
-}
+std::string_view to_string(ClosedLoopTcp tcp) { return enum_name(tcp); }
 
 Eigen::Isometry3d closed_loop_T_flange_camera() {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();

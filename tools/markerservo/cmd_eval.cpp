@@ -30,8 +30,8 @@ struct EvalArgs {
   EvalOptions options;
   bool closed_loop = false;
   ClosedLoopOptions loop;
-  std::string camera = "arm";
-  std::string tcp = "board";
+  std::string camera{enum_name(ClosedLoopCamera::arm)};
+  std::string tcp{enum_name(ClosedLoopTcp::board)};
   std::string axes_source = "mount";
 };
 
@@ -122,8 +122,9 @@ int run_closed_loop_eval(const EvalArgs& a) {
 int run_eval(const EvalArgs& a) {
   if (a.closed_loop) {
     EvalArgs b = a;
-    b.loop.camera = a.camera == "free" ? ClosedLoopCamera::free : ClosedLoopCamera::arm;
-    b.loop.tcp = a.tcp == "flange" ? ClosedLoopTcp::flange : ClosedLoopTcp::board;
+    // IsMember has checked the names against the same tables.
+    b.loop.camera = parse_enum<ClosedLoopCamera>(a.camera).value_or(ClosedLoopCamera::arm);
+    b.loop.tcp = parse_enum<ClosedLoopTcp>(a.tcp).value_or(ClosedLoopTcp::board);
     b.loop.config_axes = a.axes_source == "config";
     return run_closed_loop_eval(b);
   }
@@ -255,12 +256,12 @@ Action add_eval(CLI::App& app) {
                   "closed loop: arm (on the RV-6S's flange, through the axis map, safety layer "
                   "and arm of `run --sink sim`) or free (moved by the twist itself, no limits: "
                   "the law alone)")
-      ->check(CLI::IsMember({"arm", "free"}))
+      ->check(CLI::IsMember(enum_name_list<ClosedLoopCamera>()))
       ->capture_default_str();
   sub->add_option("--closed-loop-tcp", args->tcp,
                   "closed loop, arm: the TCP the twist turns about: board (the armed board "
                   "centre, 0.8 m along the optical axis) or flange (as `run --sink sim`)")
-      ->check(CLI::IsMember({"board", "flange"}))
+      ->check(CLI::IsMember(enum_name_list<ClosedLoopTcp>()))
       ->capture_default_str();
   sub->add_option("--closed-loop-axes", args->axes_source,
                   "closed loop, arm: the axis map: mount (the camera mount's, [z, -x, -y, rz, "

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "markerservo/config/config.hpp"
+#include "markerservo/core/enum_names.hpp"
 #include "markerservo/servo/control_law.hpp"
 
 namespace markerservo {
@@ -22,12 +23,24 @@ enum class ClosedLoopCamera {
          ///< control law alone)
 };
 
+/// `eval --closed-loop-camera`'s names.
+constexpr std::array<EnumName<ClosedLoopCamera>, 2> enum_names(ClosedLoopCamera) {
+  return {{{ClosedLoopCamera::arm, "arm"}, {ClosedLoopCamera::free, "free"}}};
+}
+static_assert(enum_names_valid<ClosedLoopCamera>());
+
 /// The simulated arm's tool centre point (TCP), the point its twist moves and turns about.
 enum class ClosedLoopTcp {
   board,   ///< on the optical axis at the armed board distance: the board centre of the armed
            ///< view, the point the controller twist is about
   flange,  ///< the flange, as `run --sink sim` (no tool)
 };
+
+/// `eval --closed-loop-tcp`'s names.
+constexpr std::array<EnumName<ClosedLoopTcp>, 2> enum_names(ClosedLoopTcp) {
+  return {{{ClosedLoopTcp::board, "board"}, {ClosedLoopTcp::flange, "flange"}}};
+}
+static_assert(enum_names_valid<ClosedLoopTcp>());
 
 /// How a closed-loop trial ended.
 enum class TrialOutcome {
@@ -37,6 +50,16 @@ enum class TrialOutcome {
   singular,     ///< out of steps with the arm damped near a singularity in the last frame
   timeout,      ///< out of steps otherwise
 };
+
+/// The outcomes' names, as `eval --closed-loop` prints them.
+constexpr std::array<EnumName<TrialOutcome>, 5> enum_names(TrialOutcome) {
+  return {{{TrialOutcome::converged, "converged"},
+           {TrialOutcome::lost, "lost"},
+           {TrialOutcome::joint_limit, "joint_limit"},
+           {TrialOutcome::singular, "singular"},
+           {TrialOutcome::timeout, "timeout"}}};
+}
+static_assert(enum_names_valid<TrialOutcome>());
 
 /// Number of TrialOutcome values.
 inline constexpr int kTrialOutcomes = 5;
