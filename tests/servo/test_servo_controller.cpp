@@ -296,15 +296,22 @@ Detection noisy_detection(const Config& config, const Vector6d& d, double noise_
   return det;
 }
 
+/// Shows `controller` 60 frames of a still board under centre noise `noise_px`, then arms it.
+void arm_on_a_still_board(ServoController& controller, const Config& config, double noise_px,
+                          std::mt19937& rng) {
+  const Vector6d still = Vector6d::Zero();
+  for (int k = 0; k < 60; ++k)
+    (void)controller.update(noisy_detection(config, still, noise_px, rng));
+  EXPECT_TRUE(controller.arm(noisy_detection(config, still, noise_px, rng)));
+}
+
 /// Frames with a command over 300 of a still board under centre noise `noise_px`, after 60
 /// frames seen before arming and the arming window.
 int creeping_under_noise(const Config& config, double noise_px) {
   const Vector6d still = Vector6d::Zero();
   ServoController controller(config, nullptr);
   std::mt19937 rng(42);
-  for (int k = 0; k < 60; ++k)
-    (void)controller.update(noisy_detection(config, still, noise_px, rng));
-  EXPECT_TRUE(controller.arm(noisy_detection(config, still, noise_px, rng)));
+  arm_on_a_still_board(controller, config, noise_px, rng);
   for (int k = 0; k < config.servo.arm_frames; ++k) {
     (void)controller.update(noisy_detection(config, still, noise_px, rng));
   }
@@ -335,9 +342,7 @@ double command_after_three_degrees(const Config& config, int axis, double noise_
   const Vector6d still = Vector6d::Zero();
   ServoController controller(config, nullptr);
   std::mt19937 rng(42);
-  for (int k = 0; k < 60; ++k)
-    (void)controller.update(noisy_detection(config, still, noise_px, rng));
-  EXPECT_TRUE(controller.arm(noisy_detection(config, still, noise_px, rng)));
+  arm_on_a_still_board(controller, config, noise_px, rng);
   for (int k = 0; k < config.servo.arm_frames + 30; ++k) {
     const ServoOutput out = controller.update(noisy_detection(config, still, noise_px, rng));
     EXPECT_EQ(out.twist[axis], 0.0);
