@@ -80,11 +80,17 @@ Config with_board(Edit edit) {
   return parse_config(to_yaml(c), "test board");
 }
 
+/// `release` in the release build, `sanitized` under the sanitizers, whose checks make each
+/// rendered or detected frame many times slower [frames].
+constexpr int frames_for_build([[maybe_unused]] int sanitized, [[maybe_unused]] int release) {
 #ifdef MARKERSERVO_SANITIZED
-constexpr int kBoardFrames = 4;
+  return sanitized;
 #else
-constexpr int kBoardFrames = 25;
+  return release;
 #endif
+}
+
+constexpr int kBoardFrames = frames_for_build(4, 25);
 
 /// A board of another kind, tracked through every eighth frame of `combined` in the
 /// afternoon: no wrong identity, all found within 1.5 px in 90 % of the frames.
@@ -194,11 +200,8 @@ TEST(FastDetector, MeasuresASquareAtTheImageEdgeAndNotOneCutByIt) {
 // The first eight seconds of `axes` (still, x, y and z out and back) in a cluttered room
 // with look-alike markers, under each preset. The full figures come from `markerservo eval`.
 TEST(FastDetector, AxesUnderEachPresetWithLookAlikes) {
-#ifdef MARKERSERVO_SANITIZED
-  constexpr int kFrames = 40;  // the still phase and the start of x: memory errors show alike
-#else
-  constexpr int kFrames = 240;
-#endif
+  // Sanitized: the still phase and the start of x, where memory errors show alike.
+  constexpr int kFrames = frames_for_build(40, 240);
   for (const char* preset : {"morning", "afternoon", "evening"}) {
     const Score s = run_scenario("fast", true, "axes", preset, kFrames);
     std::printf("fast axes %s: rate %.4f rms %.3f max %.2f wrong %d\n", preset, s.rate(), s.rms(),
@@ -215,11 +218,7 @@ TEST(FastDetector, AxesUnderEachPresetWithLookAlikes) {
 // yellow, on the line between the yellow square and its black ring: measured to the ring's
 // darkest pixels, the yellow square keeps its size and the board its shape.
 TEST(FastDetector, FindsTheBoardAt2p5mInAClutteredRoom) {
-#ifdef MARKERSERVO_SANITIZED
-  constexpr int kFrames = 6;
-#else
-  constexpr int kFrames = 30;
-#endif
+  constexpr int kFrames = frames_for_build(6, 30);
   for (const char* preset : {"morning", "afternoon", "evening"}) {
     const Score s = run_scenario("fast", true, "far", preset, kFrames, 1, 195);
     const bool evening = std::string(preset) == "evening";  // noisier: fewer, looser
@@ -232,11 +231,7 @@ TEST(FastDetector, FindsTheBoardAt2p5mInAClutteredRoom) {
 // The evening's 3 Hz shake along x: 1/40 s of exposure smears each square by up to 13 px
 // along the motion, stretching its seen shape on one axis only.
 TEST(FastDetector, EveningShakeWithThirteenPixelsOfBlur) {
-#ifdef MARKERSERVO_SANITIZED
-  constexpr int kFrames = 4;
-#else
-  constexpr int kFrames = 16;
-#endif
+  constexpr int kFrames = frames_for_build(4, 16);
   const Score s =
       run_scenario(default_config(), "fast", true, "shake", "evening", kFrames, 1, 40, 2);
   EXPECT_EQ(s.wrong, 0);
@@ -333,13 +328,8 @@ TEST(Detector, BadFramesFindNothingAndNeverThrow) {
 
 // Seeded random frames: noise, random rectangles in the marker colours, random sizes down
 // to 8 x 8. Nothing may crash, and a marker reported found must at least lie in the frame.
-// 100000 frames; 20000 under the sanitizers, whose checks make each frame many times slower.
 TEST(Detector, RandomSmallFramesNeitherCrashNorFindOutsideTheFrame) {
-#ifdef MARKERSERVO_SANITIZED
-  constexpr int kFrames = 20000;
-#else
-  constexpr int kFrames = 100000;
-#endif
+  constexpr int kFrames = frames_for_build(20000, 100000);
   const Config c = default_config();
   auto fast = make_detector(c.board, c.camera, {"fast", true});
   cv::RNG rng(42);
