@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+
 #include "markerservo/core/error.hpp"
 
 namespace markerservo {
@@ -9,6 +11,39 @@ namespace markerservo {
 const std::vector<std::string>& lighting_names() {
   static const std::vector<std::string> names{"morning", "afternoon", "evening", "clean"};
   return names;
+}
+
+namespace {
+
+/// Linear sRGB (R, G, B) of the Planckian radiator at `kelvin`, at luminance Y = 1.
+Eigen::Vector3d planck_rgb(double kelvin) {
+  const double T = std::clamp(kelvin, 1667.0, 25000.0);
+  const double t = 1e3 / T;
+  // Kim, Kang, Kim and Kim (2002): the locus's CIE x and y, cubic in 1/T.
+  const double x = T <= 4000
+                       ? -0.2661239 * t * t * t - 0.2343589 * t * t + 0.8776956 * t + 0.179910
+                       : -3.0258469 * t * t * t + 2.1070379 * t * t + 0.2226347 * t + 0.240390;
+  double y = 0;
+  if (T <= 2222) {
+    y = -1.1063814 * x * x * x - 1.34811020 * x * x + 2.18555832 * x - 0.20219683;
+  } else if (T <= 4000) {
+    y = -0.9549476 * x * x * x - 1.37418593 * x * x + 2.09137015 * x - 0.16748867;
+  } else {
+    y = 3.0817580 * x * x * x - 5.87338670 * x * x + 3.75112997 * x - 0.37001483;
+  }
+  const double X = x / y, Y = 1.0, Z = (1.0 - x - y) / y;
+  return {3.2404542 * X - 1.5371385 * Y - 0.4985314 * Z,
+          -0.9692660 * X + 1.8760108 * Y + 0.0415560 * Z,
+          0.0556434 * X - 0.2040259 * Y + 1.0572252 * Z};
+}
+
+}  // namespace
+
+Eigen::Vector3d temperature_gain(double kelvin) {
+  const Eigen::Vector3d rgb = planck_rgb(kelvin).cwiseQuotient(planck_rgb(6500.0));
+  const Eigen::Vector3d clamped = rgb.cwiseMax(0.0);
+  const double luma = 0.2126 * clamped[0] + 0.7152 * clamped[1] + 0.0722 * clamped[2];
+  return Eigen::Vector3d(clamped[2], clamped[1], clamped[0]) / luma;
 }
 
 Lighting lighting_preset(const std::string& name) {

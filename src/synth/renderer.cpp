@@ -83,6 +83,7 @@ struct Exposure {
   Eigen::Vector3f n;  // board z axis in the camera frame
   float n_dot_t = 0;
   float light = 1;          // ambient + diffuse * cos(incidence)
+  float lamp_light = 0;     // the desk lamp's cos(incidence)
   Eigen::Vector2f spec_xy;  // where the light's mirror image sits on the board [m]
   float spec_peak = 0;
   HandShape hand;
@@ -120,7 +121,8 @@ struct BoardLayout {
 };
 
 /// The instant of the shutter at `state`, lit by `lighting`.
-Exposure exposure_at(const SceneState& state, const Lighting& lighting, const BoardModel& board) {
+Exposure exposure_at(const SceneState& state, const Lighting& lighting, const Lamp& lamp,
+                     const BoardModel& board) {
   const Eigen::Vector3f L = lighting.light_position.cast<float>();
   const Eigen::Isometry3d& T = state.T_camera_board;
   Exposure e;
@@ -131,6 +133,8 @@ Exposure exposure_at(const SceneState& state, const Lighting& lighting, const Bo
   const Eigen::Vector3f front = e.n_dot_t > 0 ? Eigen::Vector3f(-e.n) : e.n;
   const float cos_in = std::max(0.0f, front.dot((L - e.t).normalized()));
   e.light = static_cast<float>(lighting.ambient + lighting.diffuse * cos_in);
+  const Eigen::Vector3f lamp_at = lamp.position.cast<float>();
+  e.lamp_light = std::max(0.0f, front.dot((lamp_at - e.t).normalized()));
   // The highlight sits where the ray from the camera's mirror image to the light meets the
   // board; it exists only when light and camera are on the same side.
   const float nl = e.n.dot(L);
@@ -247,7 +251,8 @@ class BoardShader {
  public:
   BoardShader(const std::vector<Exposure>& ex, const BoardLayout& layout,
               const std::vector<Eigen::Vector2f>& corner_rays, int w,
-              const std::vector<Eigen::Vector3f>& albedo, float sigma2, int supersample)
+              const std::vector<Eigen::Vector3f>& albedo, float sigma2, int supersample,
+              const Eigen::Vector3f& main_colour, const Eigen::Vector3f& lamp_colour)
       : ex_(ex),
         layout_(layout),
         corner_rays_(corner_rays),
@@ -256,7 +261,11 @@ class BoardShader {
         sigma2_(sigma2),
         S_(std::clamp(supersample, 1, kMaxSupersample)),
         N_(S_ * S_),
-        T_(static_cast<int>(ex.size())) {}
+        T_(static_cast<int>(ex.size())),
+        main_(main_colour),
+        lamp_(lamp_colour),
+        changed_(main_colour != Eigen::Vector3f::Ones() || lamp_colour != Eigen::Vector3f::Zero()) {
+  }
 
   /// The region ids the first instant shows at the corners of the pixels in `box`,
   /// (box.width + 1) x (box.height + 1), row by row.
@@ -278,8 +287,9 @@ class BoardShader {
   }
 
   /// The mean radiance of pixel (u, v) over its samples (one through its centre when
-  /// `uniform`), under the light field `illum` in front of the room's `bg`.
-  [[nodiscard]] Eigen::Vector3f pixel(int u, int v, bool uniform, float illum,
+  /// `uniform`), under the light field `illum` and the lamp's `lamp_illum` in front of the
+  /// room's `bg`.
+  [[nodiscard]] Eigen::Vector3f pixel(int u, int v, bool uniform, float illum, float lamp_illum,
                                       const cv::Vec3f& bg) const {
     Eigen::Vector3f sum = Eigen::Vector3f::Zero();
     const int samples = uniform ? 1 : N_;
@@ -298,7 +308,7 @@ class BoardShader {
       Eigen::Vector2f q;
       float shade = 0;
       const int id = e.hit(r.x(), r.y(), q) ? region(e, layout_, q, shade) : kBackground;
-      sum += radiance(e, id, q, shade, illum, bg);
+      sum += radiance(e, id, q, shade, illum, lamp_illum, bg);
     }
     sum /= static_cast<float>(samples);
     return sum;
@@ -317,13 +327,22 @@ class BoardShader {
   }
 
   [[nodiscard]] Eigen::Vector3f radiance(const Exposure& e, int id, const Eigen::Vector2f& q,
-                                         float shade, float illum, const cv::Vec3f& bg) const {
+                                         float shade, float illum, float lamp_illum,
+                                         const cv::Vec3f& bg) const {
     if (id == kBackground) return {bg[0], bg[1], bg[2]};
-    Eigen::Vector3f c = albedo_[static_cast<std::size_t>(id)] * (e.light * illum);
+    const Eigen::Vector3f& albedo = albedo_[static_cast<std::size_t>(id)];
+    Eigen::Vector3f c = changed_
+                            ? Eigen::Vector3f(albedo.cwiseProduct(
+                                  main_ * (e.light * illum) + lamp_ * (e.lamp_light * lamp_illum)))
+                            : Eigen::Vector3f(albedo * (e.light * illum));
     if (id == kHandFront || id == kHandBack) return c * shade;
     if (e.spec_peak > 0) {
       const float g = e.spec_peak * std::exp(-(q - e.spec_xy).squaredNorm() / sigma2_) * illum;
-      c.array() += g;
+      if (changed_) {
+        c += g * main_;
+      } else {
+        c.array() += g;
+      }
     }
     return c;
   }
@@ -334,8 +353,23 @@ class BoardShader {
   int w_;
   const std::vector<Eigen::Vector3f>& albedo_;
   float sigma2_;
-  int S_, N_, T_;  // samples per axis, per pixel, shutter instants
+  int S_, N_, T_;         // samples per axis, per pixel, shutter instants
+  Eigen::Vector3f main_;  // the main light's colour, relative to the preset's (linear BGR)
+  Eigen::Vector3f lamp_;  // the desk lamp's colour and output (linear BGR)
+  bool changed_;          // either differs from the preset's light
 };
+
+/// The main light's colour under `change`, relative to the preset's (linear BGR).
+Eigen::Vector3f main_colour(const LightChange& change) {
+  if (change.temperature_k == LightChange{}.temperature_k) return Eigen::Vector3f::Ones();
+  return temperature_gain(change.temperature_k).cast<float>();
+}
+
+/// The desk lamp's colour times its output under `change` (linear BGR).
+Eigen::Vector3f lamp_colour(const Lamp& lamp, const LightChange& change) {
+  if (change.lamp <= 0) return Eigen::Vector3f::Zero();
+  return (temperature_gain(lamp.temperature_k) * (lamp.irradiance * change.lamp)).cast<float>();
+}
 
 }  // namespace
 
@@ -365,13 +399,29 @@ SceneRenderer::SceneRenderer(const CameraModel& camera, const BoardModel& board,
   // The room, lit by the ambient light and the lamp as a wall facing the camera is.
   const cv::Mat room = render_background({w, h}, board_, seed_, options_.background);
   background_linear_.create(h, w, CV_32FC3);
+  room_albedo_.create(h, w, CV_32FC3);
   const auto wall_light = static_cast<float>(lighting_.ambient + 0.6 * lighting_.diffuse);
   for (int v = 0; v < h; ++v) {
     const auto* src = room.ptr<cv::Vec3b>(v);
     auto* dst = background_linear_.ptr<cv::Vec3f>(v);
+    auto* albedo = room_albedo_.ptr<cv::Vec3f>(v);
     const auto* light = illumination_.ptr<float>(v);
     for (int u = 0; u < w; ++u) {
-      for (int c = 0; c < 3; ++c) dst[u][c] = srgb_to_linear(src[u][c]) * wall_light * light[u];
+      for (int c = 0; c < 3; ++c) {
+        albedo[u][c] = srgb_to_linear(src[u][c]);
+        dst[u][c] = albedo[u][c] * wall_light * light[u];
+      }
+    }
+  }
+
+  // The desk lamp's pool of light: brightest at its centre, falling off with the distance.
+  lamp_field_.create(h, w, CV_32F);
+  for (int v = 0; v < h; ++v) {
+    auto* row = lamp_field_.ptr<float>(v);
+    for (int u = 0; u < w; ++u) {
+      const double du = (u - lamp_.pool_centre.x() * w) / (lamp_.pool_radius * w);
+      const double dv = (v - lamp_.pool_centre.y() * h) / (lamp_.pool_radius * w);
+      row[u] = static_cast<float>(1.0 / (1.0 + du * du + dv * dv));
     }
   }
 
@@ -415,14 +465,34 @@ SceneRenderer::SceneRenderer(const CameraModel& camera, const BoardModel& board,
 
 cv::Mat SceneRenderer::render(const std::vector<SceneState>& shutter,
                               std::uint64_t frame_index) const {
-  cv::Mat linear = background_linear_.clone();
-  render_board(shutter, linear);
+  const LightChange& change = shutter[shutter.size() / 2].light;
+  cv::Mat linear;
+  if (change.temperature_k == LightChange{}.temperature_k && change.lamp <= 0) {
+    linear = background_linear_.clone();
+  } else {
+    // The room under the main light's colour and the lamp's, as a wall facing both.
+    const Eigen::Vector3f main_light = main_colour(change);
+    const Eigen::Vector3f lamp = lamp_colour(lamp_, change);
+    linear.create(background_linear_.size(), CV_32FC3);
+    for (int v = 0; v < linear.rows; ++v) {
+      const auto* bg = background_linear_.ptr<cv::Vec3f>(v);
+      const auto* albedo = room_albedo_.ptr<cv::Vec3f>(v);
+      const auto* pool = lamp_field_.ptr<float>(v);
+      auto* dst = linear.ptr<cv::Vec3f>(v);
+      for (int u = 0; u < linear.cols; ++u) {
+        for (int c = 0; c < 3; ++c)
+          dst[u][c] = bg[u][c] * main_light[c] + albedo[u][c] * lamp[c] * pool[u];
+      }
+    }
+  }
+  render_board(shutter, change, linear);
   cv::Mat out;
-  finish(linear, frame_index, out);
+  finish(linear, frame_index, change, out);
   return out;
 }
 
-void SceneRenderer::render_board(const std::vector<SceneState>& shutter, cv::Mat& linear) const {
+void SceneRenderer::render_board(const std::vector<SceneState>& shutter, const LightChange& change,
+                                 cv::Mat& linear) const {
   const int w = camera_.width;
   const int h = camera_.height;
   const auto sigma2 = static_cast<float>(2.0 * lighting_.specular_sigma * lighting_.specular_sigma);
@@ -432,14 +502,15 @@ void SceneRenderer::render_board(const std::vector<SceneState>& shutter, cv::Mat
   // The image box that can show anything of the board or the hand.
   ImageBounds bounds{static_cast<double>(w), static_cast<double>(h)};
   for (const SceneState& state : shutter) {
-    ex.push_back(exposure_at(state, lighting_, board_));
+    ex.push_back(exposure_at(state, lighting_, lamp_, board_));
     bounds.extend(camera_, state.T_camera_board, outline(board_, ex.back().hand, options_.hand));
   }
   const std::optional<cv::Rect> box = bounds.pixels(w, h);
   if (!box) return;
 
   const BoardLayout layout(board_, options_.hand);
-  const BoardShader shader(ex, layout, corner_rays_, w, albedo_, sigma2, options_.supersample);
+  const BoardShader shader(ex, layout, corner_rays_, w, albedo_, sigma2, options_.supersample,
+                           main_colour(change), lamp_colour(lamp_, change));
   // For a still frame, a pixel whose four corners see the same region is uniform enough for
   // one ray; only edge pixels get the full supersampling.
   const bool still = ex.size() == 1;
@@ -450,6 +521,7 @@ void SceneRenderer::render_board(const std::vector<SceneState>& shutter, cv::Mat
   for (int v = box->y; v < box->y + box->height; ++v) {
     auto* row = linear.ptr<cv::Vec3f>(v);
     const auto* light_row = illumination_.ptr<float>(v);
+    const auto* lamp_row = lamp_field_.ptr<float>(v);
     for (int u = box->x; u < box->x + box->width; ++u) {
       bool uniform = false;
       if (still) {
@@ -459,14 +531,14 @@ void SceneRenderer::render_board(const std::vector<SceneState>& shutter, cv::Mat
                   id == corner_id[k + static_cast<std::size_t>(bw) + 2];
         if (uniform && id == kBackground) continue;
       }
-      const Eigen::Vector3f sum = shader.pixel(u, v, uniform, light_row[u], row[u]);
+      const Eigen::Vector3f sum = shader.pixel(u, v, uniform, light_row[u], lamp_row[u], row[u]);
       row[u] = {sum.x(), sum.y(), sum.z()};
     }
   }
 }
 
 void SceneRenderer::finish(const cv::Mat& linear_in, std::uint64_t frame_index,
-                           cv::Mat& out) const {
+                           const LightChange& change, cv::Mat& out) const {
   cv::Mat linear;
   if (lighting_.lens_blur > 0) {
     cv::GaussianBlur(linear_in, linear, {0, 0}, lighting_.lens_blur);
@@ -481,8 +553,9 @@ void SceneRenderer::finish(const cv::Mat& linear_in, std::uint64_t frame_index,
     rng.fill(noise, cv::RNG::NORMAL, 0.0, 1.0);
   }
   std::array<float, 3> gain{};
+  const double exposure = lighting_.exposure * std::exp2(change.exposure_stops);
   for (int c = 0; c < 3; ++c)
-    gain[static_cast<std::size_t>(c)] = static_cast<float>(lighting_.exposure * lighting_.cast[c]);
+    gain[static_cast<std::size_t>(c)] = static_cast<float>(exposure * lighting_.cast[c]);
   const auto read2 = static_cast<float>(lighting_.read_noise * lighting_.read_noise);
   const auto shot = static_cast<float>(lighting_.shot_noise);
   const SrgbEncoder& enc = encoder();

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <utility>
 
 #include "markerservo/core/error.hpp"
 
@@ -180,6 +181,56 @@ std::vector<Segment> ramp_segments() {
   return all;
 }
 
+/// The board moving gently about its home pose, as an operator holds it while the light
+/// changes: every axis at once, slow sinusoids of incommensurate frequencies.
+Vector6d gentle(double t) {
+  const Vector6d amplitude{0.05, 0.03, 0.08, 10 * kDeg, 10 * kDeg, 15 * kDeg};
+  const Vector6d hz{0.13, 0.19, 0.07, 0.11, 0.17, 0.23};
+  const double envelope = ramp(t / 1.0);
+  Vector6d d;
+  for (int i = 0; i < 6; ++i) d[i] = envelope * amplitude[i] * std::sin(2 * kPi * hz[i] * t);
+  return d;
+}
+
+// The `light` scenario's phases [s]: the main light's colour temperature drifts from
+// 6500 K to 3000 K (daylight giving way to tungsten, the camera's white balance fixed), the
+// auto-exposure steps one stop up and down, a desk lamp of another colour switches on, and
+// the light drifts back with the lamp on.
+constexpr double kLightSteady = 2.0, kLightWarm = 10.0, kLightSteps = 8.0, kLightLamp = 6.0,
+                 kLightBack = 8.0;
+constexpr double kCoolK = 6500.0, kTungstenK = 3000.0;
+
+std::vector<Segment> light_segments() {
+  std::vector<Segment> all;
+  double start = 0;
+  for (const auto& [phase, duration] : {std::pair<const char*, double>{"steady", kLightSteady},
+                                        {"warm", kLightWarm},
+                                        {"exposure", kLightSteps},
+                                        {"lamp", kLightLamp},
+                                        {"back", kLightBack}}) {
+    all.push_back({phase, duration, [=](double t) { return gentle(start + t); },
+                   [](double) { return grip(); }});
+    start += duration;
+  }
+  return all;
+}
+
+/// The `light` scenario's change of the light at time t [s].
+LightChange light_change(double t) {
+  if ((t -= kLightSteady) < 0) return {};
+  if (t < kLightWarm) return {kCoolK + (kTungstenK - kCoolK) * ramp(t / kLightWarm), 0.0, 0.0};
+  if ((t -= kLightWarm) < kLightSteps) {
+    // An auto-exposure's steps: one stop up, back, one stop down, back, 2 s each.
+    return {kTungstenK, t < 2.0 ? 1.0 : t < 4.0 ? 0.0 : t < 6.0 ? -1.0 : 0.0, 0.0};
+  }
+  if ((t -= kLightSteps) < kLightLamp) {
+    // The lamp switches on after 1 s; the auto-exposure answers a second later.
+    return {kTungstenK, t < 2.0 ? 0.0 : -1.0, t < 1.0 ? 0.0 : 1.0};
+  }
+  t -= kLightLamp;
+  return {kTungstenK + (kCoolK - kTungstenK) * ramp(t / kLightBack), -1.0, 1.0};
+}
+
 std::vector<Segment> segments_of(const std::string& name) {
   if (name == "axes") return axes_segments();
   if (name == "combined") return combined_segments();
@@ -190,6 +241,7 @@ std::vector<Segment> segments_of(const std::string& name) {
   if (name == "occluded") return occluded_segments();
   if (name == "still") return still_segments();
   if (name == "ramp") return ramp_segments();
+  if (name == "light") return light_segments();
   if (name == "tour") {
     std::vector<Segment> all;
     for (const char* part : {"axes", "combined", "shake", "far", "tilt", "edge", "occluded"}) {
@@ -225,6 +277,10 @@ const std::vector<ScenarioInfo>& scenario_catalogue() {
         {"still", "the board held still: only the hand's tremor and sway", 0},
         {"ramp", "each axis in turn slowly out to 2.5 cm or 5 degrees, held, back, at rest", 0},
         {"tour", "all of the above in sequence except still and ramp", 0},
+        {"light",
+         "the light changes while the board moves gently: 6500 K to 3000 K, "
+         "exposure steps of one stop, a lamp switched on",
+         0},
     };
     for (ScenarioInfo& info : c) info.duration_s = total_duration(segments_of(info.name));
     return c;
@@ -234,6 +290,7 @@ const std::vector<ScenarioInfo>& scenario_catalogue() {
 
 Scenario::Scenario(const std::string& name, std::uint64_t seed)
     : name_(name), segments_(segments_of(name)), duration_(total_duration(segments_)) {
+  if (name == "light") light_ = light_change;
   std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ull + 0x51ED);
   std::uniform_real_distribution<double> phase(0.0, 2 * kPi);
   std::uniform_real_distribution<double> jitter(0.8, 1.2);
@@ -273,6 +330,7 @@ SceneState Scenario::at(double t) const {
   SceneState state;
   state.T_camera_board = apply_displacement(home_pose(), d);
   state.hand = segment->hand(local);
+  if (light_) state.light = light_(t);
   state.phase = segment->phase;
   return state;
 }

@@ -138,6 +138,38 @@ TEST(Renderer, PresetsDifferInBrightnessAndNoise) {
   EXPECT_GT(cv::norm(e0, e1, cv::NORM_L1), 1.5 * cv::norm(a0, a1, cv::NORM_L1));
 }
 
+// The light's colour temperature warms the whole frame (the white balance fixed at 6500 K),
+// a stop of exposure doubles the linear light, the lamp brightens its side of the room; the
+// preset's own light is the frame without a change.
+TEST(Renderer, TheLightChangesWithinARun) {
+  const Config c = default_config();
+  const SceneRenderer r(c.camera, c.board, lighting_preset("clean"), {}, 1);
+  SceneState state = Scenario("still", 1).at(0.0);
+  const cv::Mat preset = r.render({state}, 0);
+  state.light = {6500, 0, 0};
+  EXPECT_EQ(cv::norm(r.render({state}, 0), preset, cv::NORM_INF), 0.0);
+  const auto mean_bgr = [](const cv::Mat& m) { return cv::mean(m); };
+  state.light = {3000, 0, 0};
+  const cv::Scalar warm = mean_bgr(r.render({state}, 0));
+  const cv::Scalar neutral = mean_bgr(preset);
+  EXPECT_LT(warm[0] / warm[2], 0.7 * neutral[0] / neutral[2]);  // blue over red falls
+  const Eigen::Vector3d g = temperature_gain(3000);
+  EXPECT_NEAR(0.0722 * g[0] + 0.7152 * g[1] + 0.2126 * g[2], 1.0, 1e-9);  // same luminance
+  EXPECT_NEAR(g[0], 0.265, 0.01);
+  EXPECT_NEAR(g[2], 1.705, 0.01);
+  EXPECT_EQ(temperature_gain(6500), Eigen::Vector3d::Ones());
+  state.light = {6500, -1, 0};
+  const cv::Scalar darker = mean_bgr(r.render({state}, 0));
+  EXPECT_LT(darker[1], 0.8 * neutral[1]);
+  state.light = {6500, 0, 1};
+  const cv::Mat lamp = r.render({state}, 0);
+  const cv::Rect top_left(0, 0, 160, 120), bottom_right(480, 360, 160, 120);
+  const double lift_near = cv::mean(lamp(top_left))[1] - cv::mean(preset(top_left))[1];
+  const double lift_far = cv::mean(lamp(bottom_right))[1] - cv::mean(preset(bottom_right))[1];
+  EXPECT_GT(lift_near, 10.0);
+  EXPECT_GT(lift_near, 2.0 * lift_far);
+}
+
 TEST(Renderer, AnyResolutionShowsTheSameScene) {
   Config c = default_config();
   const SceneState s = state({0.05, 0.02, 0.9}, {0.1, 0.1, 0.2});

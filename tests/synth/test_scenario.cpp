@@ -64,8 +64,41 @@ TEST(Scenario, UnknownNameListsTheKnownOnes) {
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(),
                  "\"spin\": unknown scenario; known are axes, combined, shake, far, "
-                 "tilt, edge, occluded, still, ramp, tour");
+                 "tilt, edge, occluded, still, ramp, tour, light");
   }
+}
+
+// `light`: the preset's light for 2 s, then 6500 K to 3000 K over 10 s, exposure steps of
+// one stop (+1, 0, -1, 0, 2 s each), the lamp on 1 s into its phase with the exposure a stop
+// down a second later, and back to 6500 K with the lamp on; the board moves gently all along.
+TEST(Scenario, LightChangesWithinTheRun) {
+  const Scenario s("light", 1);
+  EXPECT_NEAR(s.duration(), 34.0, 1e-9);
+  EXPECT_EQ(s.at(1.0).light, LightChange{});
+  EXPECT_EQ(s.at(1.0).phase, "steady");
+  EXPECT_EQ(s.at(7.0).phase, "warm");
+  EXPECT_NEAR(s.at(7.0).light.temperature_k, 4750, 1e-6);
+  EXPECT_NEAR(s.at(12.5).light.temperature_k, 3000, 1e-9);
+  EXPECT_EQ(s.at(12.5).light.exposure_stops, 1.0);
+  EXPECT_EQ(s.at(14.5).light.exposure_stops, 0.0);
+  EXPECT_EQ(s.at(16.5).light.exposure_stops, -1.0);
+  EXPECT_EQ(s.at(18.5).light.exposure_stops, 0.0);
+  EXPECT_EQ(s.at(20.5).phase, "lamp");
+  EXPECT_EQ(s.at(20.5).light.lamp, 0.0);
+  EXPECT_EQ(s.at(21.5).light.lamp, 1.0);
+  EXPECT_EQ(s.at(21.5).light.exposure_stops, 0.0);
+  EXPECT_EQ(s.at(22.5).light.exposure_stops, -1.0);
+  EXPECT_EQ(s.at(30.0).phase, "back");
+  EXPECT_NEAR(s.at(34.0).light.temperature_k, 6500, 1e-9);
+  // Gently: within 5 cm, 8 cm in depth and 15 degrees.
+  for (double t = 0; t < s.duration(); t += 0.25) {
+    const Vector6d d = displacement_at(s, t);
+    EXPECT_LT(d.head<2>().cwiseAbs().maxCoeff(), 0.056) << t;
+    EXPECT_LT(std::abs(d[2]), 0.086) << t;
+    EXPECT_LT(d.tail<3>().cwiseAbs().maxCoeff(), 16 * kDeg) << t;
+  }
+  // Every other scenario keeps the preset's light.
+  EXPECT_EQ(Scenario("tour", 1).at(50.0).light, LightChange{});
 }
 
 FrameTruth truth_at(const Scenario& s, double t) {

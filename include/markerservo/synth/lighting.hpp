@@ -28,6 +28,30 @@ struct Lighting {
   double exposure_time = 0.0;  ///< shutter time, source of motion blur [s]
 };
 
+/// How the light and the camera differ from the preset at one instant, as in a room during a
+/// shift (the `light` scenario): the main light's colour temperature drifts, the camera's
+/// auto-exposure steps, a second lamp switches on. The default changes nothing.
+struct LightChange {
+  double temperature_k = 6500;  ///< colour temperature of the preset's light [K]; 6500 its own
+  double exposure_stops = 0;    ///< the camera's exposure relative to the preset's [EV]
+  double lamp = 0;              ///< the desk lamp's output, 0 off .. 1 full [-]
+  bool operator==(const LightChange&) const = default;
+};
+
+/// The desk lamp of LightChange::lamp: a neutral-white LED on the left, above the board.
+struct Lamp {
+  double temperature_k = 5000;                ///< its colour temperature [K]
+  double irradiance = 0.6;                    ///< on a facing surface at full output [-]
+  Eigen::Vector3d position{-0.6, -0.4, 0.5};  ///< in the camera frame [m]
+  Eigen::Vector2d pool_centre{0.15, 0.2};     ///< its pool of light, fraction of w, h
+  double pool_radius = 0.45;                  ///< the pool's half-width, fraction of w
+};
+
+/// The colour of light at `kelvin` [1000, 25000] relative to 6500 K, as linear B, G, R gains
+/// of equal luminance (Rec. 709 weights): 3000 K is about (0.47, 0.98, 1.34). From the
+/// Planckian locus's chromaticity (Kim et al.'s cubic fit) through CIE XYZ to linear sRGB.
+[[nodiscard]] Eigen::Vector3d temperature_gain(double kelvin);
+
 /// The preset called `name` (morning, afternoon, evening, clean); throws Error otherwise.
 [[nodiscard]] Lighting lighting_preset(const std::string& name);
 

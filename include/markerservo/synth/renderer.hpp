@@ -31,7 +31,8 @@ class SceneRenderer {
                 const RenderOptions& options, std::uint64_t seed);
 
   /// One BGR 8-bit frame. `shutter` holds the scene at instants spread evenly over the
-  /// exposure (one state for no blur); precondition: not empty, at most 64 states.
+  /// exposure (one state for no blur); precondition: not empty, at most 64 states. The light
+  /// of the middle instant (SceneState::light) changes the preset's for the whole frame.
   [[nodiscard]] cv::Mat render(const std::vector<SceneState>& shutter,
                                std::uint64_t frame_index) const;
 
@@ -39,16 +40,21 @@ class SceneRenderer {
   [[nodiscard]] const Lighting& lighting() const { return lighting_; }
 
  private:
-  void render_board(const std::vector<SceneState>& shutter, cv::Mat& linear) const;
-  void finish(const cv::Mat& linear, std::uint64_t frame_index, cv::Mat& out) const;
+  void render_board(const std::vector<SceneState>& shutter, const LightChange& change,
+                    cv::Mat& linear) const;
+  void finish(const cv::Mat& linear, std::uint64_t frame_index, const LightChange& change,
+              cv::Mat& out) const;
 
   CameraModel camera_;
   BoardModel board_;
   Lighting lighting_;
   RenderOptions options_;
   std::uint64_t seed_;
-  cv::Mat illumination_;                      // CV_32F, the light field over the image [-]
-  cv::Mat background_linear_;                 // CV_32FC3, linear irradiance of the room
+  cv::Mat illumination_;       // CV_32F, the light field over the image [-]
+  cv::Mat background_linear_;  // CV_32FC3, linear irradiance of the room
+  cv::Mat room_albedo_;        // CV_32FC3, the room's linear albedo
+  cv::Mat lamp_field_;         // CV_32F, the desk lamp's pool of light [-]
+  Lamp lamp_;
   std::vector<Eigen::Vector2f> corner_rays_;  // (w+1) x (h+1) normalised rays at pixel corners
   std::vector<Eigen::Vector3f> albedo_;       // linear BGR albedo per region id
 };

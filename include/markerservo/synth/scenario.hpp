@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "markerservo/core/pose.hpp"
+#include "markerservo/synth/lighting.hpp"
 
 namespace markerservo {
 
@@ -18,10 +19,12 @@ struct HandState {
   double reach = 0.025;   ///< finger length on the face, from the bottom edge [m]
 };
 
-/// The scene at one instant: the board's pose in the camera frame and the hand.
+/// The scene at one instant: the board's pose in the camera frame, the hand and how the
+/// light differs from the preset's.
 struct SceneState {
   Eigen::Isometry3d T_camera_board = Eigen::Isometry3d::Identity();
   HandState hand;
+  LightChange light;
   std::string phase;  ///< name of the scenario segment, e.g. "x", "shake-x", "far"
 };
 
@@ -62,6 +65,7 @@ class Scenario {
   std::string name_;
   std::vector<Segment> segments_;
   double duration_ = 0;
+  std::function<LightChange(double)> light_;  // of time [s]; empty: the preset's light
   // Tremor: per axis, three sinusoids (amplitude, angular frequency, phase).
   std::array<std::array<Eigen::Vector3d, 3>, 6> tremor_{};
 };
