@@ -34,6 +34,14 @@ board:
     C: {position: [0.075, 0.044],   inner: yellow, outer: black}
     D: {position: [-0.075, 0.044],  inner: blue,   outer: black}
 
+detector:
+  # The fast detector's colour classifier: board follows the light (white balance, exposure,
+  # a lamp) from the tracked board's own colours, bounded by the calibrated ranges; off keeps
+  # the calibrated ranges as they are.
+  colour_adaptation: board  # board | off
+  adaptation_rate: 0.5    # share of the measured correction taken per frame, (0, 1]
+  max_gain: 8             # largest correction of a channel's light either way [1, 64]
+
 servo:
   law: pose               # pose | least_squares | triangles (the thesis's) | geometric
   interaction: mean       # current | desired | mean

@@ -60,7 +60,9 @@ markerservo_layer(core
   core/sink_settings.cpp
   config/config.cpp
   config/config_edit.cpp
+  source/camera_controls.cpp
   source/frame_source.cpp
+  classify/colour_adapter.cpp
   classify/colour_lut.cpp
   classify/hsv.cpp
   classify/hsv_threshold.cpp

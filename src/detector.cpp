@@ -9,6 +9,7 @@
 
 #include "markerservo/blobs/blob.hpp"
 #include "markerservo/blobs/contour_blobs.hpp"
+#include "markerservo/classify/colour_adapter.hpp"
 #include "markerservo/classify/colour_lut.hpp"
 #include "markerservo/classify/hsv_threshold.hpp"
 #include "markerservo/core/error.hpp"
@@ -84,7 +85,8 @@ class FastDetector final : public Detector {
         options_(options),
         lut_(board.colours),
         finder_(board, lut_),
-        matcher_(board) {}
+        matcher_(board),
+        adapter_(board, options.classifier) {}
 
   Detection detect(const cv::Mat& frame) override {
     Detection det;
@@ -112,12 +114,14 @@ class FastDetector final : public Detector {
     correct_perspective(det);
     predict_missing(det);
     remember(det);
+    adapt(frame, det);
     return det;
   }
 
   void reset() override {
     has_state_ = false;
     last_ = Detection{};
+    adapter_.reset(lut_);
   }
 
  private:
@@ -244,6 +248,22 @@ class FastDetector final : public Detector {
     return A ? map_point(*A, board_.markers[k].position) : Eigen::Vector2d::Zero();
   }
 
+  /// With all four markers found, the classifier follows the light the board shows; else its
+  /// correction stays as it was (relaxing it towards none while markers are missing lost
+  /// them for good under the evening's warm light: the blue square needs the correction).
+  void adapt(const cv::Mat& frame, const Detection& det) {
+    if (options_.classifier.adaptation == ColourAdaptation::off) return;
+    std::array<Eigen::Vector2d, 4> uv;
+    std::array<double, 4> size{};
+    std::array<bool, 4> found{};
+    for (std::size_t k = 0; k < 4; ++k) {
+      uv[k] = det.markers[k].uv;
+      size[k] = det.markers[k].size_px;
+      found[k] = det.markers[k].status == MarkerStatus::found;
+    }
+    if (det.found() == 4) static_cast<void>(adapter_.update(frame, uv, size, found, lut_));
+  }
+
   void remember(const Detection& det) {
     for (std::size_t k = 0; k < 4; ++k) {
       const bool both = det.markers[k].status != MarkerStatus::missing &&
@@ -261,6 +281,7 @@ class FastDetector final : public Detector {
   ColourLut lut_;
   MarkerFinder finder_;
   BoardMatcher matcher_;
+  ColourAdapter adapter_;
   cv::Mat classes_;
   bool has_state_ = false;
   long frame_count_ = 0;

@@ -11,7 +11,8 @@
 namespace markerservo {
 
 ServoController::ServoController(const Config& config)
-    : ServoController(config, make_detector(config.board, config.camera)) {}
+    : ServoController(
+          config, make_detector(config.board, config.camera, {"fast", true, config.detector})) {}
 
 ServoController::ServoController(const Config& config, std::unique_ptr<Detector> detector)
     : config_(config),

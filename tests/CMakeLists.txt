@@ -65,7 +65,7 @@ target_link_libraries(test_board_print PRIVATE PNG::PNG)
 markerservo_test(test_synth synth/test_renderer.cpp synth/test_scenario.cpp synth/test_truth.cpp
                             synth/test_footage.cpp
                  SLOW "Footage.SameSeedSameBytesWhateverTheThreadCount:Renderer.AnyResolutionShowsTheSameScene")
-markerservo_test(test_source source/test_frame_source.cpp)
+markerservo_test(test_source source/test_frame_source.cpp source/test_camera_controls.cpp)
 markerservo_test(test_eval eval/test_detection_eval.cpp eval/test_plot.cpp eval/test_detection_run.cpp
                            eval/test_twist_eval.cpp eval/test_closed_loop.cpp
                            eval/test_sim_run.cpp)
@@ -100,7 +100,7 @@ add_test(NAME package.install_and_consume
 set_tests_properties(package.install_and_consume PROPERTIES LABELS "package;slow" COST 100 TIMEOUT 300)
 markerservo_test(test_detect detect/test_detector.cpp LABELS slow)
 markerservo_test(test_classify classify/test_hsv.cpp classify/test_auto_range.cpp
-                              classify/test_colour_lut.cpp)
+                              classify/test_colour_lut.cpp classify/test_colour_adapter.cpp)
 markerservo_test(test_blobs blobs/test_run_blobs.cpp)
 markerservo_test(test_markers markers/test_marker_finder.cpp)
 markerservo_test(test_identity identity/test_board_match.cpp)

@@ -4,6 +4,7 @@
 #include <opencv2/core.hpp>
 #include <string>
 
+#include "markerservo/classify/classifier_settings.hpp"
 #include "markerservo/core/board.hpp"
 #include "markerservo/core/camera.hpp"
 #include "markerservo/markers/detection.hpp"
@@ -15,6 +16,7 @@ struct DetectorOptions {
   std::string kind = "fast";  ///< fast (lookup table, run lengths, board model, tracking) |
                               ///< reference (the thesis's chain)
   bool tracking = true;       ///< fast only: search windows around the predicted positions first
+  ClassifierSettings classifier{};  ///< fast only: how the colour classifier follows the light
 };
 
 /// Finds the board's markers A..D in frames. A frame the detector cannot use (empty, not

@@ -4,10 +4,12 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <map>
 #include <mutex>
 
 #include "markerservo/classify/hsv.hpp"
+#include "markerservo/core/colour.hpp"
 #include "markerservo/core/error.hpp"
 
 namespace markerservo {
@@ -27,6 +29,21 @@ std::string key_of(const std::vector<Colour>& colours) {
                        c.hsv.v_lo, c.hsv.v_hi);
   }
   return key;
+}
+
+/// Linear light to the nearest sRGB 8-bit value (rounded in the encoded scale, as an
+/// encoder does): the number of the 255 midpoints between neighbouring levels below it.
+std::uint8_t encode_srgb(float linear) {
+  static const std::array<float, 255> midpoints = [] {
+    std::array<float, 255> m{};
+    for (std::size_t y = 0; y < m.size(); ++y) {
+      const double e = (static_cast<double>(y) + 0.5) / 255.0;
+      m[y] = static_cast<float>(e <= 0.04045 ? e / 12.92 : std::pow((e + 0.055) / 1.055, 2.4));
+    }
+    return m;
+  }();
+  return static_cast<std::uint8_t>(std::upper_bound(midpoints.begin(), midpoints.end(), linear) -
+                                   midpoints.begin());
 }
 
 }  // namespace
@@ -74,6 +91,7 @@ ColourLut::ColourLut(const std::vector<Colour>& colours) : colours_(colours) {
   static std::mutex mutex;
   // Tables are kept for the life of the process: a few colour sets at 256 KiB each.
   static std::map<std::string, std::shared_ptr<const std::vector<std::uint8_t>>> cache;
+  set_gains({1, 1, 1});
   const std::string key = key_of(colours_);
   const std::lock_guard lock(mutex);
   table_ = cache[key];
@@ -83,8 +101,22 @@ ColourLut::ColourLut(const std::vector<Colour>& colours) : colours_(colours) {
   }
 }
 
+void ColourLut::set_gains(const std::array<float, 3>& gains_bgr) {
+  gains_ = gains_bgr;
+  for (std::size_t c = 0; c < 3; ++c) {
+    // Cell bits: B the highest, R the lowest, as cell() packs them.
+    const int shift = static_cast<int>(2 - c) * kBits;
+    for (int x = 0; x < 256; ++x) {
+      const auto v = static_cast<std::uint8_t>(x);
+      const std::uint8_t y = gains_[c] == 1.0f ? v : encode_srgb(srgb_to_linear(v) * gains_[c]);
+      corrected_[c][static_cast<std::size_t>(x)] = y;
+      index_[c][static_cast<std::size_t>(x)] = static_cast<std::uint16_t>((y >> kShift) << shift);
+    }
+  }
+}
+
 std::uint8_t ColourLut::exact(std::uint8_t b, std::uint8_t g, std::uint8_t r) const {
-  return classify_hsv(colours_, bgr_to_hsv(b, g, r));
+  return classify_hsv(colours_, bgr_to_hsv(corrected_[0][b], corrected_[1][g], corrected_[2][r]));
 }
 
 std::uint8_t ColourLut::class_of(const std::string& name) const {
@@ -108,12 +140,16 @@ void ColourLut::classify(const cv::Mat& bgr, const cv::Rect& roi, int step,
   const int rows = (r.height + step - 1) / step;
   classes.create(rows, cols, CV_8U);
   const std::uint8_t* table = table_->data();
+  const std::uint16_t* index_b = index_[0].data();
+  const std::uint16_t* index_g = index_[1].data();
+  const std::uint16_t* index_r = index_[2].data();
   for (int j = 0; j < rows; ++j) {
     const std::uint8_t* src = bgr.ptr<std::uint8_t>(r.y + j * step) + 3 * r.x;
     std::uint8_t* dst = classes.ptr<std::uint8_t>(j);
     const int stride = 3 * step;
     for (int i = 0; i < cols; ++i, src += stride) {
-      dst[i] = static_cast<std::uint8_t>(table[cell(src[0], src[1], src[2])] & ~kMixed);
+      dst[i] = static_cast<std::uint8_t>(
+          table[index_b[src[0]] | index_g[src[1]] | index_r[src[2]]] & ~kMixed);
     }
   }
 }

@@ -241,6 +241,30 @@ std::vector<Colour> read_colours(const YAML::Node& n) {
   return out;
 }
 
+CameraControls read_camera_controls(const Section& s) {
+  CameraControls c;
+  if (s.has("auto_exposure")) c.auto_exposure = s.flag("auto_exposure", false);
+  if (s.has("exposure")) c.exposure = s.number("exposure", 0, 0.0, 100000.0);
+  if (s.has("gain")) c.gain = s.number("gain", 0, 0.0, 100000.0);
+  if (s.has("auto_white_balance")) c.auto_white_balance = s.flag("auto_white_balance", false);
+  if (s.has("white_balance_k")) c.white_balance_k = s.number("white_balance_k", 0, 1000, 15000);
+  if (s.has("autofocus")) c.autofocus = s.flag("autofocus", false);
+  if (s.has("focus")) c.focus = s.number("focus", 0, 0.0, 100000.0);
+  // A manual value beside its automatic mode switched on would be refused by the driver.
+  const auto clash = [&](const char* value, const char* automatic, const std::optional<bool>& on) {
+    if (s.has(value) && on && *on) {
+      throw Error(
+          fmt::format("{} = {}: needs {} = false (the driver refuses a manual value "
+                      "while its automatic mode is on)",
+                      s.key(value), show(s.raw(value)), s.key(automatic)));
+    }
+  };
+  clash("exposure", "auto_exposure", c.auto_exposure);
+  clash("white_balance_k", "auto_white_balance", c.auto_white_balance);
+  clash("focus", "autofocus", c.autofocus);
+  return c;
+}
+
 BoardModel read_board(const Section& s, std::vector<Colour> colours) {
   BoardModel b;
   b.colours = std::move(colours);
@@ -313,6 +337,14 @@ BoardModel read_board(const Section& s, std::vector<Colour> colours) {
     }
   }
   return b;
+}
+
+ClassifierSettings read_detector(const Section& s) {
+  ClassifierSettings c;
+  c.adaptation = s.choice("colour_adaptation", c.adaptation);
+  c.adaptation_rate = s.number("adaptation_rate", c.adaptation_rate, 0.0, 1.0, true);
+  c.max_gain = s.number("max_gain", c.max_gain, 1.0, 64.0);
+  return c;
 }
 
 ServoSettings read_servo(const Section& s) {
@@ -499,15 +531,20 @@ Config parse_config(const std::string& yaml_text, const std::string& origin) try
                             e.mark.line + 1, e.mark.column + 1, e.msg));
   }
   if (root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
-  const Section top(root, "",
-                    {"camera", "colours", "board", "servo", "limits", "axes", "robot", "sinks"});
+  const Section top(
+      root, "",
+      {"camera", "colours", "board", "detector", "servo", "limits", "axes", "robot", "sinks"});
   auto sub = [&](const char* key, std::vector<std::string> allowed) {
     return Section(top.has(key) ? top.raw(key) : YAML::Node(YAML::NodeType::Map), key,
                    std::move(allowed));
   };
   Config c;
-  c.camera = read_camera(
-      sub("camera", {"width", "height", "hfov_deg", "fx", "fy", "cx", "cy", "distortion"}));
+  const Section camera =
+      sub("camera",
+          {"width", "height", "hfov_deg", "fx", "fy", "cx", "cy", "distortion", "auto_exposure",
+           "exposure", "gain", "auto_white_balance", "white_balance_k", "autofocus", "focus"});
+  c.camera = read_camera(camera);
+  c.capture = read_camera_controls(camera);
   if (top.has("colours") != top.has("board")) {
     throw Error(fmt::format("{}: give `colours` and `board` together (the board names colours)",
                             top.has("board") ? "colours" : "board"));
@@ -519,6 +556,7 @@ Config parse_config(const std::string& yaml_text, const std::string& origin) try
   } else {
     c.board = default_config().board;
   }
+  c.detector = read_detector(sub("detector", {"colour_adaptation", "adaptation_rate", "max_gain"}));
   c.servo = read_servo(
       sub("servo", {"law", "interaction", "depth", "constant_depth", "gain_linear", "gain_angular",
                     "dead_zone_linear", "dead_zone_angular", "arm_frames", "noise_px",
@@ -564,7 +602,18 @@ std::string to_yaml(const Config& c) {
   e << YAML::Key << "cy" << YAML::Value << c.camera.cy;
   e << YAML::Key << "distortion" << YAML::Value << YAML::Flow << YAML::BeginSeq;
   for (double k : c.camera.distortion) e << k;
-  e << YAML::EndSeq << YAML::EndMap;
+  e << YAML::EndSeq;
+  const CameraControls& cc = c.capture;
+  if (cc.auto_exposure) e << YAML::Key << "auto_exposure" << YAML::Value << *cc.auto_exposure;
+  if (cc.exposure) e << YAML::Key << "exposure" << YAML::Value << *cc.exposure;
+  if (cc.gain) e << YAML::Key << "gain" << YAML::Value << *cc.gain;
+  if (cc.auto_white_balance) {
+    e << YAML::Key << "auto_white_balance" << YAML::Value << *cc.auto_white_balance;
+  }
+  if (cc.white_balance_k) e << YAML::Key << "white_balance_k" << YAML::Value << *cc.white_balance_k;
+  if (cc.autofocus) e << YAML::Key << "autofocus" << YAML::Value << *cc.autofocus;
+  if (cc.focus) e << YAML::Key << "focus" << YAML::Value << *cc.focus;
+  e << YAML::EndMap;
 
   e << YAML::Key << "colours" << YAML::Value << YAML::BeginMap;
   for (const Colour& col : c.board.colours) {
@@ -600,6 +649,13 @@ std::string to_yaml(const Config& c) {
     e << YAML::EndMap;
   }
   e << YAML::EndMap << YAML::EndMap;
+
+  e << YAML::Key << "detector" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "colour_adaptation" << YAML::Value
+    << std::string(enum_name(c.detector.adaptation));
+  e << YAML::Key << "adaptation_rate" << YAML::Value << c.detector.adaptation_rate;
+  e << YAML::Key << "max_gain" << YAML::Value << c.detector.max_gain;
+  e << YAML::EndMap;
 
   e << YAML::Key << "servo" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "law" << YAML::Value << std::string(enum_name(c.servo.law));

@@ -141,6 +141,17 @@ class VideoSource final : public CaptureSource {
   cv::Size size_;
 };
 
+/// A cv::VideoCapture's properties behind CaptureProperties.
+class VideoCaptureProperties final : public CaptureProperties {
+ public:
+  explicit VideoCaptureProperties(cv::VideoCapture& capture) : capture_(capture) {}
+  bool set(int id, double value) override { return capture_.set(id, value); }
+  double get(int id) const override { return capture_.get(id); }
+
+ private:
+  cv::VideoCapture& capture_;
+};
+
 /// A V4L2 camera: a device index ("0") or a device node ("/dev/video0").
 class CameraSource final : public CaptureSource {
  public:
@@ -158,6 +169,8 @@ class CameraSource final : public CaptureSource {
     if (options.width > 0) capture_.set(cv::CAP_PROP_FRAME_WIDTH, options.width);
     if (options.height > 0) capture_.set(cv::CAP_PROP_FRAME_HEIGHT, options.height);
     if (options.fps > 0) capture_.set(cv::CAP_PROP_FPS, options.fps);
+    VideoCaptureProperties properties(capture_);
+    controls_ = describe_controls(apply_camera_controls(properties, options.controls));
     if (!prime()) {
       throw Failure(fmt::format("{}: the camera opened but delivers no frame", spec));
     }
@@ -170,11 +183,12 @@ class CameraSource final : public CaptureSource {
   double fps() const override { return fps_; }
   cv::Size size() const override { return size_; }
   std::string description() const override {
-    return fmt::format("camera {} ({}x{}, {:g} fps, frame age from {})", spec_, size_.width,
+    return fmt::format("camera {} ({}x{}, {:g} fps, frame age from {}){}{}", spec_, size_.width,
                        size_.height, fps_,
                        stamped_ ? "the driver's timestamps"
                                 : "the read: the driver's timestamps are not on the monotonic "
-                                  "clock, frames the camera buffers look fresh");
+                                  "clock, frames the camera buffers look fresh",
+                       controls_.empty() ? "" : "; controls: ", controls_);
   }
   std::optional<int> frame_count() const override { return std::nullopt; }
   bool live() const override { return true; }
@@ -191,6 +205,7 @@ class CameraSource final : public CaptureSource {
   }
 
   std::string spec_;
+  std::string controls_;  // what the driver made of the configured controls
   bool driver_stamps_ = false;
   bool stamped_ = false;  // the first frame had a usable driver timestamp
   double fps_ = kDefaultFps;

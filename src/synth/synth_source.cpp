@@ -143,7 +143,9 @@ std::unique_ptr<FrameSource> open_synth_source(const std::string& spec, const Co
 std::unique_ptr<FrameSource> open_input(const std::string& spec, const Config& config,
                                         const CaptureOptions& capture) {
   if (spec.rfind("synth:", 0) == 0) return open_synth_source(spec, config);
-  return open_source(spec, capture);
+  CaptureOptions with_controls = capture;
+  with_controls.controls = config.capture;
+  return open_source(spec, with_controls);
 }
 
 }  // namespace markerservo

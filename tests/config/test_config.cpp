@@ -62,7 +62,68 @@ TEST(Config, RoundTripsThroughYaml) {
   c.robot.rate_hz = 250;
   c.robot.home_deg = {10, -20.5, 60, 5, -30, 90};
   c.sinks.dds = {"/arm_1/servo_node/delta_twist_cmds", "world", 42, 50.0};
+  c.detector = {ColourAdaptation::off, 0.25, 4.0};
+  c.capture.auto_exposure = false;
+  c.capture.exposure = 156;
+  c.capture.gain = 32;
+  c.capture.auto_white_balance = false;
+  c.capture.white_balance_k = 4600;
+  c.capture.autofocus = false;
+  c.capture.focus = 0;
   EXPECT_EQ(parse_config(to_yaml(c)), c);
+}
+
+TEST(Config, DetectorSection) {
+  const Config d = default_config();
+  EXPECT_EQ(d.detector.adaptation, ColourAdaptation::board);
+  EXPECT_DOUBLE_EQ(d.detector.adaptation_rate, 0.5);
+  EXPECT_DOUBLE_EQ(d.detector.max_gain, 8.0);
+  const Config c = parse_config("detector: {colour_adaptation: off, max_gain: 3}");
+  EXPECT_EQ(c.detector.adaptation, ColourAdaptation::off);
+  EXPECT_DOUBLE_EQ(c.detector.max_gain, 3.0);
+  EXPECT_EQ(error_of("detector: {colour_adaptation: auto}"),
+            "detector.colour_adaptation = \"auto\": must be one of off, board");
+  EXPECT_EQ(error_of("detector: {colour_adaptation: [board]}"),
+            "detector.colour_adaptation = [board]: must be one of off, board");
+  EXPECT_EQ(error_of("detector: {adaptation_rate: 0}"),
+            "detector.adaptation_rate = 0: must be a number in (0, 1]");
+  EXPECT_EQ(error_of("detector: {max_gain: 0.5}"),
+            "detector.max_gain = 0.5: must be a number in [1, 64]");
+  EXPECT_EQ(error_of("detector: {colour_adaption: off}"),
+            "detector.colour_adaption: unknown key; allowed keys are colour_adaptation, "
+            "adaptation_rate, max_gain");
+  EXPECT_EQ(error_of("detector: off"),
+            "detector = \"off\": must be a map with keys colour_adaptation, adaptation_rate, "
+            "max_gain");
+}
+
+TEST(Config, CameraControls) {
+  EXPECT_TRUE(default_config().capture.empty());
+  const Config c = parse_config(
+      "camera: {auto_exposure: false, exposure: 120, gain: 0, auto_white_balance: false, "
+      "white_balance_k: 4600, autofocus: false, focus: 10}");
+  EXPECT_EQ(c.capture.auto_exposure, false);
+  EXPECT_EQ(c.capture.exposure, 120.0);
+  EXPECT_EQ(c.capture.gain, 0.0);
+  EXPECT_EQ(c.capture.auto_white_balance, false);
+  EXPECT_EQ(c.capture.white_balance_k, 4600.0);
+  EXPECT_EQ(c.capture.autofocus, false);
+  EXPECT_EQ(c.capture.focus, 10.0);
+  EXPECT_EQ(c.camera, default_config().camera);
+  EXPECT_EQ(error_of("camera: {auto_exposure: maybe}"),
+            "camera.auto_exposure = \"maybe\": must be true or false");
+  EXPECT_EQ(error_of("camera: {exposure: -3}"),
+            "camera.exposure = -3: must be a number in [0, 100000]");
+  EXPECT_EQ(error_of("camera: {white_balance_k: 500}"),
+            "camera.white_balance_k = 500: must be a number in [1000, 15000]");
+  EXPECT_EQ(error_of("camera: {gain: abc}"),
+            "camera.gain = \"abc\": must be a number in [0, 100000]");
+  EXPECT_EQ(error_of("camera: {auto_exposure: true, exposure: 100}"),
+            "camera.exposure = 100: needs camera.auto_exposure = false (the driver refuses a "
+            "manual value while its automatic mode is on)");
+  EXPECT_EQ(error_of("camera: {autofocus: true, focus: 5}"),
+            "camera.focus = 5: needs camera.autofocus = false (the driver refuses a manual value "
+            "while its automatic mode is on)");
 }
 
 TEST(Config, EmptyFileMeansAllDefaults) { EXPECT_EQ(parse_config(""), default_config()); }
@@ -80,7 +141,8 @@ TEST(Config, ErrorsNameTheKeyTheValueAndWhatIsAllowed) {
   EXPECT_EQ(error_of("camera: {width: 8}"), "camera.width = 8: must be an integer in [16, 8192]");
   EXPECT_EQ(error_of("camera: {widht: 640}"),
             "camera.widht: unknown key; allowed keys are width, height, hfov_deg, fx, fy, cx, cy, "
-            "distortion");
+            "distortion, auto_exposure, exposure, gain, auto_white_balance, white_balance_k, "
+            "autofocus, focus");
   EXPECT_EQ(error_of("camera: {hfov_deg: 60, fx: 500}"),
             "camera.hfov_deg: give either hfov_deg or fx, fy, cx, cy, not both");
   EXPECT_EQ(error_of("camera: {fx: 500}"), "camera.fy: missing; this key is required");
@@ -112,7 +174,8 @@ TEST(Config, ErrorsNameTheKeyTheValueAndWhatIsAllowed) {
       0u);
   EXPECT_EQ(error_of("camera: [1, 2]"),
             "camera = [1, 2]: must be a map with keys width, height, hfov_deg, fx, fy, cx, cy, "
-            "distortion");
+            "distortion, auto_exposure, exposure, gain, auto_white_balance, white_balance_k, "
+            "autofocus, focus");
   EXPECT_EQ(error_of("colours: {}"),
             "board: give `colours` and `board` together (the board names colours)");
 }

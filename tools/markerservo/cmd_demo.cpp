@@ -61,7 +61,8 @@ int run_demo(const DemoArgs& a) {
 
   // 2. Detection on the video as a camera would give it (JPEG-compressed frames).
   std::unique_ptr<FrameSource> source = open_input(footage.string(), config);
-  std::unique_ptr<Detector> detector = make_detector(config.board, config.camera);
+  std::unique_ptr<Detector> detector =
+      make_detector(config.board, config.camera, {"fast", true, config.detector});
   ProgressLine detect_line("demo: detect", rendered.frames);
   const DetectionRun detections =
       run_detector(*source, *detector, 0,

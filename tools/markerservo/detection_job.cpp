@@ -58,6 +58,7 @@ DetectionSetup open_detection(const DetectorArgs& args, const std::string& name)
   DetectorOptions options;
   options.kind = args.detector;
   options.tracking = !args.no_tracking;
+  options.classifier = setup.config.detector;
   setup.detector = for_flag("--detector", args.detector,
                             [&] { return make_detector(setup.config.board, camera, options); });
   return setup;

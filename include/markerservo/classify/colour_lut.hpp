@@ -1,5 +1,6 @@
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <opencv2/core.hpp>
@@ -29,16 +30,26 @@ class ColourLut {
 
   /// Class of one pixel: 0 for none, i + 1 for colours[i].
   [[nodiscard]] std::uint8_t classify(std::uint8_t b, std::uint8_t g, std::uint8_t r) const {
-    const std::uint8_t c = (*table_)[cell(b, g, r)];
+    const std::uint8_t c = (*table_)[index_[0][b] | index_[1][g] | index_[2][r]];
     return (c & kMixed) == 0 ? c : exact(b, g, r);
   }
+
+  /// Corrects every pixel before it is classified: each channel's linear light times its
+  /// gain (B, G, R order; 1, 1, 1 for none, the state after construction), so that the HSV
+  /// ranges calibrated in one light hold in another (ColourAdapter sets them). The table stays
+  /// as built: the correction is three 256-entry maps folded into the cell index, which
+  /// costs the lookup nothing. Precondition: each gain finite and > 0.
+  void set_gains(const std::array<float, 3>& gains_bgr);
+
+  /// The gains of set_gains (B, G, R) [-].
+  [[nodiscard]] const std::array<float, 3>& gains() const { return gains_; }
 
   /// Class of every `step`-th pixel of every `step`-th row of `roi` in an 8-bit BGR image,
   /// into `classes` (CV_8U, roi size divided by step, rounded up). Pixels in mixed cells
   /// get the cell's majority class.
   void classify(const cv::Mat& bgr, const cv::Rect& roi, int step, cv::Mat& classes) const;
 
-  /// The exact class by the HSV ranges, without the table.
+  /// The exact class by the HSV ranges of the pixel corrected by gains(), without the table.
   [[nodiscard]] std::uint8_t exact(std::uint8_t b, std::uint8_t g, std::uint8_t r) const;
 
   /// Class of the colour called `name`, or 0 when it is not one of the colours.
@@ -59,6 +70,9 @@ class ColourLut {
 
   std::vector<Colour> colours_;
   std::shared_ptr<const std::vector<std::uint8_t>> table_;
+  std::array<float, 3> gains_{1, 1, 1};
+  std::array<std::array<std::uint8_t, 256>, 3> corrected_{};  // per channel: value -> corrected
+  std::array<std::array<std::uint16_t, 256>, 3> index_{};     // per channel: value -> cell bits
 };
 
 }  // namespace markerservo

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <string>
 
+#include "markerservo/classify/classifier_settings.hpp"
 #include "markerservo/core/board.hpp"
 #include "markerservo/core/camera.hpp"
 #include "markerservo/core/sink_settings.hpp"
@@ -10,6 +11,7 @@
 #include "markerservo/safety/limits_settings.hpp"
 #include "markerservo/servo/servo_settings.hpp"
 #include "markerservo/shaping/axes_settings.hpp"
+#include "markerservo/source/camera_controls.hpp"
 
 namespace markerservo {
 
@@ -17,7 +19,9 @@ namespace markerservo {
 /// code (docs/library.md, "Settings"). See docs/configuration.md for every key.
 struct Config {
   CameraModel camera;
+  CameraControls capture;  ///< the `camera` section's controls of a live camera
   BoardModel board;
+  ClassifierSettings detector;
   ServoSettings servo;
   LimitsSettings limits;
   AxesSettings axes;

@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 
+#include "markerservo/source/camera_controls.hpp"
 #include "markerservo/source/frame_truth.hpp"
 
 namespace markerservo {
@@ -70,11 +71,12 @@ class FrameSource {
 [[nodiscard]] std::optional<std::chrono::steady_clock::time_point> steady_time_from_v4l2_ms(
     double pos_msec, std::chrono::steady_clock::time_point now);
 
-/// What a camera is asked for; 0 leaves the driver's default.
+/// What a camera is asked for; 0 (or an unset control) leaves the driver's default.
 struct CaptureOptions {
-  int width = 0;   ///< frame width [px]
-  int height = 0;  ///< frame height [px]
-  double fps = 0;  ///< frame rate [1/s]
+  int width = 0;              ///< frame width [px]
+  int height = 0;             ///< frame height [px]
+  double fps = 0;             ///< frame rate [1/s]
+  CameraControls controls{};  ///< exposure, gain, white balance, focus (`camera.*` keys)
 };
 
 /// True when `spec` names a camera: a device index of up to three digits ("0") or a device
@@ -82,8 +84,9 @@ struct CaptureOptions {
 [[nodiscard]] bool is_camera_spec(const std::string& spec);
 
 /// Opens the frames named by `spec`:
-///  - a camera, "0" or "/dev/video0", through OpenCV's V4L2 backend with `capture`'s size and
-///    rate; a read that fails (the camera unplugged) ends the sequence;
+///  - a camera, "0" or "/dev/video0", through OpenCV's V4L2 backend with `capture`'s size,
+///    rate and controls (what the driver accepted is in its description()); a read that
+///    fails (the camera unplugged) ends the sequence;
 ///  - a video file (anything OpenCV's VideoCapture reads: .avi, .mkv, .mp4 ...);
 ///  - a folder of images (.png, .jpg, .jpeg, .bmp, .tif, .tiff, .ppm, .pgm, .webp), read in
 ///    the order of their names;
