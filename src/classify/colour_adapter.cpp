@@ -155,8 +155,8 @@ bool ColourAdapter::accept(const std::vector<Measured>& m, const Eigen::Vector3f
 }
 
 bool ColourAdapter::update(const cv::Mat& bgr, const std::array<Eigen::Vector2d, 4>& uv,
-                           const std::array<double, 4>& outer_px,
-                           const std::array<bool, 4>& found, ColourLut& lut) {
+                           const std::array<double, 4>& outer_px, const std::array<bool, 4>& found,
+                           ColourLut& lut) {
   if (bgr.empty() || bgr.type() != CV_8UC3) return false;
   int n_found = 0;
   for (std::size_t k = 0; k < 4; ++k) {

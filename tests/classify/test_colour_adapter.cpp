@@ -64,8 +64,8 @@ cv::Mat board_frame(const SceneRenderer& renderer, const LightChange& light, int
 }
 
 struct DriftRun {
-  int all_four = 0;        // frames at the end with every marker found within 1.5 px
-  int wrong = 0;           // markers found more than 10 px from their truth
+  int all_four = 0;  // frames at the end with every marker found within 1.5 px
+  int wrong = 0;     // markers found more than 10 px from their truth
   std::array<float, 3> gains{1, 1, 1};
 };
 
@@ -76,9 +76,8 @@ DriftRun warm_drift(ColourAdaptation adaptation, int end_frames) {
   c.detector.adaptation = adaptation;
   const SceneRenderer renderer(c.camera, c.board, lighting_preset("evening"), {}, 1);
   auto detector = make_detector(c.board, c.camera, {"fast", true, c.detector});
-  const FrameTruth truth =
-      compute_truth(c.camera, c.board, Scenario("still", 1).at(0.0),
-                    Scenario("still", 1).at(0.0).T_camera_board, 0, 0.0, 0.0);
+  const FrameTruth truth = compute_truth(c.camera, c.board, Scenario("still", 1).at(0.0),
+                                         Scenario("still", 1).at(0.0).T_camera_board, 0, 0.0, 0.0);
   DriftRun run;
   const int drift = 20;
   for (int i = 0; i < 10 + drift + end_frames; ++i) {

@@ -15,8 +15,10 @@ namespace {
 class FakeDriver final : public CaptureProperties {
  public:
   FakeDriver() {
-    values_ = {{cv::CAP_PROP_AUTO_EXPOSURE, 3}, {cv::CAP_PROP_EXPOSURE, 156},
-               {cv::CAP_PROP_GAIN, 0},          {cv::CAP_PROP_AUTO_WB, 1},
+    values_ = {{cv::CAP_PROP_AUTO_EXPOSURE, 3},
+               {cv::CAP_PROP_EXPOSURE, 156},
+               {cv::CAP_PROP_GAIN, 0},
+               {cv::CAP_PROP_AUTO_WB, 1},
                {cv::CAP_PROP_WB_TEMPERATURE, 4600}};
   }
   bool set(int id, double value) override {

@@ -63,8 +63,8 @@ class ColourAdapter {
   BoardModel board_;
   ClassifierSettings settings_;
   std::vector<Patch> patches_;
-  std::vector<Eigen::Vector3f> reference_;  // per patch, linear BGR
-  std::vector<int> reference_count_;        // per patch, frames that measured it
+  std::vector<Eigen::Vector3f> reference_;   // per patch, linear BGR
+  std::vector<int> reference_count_;         // per patch, frames that measured it
   std::vector<bool> in_range_at_reference_;  // per square: in its calibrated range then
   int reference_frames_ = 0;
   Eigen::Vector3f log_gains_ = Eigen::Vector3f::Zero();

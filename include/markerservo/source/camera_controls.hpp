@@ -38,11 +38,11 @@ class CaptureProperties {
 
 /// One control as asked and as the driver took it.
 struct ControlOutcome {
-  std::string key;         ///< the configuration key, e.g. "camera.exposure"
-  std::string requested;   ///< what was asked, e.g. "off", "120", "4600 K"
-  bool accepted = false;   ///< the backend's set() returned true
-  double read_back = 0;    ///< the property's value read after setting it
-  bool matches = false;    ///< the read-back value is what was asked
+  std::string key;        ///< the configuration key, e.g. "camera.exposure"
+  std::string requested;  ///< what was asked, e.g. "off", "120", "4600 K"
+  bool accepted = false;  ///< the backend's set() returned true
+  double read_back = 0;   ///< the property's value read after setting it
+  bool matches = false;   ///< the read-back value is what was asked
 };
 
 /// Sets the controls that `controls` holds on `capture`, automatic modes first (a driver
