@@ -100,7 +100,8 @@ add_test(NAME package.install_and_consume
 set_tests_properties(package.install_and_consume PROPERTIES LABELS "package;slow" COST 100 TIMEOUT 300)
 markerservo_test(test_detect detect/test_detector.cpp LABELS slow)
 markerservo_test(test_classify classify/test_hsv.cpp classify/test_auto_range.cpp
-                              classify/test_colour_lut.cpp classify/test_colour_adapter.cpp)
+                              classify/test_colour_lut.cpp classify/test_colour_adapter.cpp
+                 SLOW "ColourAdapter.KeepsTheBlueMarkerWhenTheLightTurnsWarm")
 markerservo_test(test_blobs blobs/test_run_blobs.cpp)
 markerservo_test(test_markers markers/test_marker_finder.cpp)
 markerservo_test(test_identity identity/test_board_match.cpp)
