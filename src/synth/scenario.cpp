@@ -97,6 +97,29 @@ std::vector<Segment> shake_segments() {
           still("still", 1.0)};
 }
 
+std::vector<Segment> violent_shake_segments() {
+  // Three strokes of a 2.5 Hz swing in 1.2 s, eased in and out over 0.2 s: the board swept
+  // along one direction (mostly sideways, partly towards the camera) and turned, in phase,
+  // about one axis (mostly its normal), so the peak speeds are 0.8 m/s and 4.7 rad/s and
+  // the board stops at each turning point, where its blur is small.
+  constexpr double kHz = 2.5, kDuration = 1.2, kEase = 0.2;
+  constexpr double kSpeed = 0.8, kSpin = 4.7;  // [m/s], [rad/s]
+  const double w = 2 * kPi * kHz;
+  const Eigen::Vector3d along = Eigen::Vector3d(0.6, 0.35, 0.72).normalized();
+  const Eigen::Vector3d about = Eigen::Vector3d(0.35, 0.5, 0.8).normalized();
+  Vector6d amplitude;
+  amplitude << kSpeed / w * along, kSpin / w * about;
+  return {still("still", 1.0),
+          {"violent-shake", kDuration,
+           [=](double t) {
+             // Smooth, so the speed has no step that the shutter would average unevenly.
+             const double envelope = ramp(t / kEase) * ramp((kDuration - t) / kEase);
+             return (amplitude * envelope * std::sin(w * t)).eval();
+           },
+           [](double) { return grip(); }},
+          still("still", 1.0)};
+}
+
 std::vector<Segment> far_segments() {
   constexpr double kFar = 1.7;  // home 0.8 m + 1.7 m = 2.5 m
   return {still("still", 1.0),
@@ -190,6 +213,7 @@ std::vector<Segment> segments_of(const std::string& name) {
   if (name == "occluded") return occluded_segments();
   if (name == "still") return still_segments();
   if (name == "ramp") return ramp_segments();
+  if (name == "violent-shake") return violent_shake_segments();
   if (name == "tour") {
     std::vector<Segment> all;
     for (const char* part : {"axes", "combined", "shake", "far", "tilt", "edge", "occluded"}) {
@@ -225,6 +249,8 @@ const std::vector<ScenarioInfo>& scenario_catalogue() {
         {"still", "the board held still: only the hand's tremor and sway", 0},
         {"ramp", "each axis in turn slowly out to 2.5 cm or 5 degrees, held, back, at rest", 0},
         {"tour", "all of the above in sequence except still and ramp", 0},
+        {"violent-shake",
+         "a 1.2 s violent shake (2.5 Hz, up to 0.8 m/s and 4.7 rad/s) between two rests", 0},
     };
     for (ScenarioInfo& info : c) info.duration_s = total_duration(segments_of(info.name));
     return c;
