@@ -13,6 +13,12 @@ namespace {
 
 constexpr int kRingSamples = 16;
 
+// A square moving by this fraction of its side per frame may be blurred along the motion;
+// its shape is then stretched along it when its variance that way exceeds the other way's
+// by this factor (twice as far is stretched whatever the motion).
+constexpr double kMotionBlurFraction = 0.25;
+constexpr double kMotionStretch = 1.2;
+
 // How far from the line between the outer and the inner colour a pixel may lie, as a
 // fraction of that line's squared length, and still be a mix of the two.
 constexpr float kOffLine = 0.35f * 0.35f;
@@ -66,11 +72,14 @@ float colour_contrast(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
 /// Samples of an image around a square's image, in the square's own frame: `L` maps the
 /// unit square centred on the origin to pixels around `centre`. Motion blur stretches the
 /// square along the motion and smears its inner colour over the ring at both ends: a
-/// stretched shape is judged by the directions across the motion only.
+/// stretched shape is judged by the directions across the motion only. A shape stretched
+/// twice as far one way as the other is stretched whatever the motion; given the square's
+/// expected `motion` [px], a shape stretched a little along it is too: a blur shorter than
+/// the square widens it little, but reaches far into its thin ring.
 class SquareProbe {
  public:
   SquareProbe(const cv::Mat& bgr, const ColourLut& lut, const Eigen::Vector2d& centre,
-              const Eigen::Matrix2d& L)
+              const Eigen::Matrix2d& L, const Eigen::Vector2d& motion = Eigen::Vector2d::Zero())
       : bgr_(bgr), lut_(lut), centre_(centre), L_(L) {
     // The shape's axes, in closed form for a symmetric 2 x 2 matrix.
     const Eigen::Matrix2d S = L * L.transpose();
@@ -82,6 +91,15 @@ class SquareProbe {
     major_ = std::abs(S(0, 1)) > 1e-12
                  ? Eigen::Vector2d(S(0, 1), l_major - S(0, 0)).normalized()
                  : (S(0, 0) >= S(1, 1) ? Eigen::Vector2d(1, 0) : Eigen::Vector2d(0, 1));
+    if (!stretched_ &&
+        motion.norm() >= kMotionBlurFraction * std::sqrt(std::abs(L.determinant()))) {
+      const Eigen::Vector2d along = motion.normalized();
+      const Eigen::Vector2d across(-along.y(), along.x());
+      if (along.dot(S * along) > kMotionStretch * across.dot(S * across)) {
+        stretched_ = true;
+        major_ = along;
+      }
+    }
   }
 
   /// The pixel at unit-square coordinates `q`, or nullptr outside the image.
@@ -347,13 +365,14 @@ std::optional<Eigen::Matrix2d> unit_square_map(const Blob& blob) {
 /// The first look at the ring around a blob: the fraction of its directions in class
 /// `outer` at the band radius `ring_r`, their mean colour into `outer_colour`. A few cells
 /// misplace a small blob's moments by a pixel or two, and JPEG's halved chroma bleeds its
-/// colour a pixel outwards: a small blob tries a few radii. A far marker's ring (`relaxed`)
-/// is a pixel or two wide, where no circle stays inside it: any sample of the outer colour
-/// on the way out counts for its direction.
+/// colour a pixel outwards: a small blob (or a blurred one, `smaller_radii`) tries a few radii. A
+/// far marker's ring (`relaxed`) is a pixel or two wide, where no circle stays inside it: any
+/// sample of the outer colour on the way out counts for its direction.
 double first_ring_look(const SquareProbe& probe, const ColourLut& lut, std::uint8_t outer,
-                       double ring_r, bool small, bool relaxed, Eigen::Vector3f& outer_colour) {
+                       double ring_r, bool smaller_radii, bool relaxed,
+                       Eigen::Vector3f& outer_colour) {
   double first_look = probe.ring(ring_r * kFirstLookRadius, outer, &outer_colour);
-  if (small && first_look < kMinRing) {
+  if (smaller_radii && first_look < kMinRing) {
     for (double f : kSmallBlobRadii) {
       Eigen::Vector3f colour = Eigen::Vector3f::Zero();
       const double hits = probe.ring(ring_r * f, outer, &colour);
@@ -484,12 +503,13 @@ double plate_fraction(const SquareProbe& probe, double outer_ratio,
 /// The ring test at the measured size and place (`probe`, inner side `inner_side` [px]):
 /// the fraction of the ring's directions at the band radius `ring_r` of class `outer`. A
 /// small marker's ring is only a few pixels wide and its samples lie within a pixel of an
-/// edge, where blur mixes the colours: a thin one is scanned across its width, mixes
-/// included.
+/// edge, where blur mixes the colours: a thin one, or one `blurred` by a fast motion, is
+/// scanned across its width, mixes included.
 double measured_ring(const SquareProbe& probe, double ring_r, std::uint8_t outer, double inner_side,
-                     const OuterLike& outer_like) {
+                     bool blurred, const OuterLike& outer_like) {
   const double ring = probe.ring(ring_r, outer, nullptr);
-  if (inner_side < kThinMeasuredSide && ring < kMinRing) {
+  const double needed = inner_side >= kLargeSide ? kMinRingLarge : kMinRing;
+  if ((inner_side < kThinMeasuredSide || blurred) && ring < needed) {
     return std::max(ring, probe.scan(kMeasuredScanFrom, kMeasuredScanTo, outer_like));
   }
   return ring;
@@ -625,7 +645,8 @@ Eigen::Matrix2d shape_from_weights(const MeasuredSquare& m) {
 }  // namespace
 
 std::vector<MarkerCandidate> MarkerFinder::find(const cv::Mat& bgr, const std::vector<Blob>& blobs,
-                                                std::uint8_t wanted) const {
+                                                std::uint8_t wanted,
+                                                const Eigen::Vector2d& motion) const {
   std::vector<MarkerCandidate> out;
   for (const Blob& blob : blobs) {
     if (std::sqrt(blob.area) < kMinInnerPx) continue;
@@ -634,14 +655,14 @@ std::vector<MarkerCandidate> MarkerFinder::find(const cv::Mat& bgr, const std::v
       if (blob.touches_border && !near_image_edge(bgr, blob)) continue;  // cut by a search window
       MarkerCandidate c;
       c.markers = static_cast<std::uint8_t>(kind.markers & wanted);
-      if (refine(bgr, blob, kind, c)) out.push_back(c);
+      if (refine(bgr, blob, kind, motion, c)) out.push_back(c);
     }
   }
   return out;
 }
 
 bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind,
-                          MarkerCandidate& c) const {
+                          const Eigen::Vector2d& motion, MarkerCandidate& c) const {
   const std::optional<Eigen::Matrix2d> L = unit_square_map(blob);
   if (!L) return false;
   const double ring_r = band_radius(1.0, outer_ratio_);
@@ -650,12 +671,16 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   // filter ring. A blob of the inner colour elsewhere has no such ring. The first look is a
   // generous one; the test at the measured size below decides. Colours are mixed in linear
   // light, the way the optics mix them (linear_colour).
-  const SquareProbe first(bgr, lut_, blob.centroid, *L);
+  const SquareProbe first(bgr, lut_, blob.centroid, *L, motion);
   const bool small = blob.area < kSmallBlobArea;
   const bool relaxed = small && blob.area >= kMinScannedArea;
+  // A square that tracking saw move fast may be blurred: the blur widens its blob over the
+  // inner part of the ring, whose first look then tries smaller radii too, and leaves its
+  // ring a band of mixes of the two colours, darkest across the motion.
+  const bool blurred = motion.norm() >= kMotionBlurFraction * std::sqrt(blob.area);
   Eigen::Vector3f outer_colour = Eigen::Vector3f::Zero();
   double first_look =
-      first_ring_look(first, lut_, kind.outer, ring_r, small, relaxed, outer_colour);
+      first_ring_look(first, lut_, kind.outer, ring_r, small || blurred, relaxed, outer_colour);
   if (!(first_look > 0)) return false;
   if (relaxed) nearest_to_print(first, lut_, kind.outer, kind.outer_print, outer_colour);
   const std::optional<Eigen::Vector3f> inner_colour = mean_inner_colour(first, lut_, kind.inner);
@@ -691,9 +716,9 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
       measure_square(bgr, first, *line, blob.centroid, *L, ring_r);
   if (!m) return false;
   // The same ring test at the measured size and place.
-  const SquareProbe measured(bgr, lut_, m->centre, m->L);
+  const SquareProbe measured(bgr, lut_, m->centre, m->L, motion);
   const double inner_side = std::sqrt(std::abs(m->L.determinant()));
-  c.ring = measured_ring(measured, ring_r, kind.outer, inner_side, outer_like);
+  c.ring = measured_ring(measured, ring_r, kind.outer, inner_side, blurred, outer_like);
   // A small marker's ring needs fewer directions in the outer colour. Motion blur smears
   // the inner colour over the ring along the motion: the ring then holds on the sides
   // only. The board model, not the ring, rejects what gets through.

@@ -239,6 +239,23 @@ TEST(FastDetector, EveningShakeWithThirteenPixelsOfBlur) {
   EXPECT_LT(s.rms(), 0.5);
 }
 
+// The evening's violent shake (up to 0.8 m/s and 4.7 rad/s, 1/40 s of exposure): B, the
+// fastest marker, is smeared by up to 14 px, its ring a band of mixes of green and black
+// along the motion. Tracking knows the motion, and judges a square moving that fast by
+// its ring's sides across it, mixes included; and when the board speeds up more than its
+// last motion foretells (frame 32, from 1 px a frame to 9), the window is searched again
+// expecting a blur. Every frame holds every marker within 1.5 px (without the motion, 19
+// frames of 36 did).
+TEST(FastDetector, EveningViolentShakeKeepsEveryMarker) {
+  // Sanitized: the first third of a second of the shake, where B was lost in 5 of 10 frames.
+  constexpr int kFrames = frames_for_build(10, 36);
+  const Score s =
+      run_scenario(default_config(), "fast", true, "violent-shake", "evening", kFrames, 1, 30);
+  EXPECT_EQ(s.wrong, 0);
+  EXPECT_EQ(s.all_found, s.frames);
+  EXPECT_LT(s.rms(), 0.5);
+}
+
 TEST(FastDetector, TracksAStillBoardInWindows) {
   const Config c = default_config();
   const Scenario scenario("still", 2);
@@ -277,6 +294,99 @@ TEST(FastDetector, PredictsAHiddenMarkerAndNeverReportsItFound) {
     }
   }
   EXPECT_GT(predicted, 3);
+}
+
+/// Clean frames of the board moving right and turning, with markers A and C painted over
+/// (the plate's colour on their outer squares) in frames [hide_from, hide_to) and, from
+/// frame `lookalike_from`, a copy of marker A pasted `lookalike_offset` outer sizes beside
+/// where A is. Runs the tracking detector over `frames` of them; the detections and truths.
+struct LostPairRun {
+  std::vector<Detection> detections;
+  std::vector<FrameTruth> truths;
+};
+
+LostPairRun run_lost_pair(int frames, int hide_from, int hide_to, int lookalike_from = -1,
+                          Eigen::Vector2d lookalike_offset = Eigen::Vector2d::Zero()) {
+  const Config c = default_config();
+  RenderOptions o;
+  o.hand = false;
+  o.background = {false, false};
+  o.supersample = 2;
+  const SceneRenderer r(c.camera, c.board, lighting_preset("clean"), o, 1);
+  auto detector = make_detector(c.board, c.camera, {"fast", true});
+  const auto state_at = [](int i) {
+    // 7 px and 0.05 rad a frame: a marker lost for six frames is 40 px and 17 degrees on.
+    SceneState s;
+    s.T_camera_board = apply_displacement(
+        Scenario::home_pose(), (Vector6d() << 0.01 * i, 0, 0, 0, 0, 0.05 * i).finished());
+    return s;
+  };
+  const FrameTruth first =
+      compute_truth(c.camera, c.board, state_at(0), state_at(0).T_camera_board, 0, 0, 0);
+  const double outer_px =
+      c.camera.fx * c.board.outer_size / Scenario::home_pose().translation().z();
+  const cv::Mat frame0 = r.render({state_at(0)}, 0);
+  const int half = static_cast<int>(std::lround(outer_px));
+  const cv::Rect a_patch(static_cast<int>(std::lround(first.markers[0].uv.x())) - half,
+                         static_cast<int>(std::lround(first.markers[0].uv.y())) - half,
+                         2 * half + 1, 2 * half + 1);
+  const cv::Mat a_copy = frame0(a_patch).clone();
+  const Rgb& p = c.board.plate;
+  LostPairRun run;
+  for (int i = 0; i < frames; ++i) {
+    const SceneState s = state_at(i);
+    const FrameTruth truth =
+        compute_truth(c.camera, c.board, s, state_at(0).T_camera_board, i, i / 30.0, 0);
+    cv::Mat frame = r.render({s}, static_cast<std::uint64_t>(i));
+    if (i >= hide_from && i < hide_to) {
+      for (std::size_t k : {std::size_t{0}, std::size_t{2}}) {
+        const cv::Point at(static_cast<int>(std::lround(truth.markers[k].uv.x())),
+                           static_cast<int>(std::lround(truth.markers[k].uv.y())));
+        cv::circle(frame, at, half, cv::Scalar(p.b, p.g, p.r), cv::FILLED);
+      }
+    }
+    if (lookalike_from >= 0 && i >= lookalike_from) {
+      const Eigen::Vector2d at = truth.markers[0].uv + outer_px * lookalike_offset;
+      const cv::Rect to(static_cast<int>(std::lround(at.x())) - half,
+                        static_cast<int>(std::lround(at.y())) - half, 2 * half + 1, 2 * half + 1);
+      a_copy.copyTo(frame(to));
+    }
+    run.detections.push_back(detector->detect(frame));
+    run.truths.push_back(truth);
+  }
+  return run;
+}
+
+// Two markers hidden for six frames while the board moves 40 px and turns 17 degrees; the
+// other two stay tracked. When the pair shows again it is found in that very frame, in
+// windows where the tracked markers and the board's last layout put it (the full-frame
+// search of every fifteenth frame would find it only at frame 14), and while hidden it is
+// never reported found.
+TEST(FastDetector, FindsALostPairInTheFrameItReturns) {
+  const LostPairRun run = run_lost_pair(14, 3, 9);
+  for (int i = 0; i < 14; ++i) {
+    const Detection& d = run.detections[static_cast<std::size_t>(i)];
+    const FrameTruth& t = run.truths[static_cast<std::size_t>(i)];
+    const bool hidden = i >= 3 && i < 9;
+    EXPECT_EQ(d.found(), hidden ? 2 : 4) << "frame " << i;
+    for (std::size_t k = 0; k < 4; ++k) {
+      if (d.markers[k].status != MarkerStatus::found) continue;
+      EXPECT_LT((d.markers[k].uv - t.markers[k].uv).norm(), 1.0)
+          << kMarkerNames[k] << " frame " << i;
+    }
+  }
+}
+
+// The same, with A never shown again but a copy of it pasted one and a half marker sizes
+// beside its place from the fifth frame on: an affine map through it, B and D fits (any
+// three points fit one), but it is not where B and D put A, so it is never taken for A.
+TEST(FastDetector, TakesNoLookAlikeBesideALostMarkersPlace) {
+  const LostPairRun run = run_lost_pair(14, 3, 1000, 5, Eigen::Vector2d(-1.5, 0.0));
+  for (int i = 3; i < 14; ++i) {
+    const Detection& d = run.detections[static_cast<std::size_t>(i)];
+    EXPECT_NE(d.markers[0].status, MarkerStatus::found) << "frame " << i;
+    EXPECT_EQ(d.found(), 2) << "frame " << i;
+  }
 }
 
 TEST(ReferenceDetector, FindsTheBoardInAnEmptyRoom) {

@@ -30,11 +30,13 @@ class Finder {
   Finder(const BoardModel& board, const std::vector<Colour>& colours)
       : lut_(colours), finder_(board, lut_) {}
 
-  [[nodiscard]] std::vector<MarkerCandidate> find(const cv::Mat& bgr,
-                                                  std::uint8_t wanted = 0x0f) const {
+  [[nodiscard]] std::vector<MarkerCandidate> find(
+      const cv::Mat& bgr, std::uint8_t wanted = 0x0f,
+      const Eigen::Vector2d& motion = Eigen::Vector2d::Zero()) const {
     cv::Mat classes;
     lut_.classify(bgr, {0, 0, bgr.cols, bgr.rows}, 1, classes);
-    return finder_.find(bgr, find_blobs(classes, {0, 0}, 1, finder_.inner_classes()), wanted);
+    return finder_.find(bgr, find_blobs(classes, {0, 0}, 1, finder_.inner_classes()), wanted,
+                        motion);
   }
   [[nodiscard]] const MarkerFinder& finder() const { return finder_; }
 
@@ -93,6 +95,59 @@ cv::Mat subpixel_marker(const Eigen::Vector2d& centre, double side, double angle
     }
   });
   return out;
+}
+
+/// `img` smeared along `along` over `length` px, as a shutter open while the image moves,
+/// in linear light.
+cv::Mat motion_blurred(const cv::Mat& img, const Eigen::Vector2d& along, int length) {
+  const std::array<float, 256>& to_linear = srgb_to_linear_table();
+  cv::Mat linear(img.size(), CV_32FC3);
+  img.forEach<cv::Vec3b>([&](const cv::Vec3b& p, const int* pos) {
+    linear.at<cv::Vec3f>(pos[0], pos[1]) = {to_linear[p[0]], to_linear[p[1]], to_linear[p[2]]};
+  });
+  const int k = length + 1;
+  cv::Mat kernel = cv::Mat::zeros(k, k, CV_32F);
+  const Eigen::Vector2d d = along.normalized();
+  for (int i = 0; i <= 4 * length; ++i) {
+    const Eigen::Vector2d p =
+        0.5 * (k - 1) * Eigen::Vector2d::Ones() + (i / 4.0 - 0.5 * length) * d;
+    kernel.at<float>(static_cast<int>(std::lround(p.y())), static_cast<int>(std::lround(p.x()))) +=
+        1.0f;
+  }
+  kernel /= cv::sum(kernel)[0];
+  cv::Mat smeared;
+  cv::filter2D(linear, smeared, -1, kernel, {-1, -1}, 0, cv::BORDER_REPLICATE);
+  cv::Mat out(img.size(), CV_8UC3);
+  smeared.forEach<cv::Vec3f>([&](const cv::Vec3f& p, const int* pos) {
+    cv::Vec3b& o = out.at<cv::Vec3b>(pos[0], pos[1]);
+    for (int c = 0; c < 3; ++c) {
+      const float v = std::clamp(p[c], 0.0f, 1.0f);
+      const float s = v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1 / 2.4f) - 0.055f;
+      o[c] = static_cast<std::uint8_t>(std::lround(255 * s));
+    }
+  });
+  return out;
+}
+
+// A green marker (inner side 14 px) smeared 12 px along a diagonal, as the evening's
+// shutter smears a violent shake: green mixes over most of its black ring. Without the
+// motion its ring fails; told how the square moved (as tracking knows), the finder judges
+// the ring by its sides across the motion and its band of mixes, and measures the centre.
+// A green square with no ring, smeared alike, is still no marker.
+TEST(MarkerFinder, AMotionBlurredMarkerWhenTheMotionIsKnown) {
+  const Eigen::Vector2d along(1.0, 1.0);
+  cv::Mat img = plate();
+  draw_marker(img, {73, 53}, 14, kGreen);
+  const cv::Mat smeared = motion_blurred(img, along, 12);
+  const Finder f;
+  EXPECT_TRUE(f.find(smeared).empty());
+  const std::vector<MarkerCandidate> c = f.find(smeared, 0x0f, 10.0 * along);
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_EQ(c[0].markers, 0x02);  // B
+  EXPECT_LT((c[0].uv - Eigen::Vector2d(79.5, 59.5)).norm(), 0.5);
+  cv::Mat bare = plate();
+  cv::rectangle(bare, cv::Rect(73, 53, 14, 14), kGreen, cv::FILLED);
+  EXPECT_TRUE(f.find(motion_blurred(bare, along, 12), 0x0f, 10.0 * along).empty());
 }
 
 // A hard-edged square's centre is the mean of its pixels' centres, to rounding; its outer

@@ -29,10 +29,12 @@ class MarkerFinder {
 
   /// Candidates among `blobs` (from a classification of `bgr`) whose colours are those of
   /// markers in `wanted` (bit k for marker k). A square cut by the image's edge is not a
-  /// marker: its centre cannot be measured.
-  [[nodiscard]] std::vector<MarkerCandidate> find(const cv::Mat& bgr,
-                                                  const std::vector<Blob>& blobs,
-                                                  std::uint8_t wanted = 0x0f) const;
+  /// marker: its centre cannot be measured. `motion` is how far the markers sought moved
+  /// since the last frame [px], from tracking: a square stretched along a fast motion is
+  /// judged by its ring's sides across it, as motion blur smears it along (zero: unknown).
+  [[nodiscard]] std::vector<MarkerCandidate> find(
+      const cv::Mat& bgr, const std::vector<Blob>& blobs, std::uint8_t wanted = 0x0f,
+      const Eigen::Vector2d& motion = Eigen::Vector2d::Zero()) const;
 
   /// The inner colour classes: the only blobs worth finding.
   [[nodiscard]] const ClassSet& inner_classes() const { return inner_classes_; }
@@ -50,7 +52,7 @@ class MarkerFinder {
     float print_contrast = 0;  // colour_contrast of the inner and outer prints
   };
   [[nodiscard]] bool refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind,
-                            MarkerCandidate& c) const;
+                            const Eigen::Vector2d& motion, MarkerCandidate& c) const;
 
   const ColourLut& lut_;
   std::vector<Kind> kinds_;
