@@ -143,6 +143,16 @@ std::unique_ptr<Contender> make_fast_tracking(const BoardModel& board, const Cam
       make_detector(board, camera, DetectorOptions{"fast", true}));
 }
 
+std::unique_ptr<Contender> make_fast_recovery(const BoardModel& board, const CameraModel& camera) {
+  return std::make_unique<DetectorContender>(
+      ContenderInfo{"fast_recovery",
+                    "fast detector, tracking on, consecutive frames with markers A and C "
+                    "covered after the first of each clip (not timed): the search for a lost "
+                    "pair",
+                    false, true},
+      make_detector(board, camera, DetectorOptions{"fast", true}));
+}
+
 std::unique_ptr<Contender> make_reference(const BoardModel& board, const CameraModel& camera) {
   return std::make_unique<DetectorContender>(
       ContenderInfo{"reference", "the thesis's chain (HSV, ranges, smoothing, dilation, contours)",
@@ -161,6 +171,7 @@ std::vector<std::unique_ptr<Contender>> standard_contenders(const BoardModel& bo
   std::vector<std::unique_ptr<Contender>> c;
   c.push_back(make_fast_full(board, camera));
   c.push_back(make_fast_tracking(board, camera));
+  c.push_back(make_fast_recovery(board, camera));
   c.push_back(make_reference(board, camera));
   c.push_back(make_bgr2hsv());
   c.push_back(make_aruco());

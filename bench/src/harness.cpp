@@ -9,12 +9,14 @@
 #include <fstream>
 #include <numeric>
 #include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "markerservo/core/error.hpp"
 #include "markerservo/synth/footage.hpp"
 #include "markerservo/synth/lighting.hpp"
 #include "markerservo/synth/renderer.hpp"
 #include "markerservo/synth/scenario.hpp"
+#include "markerservo/synth/truth.hpp"
 
 namespace markerservo::bench {
 namespace {
@@ -54,6 +56,12 @@ class ThreadSetting {
   int saved_;
 };
 
+/// The frames a contender is fed.
+const std::vector<cv::Mat>& frames_for(const Contender& c, const FrameSet& set) {
+  return c.info().lost_pair && set.lost_pair.size() == set.frames.size() ? set.lost_pair
+                                                                         : set.frames;
+}
+
 }  // namespace
 
 FrameSet render_frame_set(const Config& config, const CameraModel& camera,
@@ -75,6 +83,7 @@ FrameSet render_frame_set(const Config& config, const CameraModel& camera,
   FrameSet set;
   set.frames.resize(static_cast<std::size_t>(n));
   std::vector<std::vector<SceneState>> shutters(static_cast<std::size_t>(n));
+  std::vector<FrameTruth> truths(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
     const int clip = i / options.clip_length;
     const int k = i % options.clip_length;
@@ -84,6 +93,8 @@ FrameSet render_frame_set(const Config& config, const CameraModel& camera,
     double blur = 0;
     shutters[static_cast<std::size_t>(i)] =
         shutter_states(scenario, camera, config.board, t, lighting.exposure_time, blur);
+    truths[static_cast<std::size_t>(i)] = compute_truth(camera, config.board, scenario.at(t),
+                                                        scenario.at(0).T_camera_board, i, t, blur);
   }
   const int batch = std::max(1, 2 * cv::getNumThreads());
   for (int first = 0; first < n; first += batch) {
@@ -95,6 +106,23 @@ FrameSet render_frame_set(const Config& config, const CameraModel& camera,
       }
     });
     if (progress) progress(first + count, n);
+  }
+  const Rgb& p = config.board.plate;
+  for (int i = 0; i < n; ++i) {
+    const auto u = static_cast<std::size_t>(i);
+    cv::Mat covered = set.frames[u].clone();
+    if (!set.first_of_clip[u]) {
+      // The outer square's diagonal and its blur, at the board's depth.
+      const double outer_px =
+          camera.fx * config.board.outer_size / truths[u].T_camera_board.translation().z();
+      const int radius = static_cast<int>(std::ceil(outer_px + truths[u].blur_px)) + 2;
+      for (const std::size_t k : {std::size_t{0}, std::size_t{2}}) {
+        const Eigen::Vector2d& uv = truths[u].markers[k].uv;
+        cv::circle(covered, cv::Point(static_cast<int>(uv.x()), static_cast<int>(uv.y())), radius,
+                   cv::Scalar(p.b, p.g, p.r), cv::FILLED);
+      }
+    }
+    set.lost_pair.push_back(covered);
   }
   return set;
 }
@@ -122,7 +150,7 @@ std::vector<EntryResult> time_contenders(std::vector<std::unique_ptr<Contender>>
   for (const auto& c : contenders) {
     for (std::size_t i = 0; i < n && (i == 0 || !set.first_of_clip[i]); ++i) {
       if (set.first_of_clip[i]) c->start_clip();
-      static_cast<void>(c->run(set.frames[i]));
+      static_cast<void>(c->run(frames_for(*c, set)[i]));
     }
   }
 
@@ -141,7 +169,7 @@ std::vector<EntryResult> time_contenders(std::vector<std::unique_ptr<Contender>>
         if (set.first_of_clip[i]) c.start_clip();
         const double c0 = thread_cpu_ms();
         const Clock::time_point t0 = Clock::now();
-        const Outcome out = c.run(set.frames[i]);
+        const Outcome out = c.run(frames_for(c, set)[i]);
         const Clock::time_point t1 = Clock::now();
         const double c1 = thread_cpu_ms();
         if (set.first_of_clip[i] && !time_first) continue;

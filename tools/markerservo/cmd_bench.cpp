@@ -115,7 +115,8 @@ void print_report(const bench::BenchReport& r, const std::vector<cv::Size>& size
       r.repeats);
   fmt::print(
       "bench: aruco and apriltag times include the BGR-to-grey conversion; "
-      "fast_tracking leaves out the first frame of each clip\n\n");
+      "fast_tracking and fast_recovery leave out the first frame of each clip; fast_recovery "
+      "gets the frames with markers A and C covered after it\n\n");
   fmt::print("{:<11}{:<15}{:>11}{:>10}{:>12}{:>12}  {}\n", "size", "entry", "median ms", "p90 ms",
              "cpu med ms", "/fast_full", "found per frame");
   for (const cv::Size& s : sizes) {
@@ -124,12 +125,13 @@ void print_report(const bench::BenchReport& r, const std::vector<cv::Size>& size
       if (e.width != s.width || e.height != s.height) continue;
       const double ratio = bench::median_ratio(r, s, e.name, "fast_full");
       std::string note;
-      if (e.name == "fast_full" || e.name == "fast_tracking" || e.name == "reference") {
+      if (e.name == "fast_full" || e.name == "fast_tracking" || e.name == "fast_recovery" ||
+          e.name == "reference") {
         note = fmt::format("{:.2f} markers", e.found_per_frame);
       } else if (e.name == "aruco" || e.name == "apriltag") {
         note = fmt::format("{:.2f} tags", e.found_per_frame);
       }
-      if (e.name == "fast_tracking") {
+      if (e.name == "fast_tracking" || e.name == "fast_recovery") {
         note += fmt::format(", {:.0f} % tracked", 100.0 * e.tracked_fraction);
       }
       fmt::print("{:<11}{:<15}{:>11.3f}{:>10.3f}{:>12.3f}{:>12}  {}\n",
@@ -168,6 +170,10 @@ void print_report(const bench::BenchReport& r, const std::vector<cv::Size>& size
         "apriltag / full {:.1f} (> 8: {}), tracking {:.3f} ms (<= 0.05: {})",
         hsv, aruco, verdict(aruco > 8), april, verdict(april > 8), track->median_ms,
         verdict(track->median_ms <= 0.05));
+    if (const bench::EntryResult* lost = bench::find_entry(r, s, "fast_recovery")) {
+      line += fmt::format(", with a lost pair {:.3f} ms ({:.2f} bgr2hsv)", lost->median_ms,
+                          bench::median_ratio(r, s, "fast_recovery", "bgr2hsv"));
+    }
     fmt::print("{}\n", line);
   }
 
@@ -239,7 +245,8 @@ Action add_bench(CLI::App& app) {
       "bench",
       "Time per frame (median and 90th percentile) on one core, side by side on the same "
       "synthetic frames: the fast detector with full-frame search (fast_full) and with "
-      "tracking (fast_tracking), the thesis's chain (reference), one BGR-to-HSV conversion "
+      "tracking (fast_tracking), with tracking while two markers are lost (fast_recovery), the "
+      "thesis's chain (reference), one BGR-to-HSV conversion "
       "(bgr2hsv), OpenCV ArUco (aruco) and AprilTag 3 (apriltag), at each size.");
   sub->add_option("--config", args->config,
                   "configuration file: board and colours (default: built-in)");

@@ -26,6 +26,8 @@ struct ContenderInfo {
   /// False for a tracking detector: the first frame of each clip is a full-frame search that
   /// primes the tracker, so it is run but not timed.
   bool time_first_of_clip = true;
+  /// True to be fed the frames with a lost pair (FrameSet::lost_pair) instead.
+  bool lost_pair = false;
 };
 
 /// One thing timed per frame. Not thread-safe: a contender keeps its buffers between calls,
@@ -60,6 +62,12 @@ class Contender {
 /// The fast detector with tracking on, fed consecutive frames; only the frames after the
 /// first of each clip are timed ("fast_tracking").
 [[nodiscard]] std::unique_ptr<Contender> make_fast_tracking(const BoardModel& board,
+                                                            const CameraModel& camera);
+
+/// The fast detector with tracking on, fed each clip with markers A and C covered after its
+/// first frame: B and D tracked, A and C searched for where the board puts them, the whole
+/// frame every fifteenth ("fast_recovery"). Only the frames after the first are timed.
+[[nodiscard]] std::unique_ptr<Contender> make_fast_recovery(const BoardModel& board,
                                                             const CameraModel& camera);
 
 /// The thesis's chain, chapter 5.2 ("reference").

@@ -32,6 +32,9 @@ struct FrameSet {
   std::vector<cv::Mat> frames;      ///< 8-bit BGR
   std::vector<bool> first_of_clip;  ///< true where a clip starts
   std::vector<double> times;        ///< scenario time of each frame [s]
+  /// The same frames with markers A and C covered by the plate's colour (their truth's
+  /// outer squares and a margin) in all but the first frame of each clip.
+  std::vector<cv::Mat> lost_pair;
 };
 
 /// Renders a frame set at the camera's size, in parallel over frames on OpenCV's threads,
