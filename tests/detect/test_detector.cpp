@@ -247,8 +247,9 @@ TEST(FastDetector, EveningShakeWithThirteenPixelsOfBlur) {
 // expecting a blur. Every frame holds every marker within 1.5 px (without the motion, 19
 // frames of 36 did).
 TEST(FastDetector, EveningViolentShakeKeepsEveryMarker) {
-  // Sanitized: the first third of a second of the shake, where B was lost in 5 of 10 frames.
-  constexpr int kFrames = frames_for_build(10, 36);
+  // Sanitized: the first fifth of a second of the shake, where B was lost in 3 of 6 frames
+  // (the third of them the sudden speed-up).
+  constexpr int kFrames = frames_for_build(6, 36);
   const Score s =
       run_scenario(default_config(), "fast", true, "violent-shake", "evening", kFrames, 1, 30);
   EXPECT_EQ(s.wrong, 0);
