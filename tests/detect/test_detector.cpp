@@ -312,7 +312,7 @@ LostPairRun run_lost_pair(int frames, int hide_from, int hide_to, int lookalike_
   RenderOptions o;
   o.hand = false;
   o.background = {false, false};
-  o.supersample = 2;
+  o.supersample = 1;
   const SceneRenderer r(c.camera, c.board, lighting_preset("clean"), o, 1);
   auto detector = make_detector(c.board, c.camera, {"fast", true});
   const auto state_at = [](int i) {
