@@ -465,7 +465,13 @@ TEST(DdsSink, DrivenByTheControlLoop) {
   const int n = 40;  // the ramp reaches the limit at the 25th
   Listener listener(sink, n, 60, "normal");
   connect(sink, listener);
-  const LimitsSettings limits;
+  LimitsSettings limits;
+  // A feeder descheduled on a loaded machine must not read as a stalled camera here (the
+  // watchdog would halt, and the ramp start again): the watchdog has its own tests.
+  limits.watchdog_ms = 2000;
+  const double start_s =
+      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch())
+          .count();  // the samples' clock
   {
     ControlLoop loop(limits, {sink}, 100.0);
     loop.set_enabled(true);
@@ -487,18 +493,31 @@ TEST(DdsSink, DrivenByTheControlLoop) {
   double last_vx = 0;
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const double vx = std::stod(samples[i][3]);
+    const double t1 = std::stod(samples[i][0]) + 1e-9 * std::stod(samples[i][1]);
+    // Never more than the time since the loop started allows.
+    EXPECT_LE(vx, limits.linear_accel * (t1 - start_s + 0.01) + 1e-12) << "sample " << i;
+    double gap_s = 0.01;
+    if (i > 0) {
+      const double t0 = std::stod(samples[i - 1][0]) + 1e-9 * std::stod(samples[i - 1][1]);
+      gap_s = t1 - t0;
+      gaps_ms.push_back(gap_s * 1e3);
+    }
     // The acceleration ramp toward the speed limit: never faster than the limits, never a
-    // step of more than one period's acceleration.
+    // step of more than one period's acceleration between samples a tick apart. A loaded
+    // reader can lose a sample, as a ROS 2 subscriber can (the writer keeps the last 10, and
+    // overwrites one not yet acknowledged): then the step spans the ticks between the two
+    // it received, and the time between them bounds it, give or take a tick's jitter.
     EXPECT_GE(vx, last_vx);
     EXPECT_LE(vx, limits.linear_speed + 1e-12);
-    EXPECT_LE(vx - last_vx, limits.linear_accel * 0.01 + 1e-12);
+    const double allowed_s = gap_s < 0.015 ? 0.01 : gap_s + 0.01;
+    // The reader matched after the first samples went out (they are volatile) when the first
+    // it received is not the first tick's.
+    if (i > 0) {
+      EXPECT_LE(vx - last_vx, limits.linear_accel * allowed_s + 1e-12)
+          << "sample " << i << ", " << gap_s * 1e3 << " ms after the one before";
+    }
     last_vx = vx;
     for (std::size_t k = 4; k < 9; ++k) EXPECT_EQ(std::stod(samples[i][k]), 0.0);
-    if (i > 0) {
-      const double t1 = std::stod(samples[i][0]) + 1e-9 * std::stod(samples[i][1]);
-      const double t0 = std::stod(samples[i - 1][0]) + 1e-9 * std::stod(samples[i - 1][1]);
-      gaps_ms.push_back((t1 - t0) * 1e3);
-    }
   }
   EXPECT_DOUBLE_EQ(last_vx, limits.linear_speed);  // the limit is what binds
   // One per 10 ms tick (the median, so that a descheduled tick does not fail the test).
