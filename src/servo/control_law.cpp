@@ -5,9 +5,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <optional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -30,17 +32,27 @@ const char* status_name(LawStatus status) {
   return "?";
 }
 
-bool ControlLaw::arm_over(std::span<const Detection> window) {
+namespace {
+
+/// Whether every marker of `d` is found with a finite centre.
+bool all_found(const Detection& d) {
+  bool all = true;
+  for (const MarkerObservation& m : d.markers) {
+    all = all && m.status == MarkerStatus::found && m.uv.allFinite();
+  }
+  return all;
+}
+
+/// The per-marker median of the centres and sizes over the detections of `window` that have
+/// all four markers (the last of them otherwise), and their number; none when no detection
+/// has all four. The median per coordinate ignores a single outlier frame (of three or more).
+std::optional<Detection> median_detection(std::span<const Detection> window, int& full_frames) {
   std::vector<const Detection*> full;
   for (const Detection& d : window) {
-    bool all = true;
-    for (const MarkerObservation& m : d.markers) {
-      all = all && m.status == MarkerStatus::found && m.uv.allFinite();
-    }
-    if (all) full.push_back(&d);
+    if (all_found(d)) full.push_back(&d);
   }
-  if (full.empty()) return false;
-  // The median per coordinate ignores a single outlier frame (of three or more).
+  full_frames = static_cast<int>(full.size());
+  if (full.empty()) return std::nullopt;
   const auto median = [](std::vector<double> v) {
     std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
     return v[v.size() / 2];
@@ -56,7 +68,15 @@ bool ControlLaw::arm_over(std::span<const Detection> window) {
     m.markers[i].uv = {median(u), median(v)};
     m.markers[i].size_px = median(size);
   }
-  return arm(m);
+  return m;
+}
+
+}  // namespace
+
+bool ControlLaw::arm_over(std::span<const Detection> window) {
+  int full = 0;
+  const std::optional<Detection> m = median_detection(window, full);
+  return m && arm(*m);
 }
 
 namespace {
@@ -68,31 +88,170 @@ LawResult fail(LawStatus status, int points = 0) {
   return r;
 }
 
+/// Planar-pose solutions fitting the centres within this of the best fit are taken as equally
+/// good: about twice the centres' RMS error in the evening footage [px].
+constexpr double kAmbiguityPx = 0.3;
+
+/// A planar-pose solution and its RMS reprojection error [px].
+struct Candidate {
+  Eigen::Isometry3d T;
+  double error = 0;
+};
+
+/// The board's pose fitted to four marker centres (OpenCV's IPPE, both mirror solutions, each
+/// refined by least squares): the pose law's start, and every law's measure of the centres'
+/// noise.
+class PlanarFit {
+ public:
+  PlanarFit(const CameraModel& camera, const BoardModel& board)
+      : K(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1),
+        distortion(camera.distortion.begin(), camera.distortion.end()),
+        points(board.marker_points()) {}
+
+  /// The RMS reprojection error of the pose (rvec, tvec) over the given points [px].
+  double rms_error(const std::vector<cv::Point3d>& object, const std::vector<cv::Point2d>& image,
+                   const cv::Mat& rvec, const cv::Mat& tvec) const {
+    std::vector<cv::Point2d> projected;
+    cv::projectPoints(object, rvec, tvec, K, distortion, projected);
+    double sum = 0;
+    for (std::size_t k = 0; k < image.size(); ++k) {
+      const cv::Point2d d = projected[k] - image[k];
+      sum += d.dot(d);
+    }
+    return std::sqrt(sum / static_cast<double>(image.size()));
+  }
+
+  /// Both IPPE solutions of a detection with four markers that fit within kAmbiguityPx of the
+  /// best, best first; none when OpenCV finds none.
+  std::vector<Candidate> solutions(const Detection& d) const {
+    std::vector<cv::Point3d> object;
+    std::vector<cv::Point2d> image;
+    for (int i = 0; i < 4; ++i) {
+      object.emplace_back(points[i].x(), points[i].y(), points[i].z());
+      image.emplace_back(d.markers[i].uv.x(), d.markers[i].uv.y());
+    }
+    std::vector<Candidate> out;
+    try {
+      std::vector<cv::Mat> rvecs, tvecs;
+      cv::Mat reprojection;
+      const int found =
+          cv::solvePnPGeneric(object, image, K, distortion, rvecs, tvecs, false, cv::SOLVEPNP_IPPE,
+                              cv::noArray(), cv::noArray(), reprojection);
+      for (int k = 0; k < found; ++k) {
+        // Refined as every tracked frame is (from the last pose): IPPE's closed form and the
+        // least-squares fit differ along the weakly seen tilt by some 0.03 rad, which an armed
+        // pose left unrefined keeps as an offset.
+        cv::Mat rk = rvecs[k].clone(), tk = tvecs[k].clone();
+        if (!cv::solvePnP(object, image, K, distortion, rk, tk, true, cv::SOLVEPNP_ITERATIVE)) {
+          continue;
+        }
+        Eigen::Vector3d r, t;
+        cv::cv2eigen(cv::Mat(rk.reshape(1, 3)), r);
+        cv::cv2eigen(cv::Mat(tk.reshape(1, 3)), t);
+        if (!r.allFinite() || !t.allFinite() || !(t.z() > 0)) continue;
+        Candidate c;
+        c.T = Eigen::Isometry3d::Identity();
+        c.T.linear() = exp_so3(r);
+        c.T.translation() = t;
+        c.error = rms_error(object, image, rk, tk);
+        out.push_back(c);
+      }
+    } catch (const cv::Exception&) {
+      return {};
+    }
+    std::sort(out.begin(), out.end(),
+              [](const Candidate& a, const Candidate& b) { return a.error < b.error; });
+    while (!out.empty() && !(out.back().error <= out.front().error + kAmbiguityPx)) out.pop_back();
+    return out;
+  }
+
+  /// The residual sum of squares of the least-squares fit to a detection with all four
+  /// markers found, refined from the IPPE solution that fits best [px^2]; NaN otherwise (for
+  /// CentreNoise::add, which ignores it). One refinement, not both solutions' as in
+  /// solutions(): it is most of a law's time per frame.
+  double residual_ss(const Detection& d) const {
+    constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+    if (!all_found(d)) return nan;
+    std::vector<cv::Point3d> object;
+    std::vector<cv::Point2d> image;
+    for (int i = 0; i < 4; ++i) {
+      object.emplace_back(points[i].x(), points[i].y(), points[i].z());
+      image.emplace_back(d.markers[i].uv.x(), d.markers[i].uv.y());
+    }
+    try {
+      std::vector<cv::Mat> rvecs, tvecs;
+      cv::Mat reprojection;
+      const int found =
+          cv::solvePnPGeneric(object, image, K, distortion, rvecs, tvecs, false, cv::SOLVEPNP_IPPE,
+                              cv::noArray(), cv::noArray(), reprojection);
+      if (found < 1) return nan;
+      int best = 0;
+      for (int k = 1; k < found; ++k) {
+        if (reprojection.at<double>(k) < reprojection.at<double>(best)) best = k;
+      }
+      cv::Mat r = rvecs[best].clone(), t = tvecs[best].clone();
+      if (!cv::solvePnP(object, image, K, distortion, r, t, true, cv::SOLVEPNP_ITERATIVE)) {
+        return nan;
+      }
+      const double e = rms_error(object, image, r, t);
+      return 4 * e * e;
+    } catch (const cv::Exception&) {
+      return nan;
+    }
+  }
+
+  cv::Matx33d K;
+  std::vector<double> distortion;
+  std::array<Eigen::Vector3d, 4> points;
+};
+
 /// What every feature-based law shares: the armed features s*, their depths and the armed
-/// board centre.
+/// board centre; the centres' noise, measured from a planar pose fit's residuals as the pose
+/// law measures it; and each axis's standard deviation from that noise, carried through the
+/// law itself.
 class FeatureLaw : public ControlLaw {
  public:
   FeatureLaw(const ServoSettings& servo, const CameraModel& camera, const BoardModel& board)
       : camera_(camera),
         board_(board),
         depth_(servo.depth),
-        constant_depth_(servo.constant_depth) {}
+        constant_depth_(servo.constant_depth),
+        noise_floor_px_(servo.noise_px),
+        fit_(camera, board) {}
 
   bool arm(const Detection& detection) override {
-    const PointFeatures f = features(detection);
-    Eigen::Vector3d centre;
-    if (f.count() < 4 || !board_centre(f, board_, centre)) return false;
-    desired_ = f;
-    armed_detection_ = detection;
-    c_star_ = centre;
-    armed_ = true;
+    noise_.add(fit_.residual_ss(detection));
+    if (!arm_at(detection)) return false;
+    armed_frames_ = 1;
     return true;
+  }
+
+  bool arm_over(std::span<const Detection> window) override {
+    for (const Detection& d : window) noise_.add(fit_.residual_ss(d));
+    int full = 0;
+    const std::optional<Detection> m = median_detection(window, full);
+    if (!m || !arm_at(*m)) return false;
+    armed_frames_ = full;
+    return true;
+  }
+
+  LawResult displacement(const Detection& detection) final {
+    // The centres' noise is measured before arming too, so the first commands have it.
+    noise_.add(fit_.residual_ss(detection));
+    LawResult r = solve(detection);
+    if (r.status != LawStatus::ok) return r;
+    r.noise_px = noise_px();
+    r.sigma = spread(detection, r.noise_px);
+    return r;
   }
 
   void disarm() override { armed_ = false; }
   [[nodiscard]] bool armed() const override { return armed_; }
 
  protected:
+  /// The law's displacement for one frame, without its noise.
+  [[nodiscard]] virtual LawResult solve(const Detection& detection) const = 0;
+
   [[nodiscard]] PointFeatures features(const Detection& d) const {
     return make_features(d, camera_, board_, depth_, constant_depth_);
   }
@@ -114,6 +273,91 @@ class FeatureLaw : public ControlLaw {
   PointFeatures desired_;
   Detection armed_detection_;
   Eigen::Vector3d c_star_ = Eigen::Vector3d::Zero();  // armed board centre, camera frame [m]
+
+ private:
+  bool arm_at(const Detection& detection) {
+    const PointFeatures f = features(detection);
+    Eigen::Vector3d centre;
+    if (f.count() < 4 || !board_centre(f, board_, centre)) return false;
+    desired_ = f;
+    armed_detection_ = detection;
+    c_star_ = centre;
+    armed_ = true;
+    rest_noise_ = std::numeric_limits<double>::quiet_NaN();
+    return true;
+  }
+
+  /// The centres' noise the zones assume: the measured one, never below servo.noise_px [px].
+  double noise_px() const { return std::max(noise_floor_px_, noise_.sigma().value_or(0.0)); }
+
+  /// Per displacement axis, the standard deviation that centres' noise of `noise` [px] gives
+  /// the law's answer [m, rad]: the larger of its spread at this frame and at rest. The armed
+  /// features' own noise, the median of N frames, adds pi / (2 N) of the variance.
+  Vector6d spread(const Detection& d, double noise) {
+    const double armed = std::sqrt(1.0 + std::numbers::pi / (2.0 * std::max(1, armed_frames_)));
+    if (!(std::abs(noise - rest_noise_) <= 0.05 * noise)) {
+      rest_noise_ = noise;
+      rest_spread_ = spread_at_rest(armed * noise);
+    }
+    return (armed * spread_here(d, noise)).cwiseMax(rest_spread_);
+  }
+
+  /// The spread at this frame by divided differences: each measured centre coordinate moved
+  /// by +-noise in turn, half the change of the answer taken as that coordinate's part, the
+  /// parts added in quadrature; for a law linear in the centres, the first-order propagation.
+  /// Infinite where a moved centre leaves the law without an answer.
+  Vector6d spread_here(const Detection& d, double noise) const {
+    Vector6d sum2 = Vector6d::Zero();
+    Detection moved = d;
+    for (int i = 0; i < 4; ++i) {
+      const MarkerObservation& m = d.markers[i];
+      if (m.status != MarkerStatus::found || !m.uv.allFinite()) continue;
+      for (int c = 0; c < 2; ++c) {
+        moved.markers[i].uv[c] = m.uv[c] + noise;
+        const LawResult plus = solve(moved);
+        moved.markers[i].uv[c] = m.uv[c] - noise;
+        const LawResult minus = solve(moved);
+        moved.markers[i].uv[c] = m.uv[c];
+        if (plus.status != LawStatus::ok || minus.status != LawStatus::ok) {
+          return Vector6d::Constant(std::numeric_limits<double>::infinity());
+        }
+        sum2 += (0.5 * (plus.displacement - minus.displacement)).cwiseAbs2();
+      }
+    }
+    return sum2.cwiseSqrt();
+  }
+
+  /// The RMS answer over kRestDraws fixed draws of Gaussian noise of `noise` [px] on the armed
+  /// centres: what a still board gives. A law that is not linear in the centres answers noise
+  /// at rest unlike it answers at a displaced frame (the geometric law's tilt is a square root
+  /// of the sides' shortening: steep at rest, flat where noise alone has shortened a side), and
+  /// a zone from the slope at such a frame would start on noise.
+  Vector6d spread_at_rest(double noise) const {
+    constexpr int kRestDraws = 128;
+    if (!(noise > 0)) return Vector6d::Zero();
+    std::mt19937 rng(1);  // the same draws every time: the zones do not flicker with them
+    std::normal_distribution<double> gauss(0.0, noise);
+    Vector6d sum2 = Vector6d::Zero();
+    int n = 0;
+    for (int k = 0; k < kRestDraws; ++k) {
+      Detection moved = armed_detection_;
+      for (MarkerObservation& m : moved.markers) m.uv += Eigen::Vector2d(gauss(rng), gauss(rng));
+      const LawResult r = solve(moved);
+      if (r.status != LawStatus::ok) continue;
+      sum2 += r.displacement.cwiseAbs2();
+      ++n;
+    }
+    if (n == 0) return Vector6d::Constant(std::numeric_limits<double>::infinity());
+    return (sum2 / n).cwiseSqrt();
+  }
+
+  double noise_floor_px_ = 0;  // servo.noise_px [px]
+  PlanarFit fit_;
+  CentreNoise noise_;     // kept across arming: it belongs to the camera and the light
+  int armed_frames_ = 1;  // frames the armed features are the median of
+  // The spread at rest and the noise it is for (recomputed when the noise changes by 5 %).
+  double rest_noise_ = std::numeric_limits<double>::quiet_NaN();
+  Vector6d rest_spread_ = Vector6d::Zero();
 };
 
 /// The thesis's chapter 5.4.2: a 6x6 solve of eq. 4.5 per triangle of markers, the median
@@ -123,7 +367,7 @@ class TrianglesLaw final : public FeatureLaw {
   TrianglesLaw(const ServoSettings& servo, const CameraModel& camera, const BoardModel& board)
       : FeatureLaw(servo, camera, board), at_(servo.interaction) {}
 
-  LawResult displacement(const Detection& detection) override {
+  LawResult solve(const Detection& detection) const override {
     if (!armed_) return fail(LawStatus::not_armed);
     const PointFeatures current = features(detection);
     std::array<int, 4> ids{};
@@ -177,7 +421,7 @@ class LeastSquaresLaw final : public FeatureLaw {
   LeastSquaresLaw(const ServoSettings& servo, const CameraModel& camera, const BoardModel& board)
       : FeatureLaw(servo, camera, board), at_(servo.interaction) {}
 
-  LawResult displacement(const Detection& detection) override {
+  LawResult solve(const Detection& detection) const override {
     if (!armed_) return fail(LawStatus::not_armed);
     const PointFeatures current = features(detection);
     std::array<int, 4> ids{};
@@ -212,16 +456,8 @@ class LeastSquaresLaw final : public FeatureLaw {
 /// between the armed and the current pose (board_displacement).
 class PoseLaw final : public ControlLaw {
  public:
-  /// Solutions fitting the centres within this of the best fit are taken as equally good:
-  /// about twice the centres' RMS error in the evening footage [px].
-  static constexpr double kAmbiguityPx = 0.3;
-
   PoseLaw(const ServoSettings& servo, const CameraModel& camera, const BoardModel& board)
-      : K_(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1),
-        distortion_(camera.distortion.begin(), camera.distortion.end()),
-        points_(board.marker_points()),
-        camera_(camera),
-        noise_floor_px_(servo.noise_px) {}
+      : fit_(camera, board), camera_(camera), noise_floor_px_(servo.noise_px) {}
 
   bool arm(const Detection& detection) override {
     if (measured(detection) < 4) return false;
@@ -240,7 +476,7 @@ class PoseLaw final : public ControlLaw {
     std::vector<std::vector<Candidate>> frames;
     for (const Detection& d : window) {
       if (measured(d) < 4) continue;
-      std::vector<Candidate> c = planar_solutions(d);
+      std::vector<Candidate> c = fit_.solutions(d);
       if (c.empty()) continue;
       noise_.add(4 * c.front().error * c.front().error);  // the best fit's residual
       frames.push_back(std::move(c));
@@ -320,12 +556,6 @@ class PoseLaw final : public ControlLaw {
   [[nodiscard]] bool armed() const override { return armed_; }
 
  private:
-  /// A planar-pose solution and its RMS reprojection error [px].
-  struct Candidate {
-    Eigen::Isometry3d T;
-    double error = 0;
-  };
-
   /// The poses of one branch over the arming window, their mean error [px] and the sum of
   /// their frame-to-frame turns [rad].
   struct Chain {
@@ -338,57 +568,13 @@ class PoseLaw final : public ControlLaw {
     return log_so3(a.linear() * b.linear().transpose()).norm();
   }
 
-  /// Both IPPE solutions of a detection with four markers that fit within kAmbiguityPx of the
-  /// best, best first; none when OpenCV finds none.
-  std::vector<Candidate> planar_solutions(const Detection& d) const {
-    std::vector<cv::Point3d> object;
-    std::vector<cv::Point2d> image;
-    for (int i = 0; i < 4; ++i) {
-      object.emplace_back(points_[i].x(), points_[i].y(), points_[i].z());
-      image.emplace_back(d.markers[i].uv.x(), d.markers[i].uv.y());
-    }
-    std::vector<Candidate> out;
-    try {
-      std::vector<cv::Mat> rvecs, tvecs;
-      cv::Mat reprojection;
-      const int found =
-          cv::solvePnPGeneric(object, image, K_, distortion_, rvecs, tvecs, false,
-                              cv::SOLVEPNP_IPPE, cv::noArray(), cv::noArray(), reprojection);
-      for (int k = 0; k < found; ++k) {
-        // Refined as every tracked frame is (from the last pose): IPPE's closed form and the
-        // least-squares fit differ along the weakly seen tilt by some 0.03 rad, which an armed
-        // pose left unrefined keeps as an offset.
-        cv::Mat rk = rvecs[k].clone(), tk = tvecs[k].clone();
-        if (!cv::solvePnP(object, image, K_, distortion_, rk, tk, true, cv::SOLVEPNP_ITERATIVE)) {
-          continue;
-        }
-        Eigen::Vector3d r, t;
-        cv::cv2eigen(cv::Mat(rk.reshape(1, 3)), r);
-        cv::cv2eigen(cv::Mat(tk.reshape(1, 3)), t);
-        if (!r.allFinite() || !t.allFinite() || !(t.z() > 0)) continue;
-        Candidate c;
-        c.T = Eigen::Isometry3d::Identity();
-        c.T.linear() = exp_so3(r);
-        c.T.translation() = t;
-        c.error = rms_error(object, image, rk, tk);
-        out.push_back(c);
-      }
-    } catch (const cv::Exception&) {
-      return {};
-    }
-    std::sort(out.begin(), out.end(),
-              [](const Candidate& a, const Candidate& b) { return a.error < b.error; });
-    while (!out.empty() && !(out.back().error <= out.front().error + kAmbiguityPx)) out.pop_back();
-    return out;
-  }
-
   /// The sum of squares of the found markers' reprojection errors for the pose T [px^2].
   double residual_ss(const Detection& d, const Eigen::Isometry3d& T) const {
     double sum = 0;
     for (int i = 0; i < 4; ++i) {
       const MarkerObservation& m = d.markers[i];
       if (m.status != MarkerStatus::found || !m.uv.allFinite()) continue;
-      sum += (camera_.project(T * points_[i]) - m.uv).squaredNorm();
+      sum += (camera_.project(T * fit_.points[i]) - m.uv).squaredNorm();
     }
     return sum;
   }
@@ -409,7 +595,7 @@ class PoseLaw final : public ControlLaw {
     const auto project = [&](const Eigen::Isometry3d& P) {
       Eigen::VectorXd uv(2 * static_cast<int>(ids.size()));
       for (std::size_t k = 0; k < ids.size(); ++k) {
-        uv.segment<2>(2 * static_cast<int>(k)) = camera_.project(P * points_[ids[k]]);
+        uv.segment<2>(2 * static_cast<int>(k)) = camera_.project(P * fit_.points[ids[k]]);
       }
       return uv;
     };
@@ -457,7 +643,7 @@ class PoseLaw final : public ControlLaw {
     for (int i = 0; i < 4; ++i) {
       const MarkerObservation& m = d.markers[i];
       if (m.status != MarkerStatus::found || !m.uv.allFinite()) continue;
-      object.emplace_back(points_[i].x(), points_[i].y(), points_[i].z());
+      object.emplace_back(fit_.points[i].x(), fit_.points[i].y(), fit_.points[i].z());
       image.emplace_back(m.uv.x(), m.uv.y());
     }
     if (object.size() < 3) return false;
@@ -472,7 +658,7 @@ class PoseLaw final : public ControlLaw {
       std::vector<cv::Mat> rvecs, tvecs;
       cv::Mat reprojection;
       const int found =
-          cv::solvePnPGeneric(object, image, K_, distortion_, rvecs, tvecs, false,
+          cv::solvePnPGeneric(object, image, fit_.K, fit_.distortion, rvecs, tvecs, false,
                               cv::SOLVEPNP_IPPE, cv::noArray(), cv::noArray(), reprojection);
       if (found < 1) return false;
       // Each closed-form solution refined by least squares: IPPE's own differs from the
@@ -481,7 +667,8 @@ class PoseLaw final : public ControlLaw {
       std::vector<double> errors;
       for (int k = 0; k < found; ++k) {
         cv::Mat r = rvecs[k].clone(), t = tvecs[k].clone();
-        if (cv::solvePnP(object, image, K_, distortion_, r, t, true, cv::SOLVEPNP_ITERATIVE)) {
+        if (cv::solvePnP(object, image, fit_.K, fit_.distortion, r, t, true,
+                         cv::SOLVEPNP_ITERATIVE)) {
           rvecs[k] = r;
           tvecs[k] = t;
           errors.push_back(rms_error(object, image, r, t));
@@ -491,7 +678,8 @@ class PoseLaw final : public ControlLaw {
       }
       if (guess != nullptr) {
         cv::Mat r = to_rvec(*guess), t = to_tvec(*guess);
-        if (cv::solvePnP(object, image, K_, distortion_, r, t, true, cv::SOLVEPNP_ITERATIVE)) {
+        if (cv::solvePnP(object, image, fit_.K, fit_.distortion, r, t, true,
+                         cv::SOLVEPNP_ITERATIVE)) {
           rvecs.push_back(r);
           tvecs.push_back(t);
           errors.push_back(rms_error(object, image, r, t));
@@ -515,7 +703,8 @@ class PoseLaw final : public ControlLaw {
       // Three points: P3P is ambiguous; refine from the last pose instead.
       rvec = to_rvec(*guess);
       tvec = to_tvec(*guess);
-      if (!cv::solvePnP(object, image, K_, distortion_, rvec, tvec, true, cv::SOLVEPNP_ITERATIVE)) {
+      if (!cv::solvePnP(object, image, fit_.K, fit_.distortion, rvec, tvec, true,
+                        cv::SOLVEPNP_ITERATIVE)) {
         return false;
       }
     }
@@ -541,14 +730,7 @@ class PoseLaw final : public ControlLaw {
 
   double rms_error(const std::vector<cv::Point3d>& object, const std::vector<cv::Point2d>& image,
                    const cv::Mat& rvec, const cv::Mat& tvec) const {
-    std::vector<cv::Point2d> projected;
-    cv::projectPoints(object, rvec, tvec, K_, distortion_, projected);
-    double sum = 0;
-    for (std::size_t k = 0; k < image.size(); ++k) {
-      const cv::Point2d d = projected[k] - image[k];
-      sum += d.dot(d);
-    }
-    return std::sqrt(sum / static_cast<double>(image.size()));
+    return fit_.rms_error(object, image, rvec, tvec);
   }
 
   /// Angle between the board's normal and the optical axis [rad].
@@ -564,9 +746,7 @@ class PoseLaw final : public ControlLaw {
     return log_so3(exp_so3(r) * guess.linear().transpose()).norm();
   }
 
-  cv::Matx33d K_;
-  std::vector<double> distortion_;
-  std::array<Eigen::Vector3d, 4> points_;
+  PlanarFit fit_;
   CameraModel camera_;
   double noise_floor_px_ = 0;  // servo.noise_px [px]
   CentreNoise noise_;          // kept across arming: it belongs to the camera and the light
@@ -585,7 +765,7 @@ class GeometricLaw final : public FeatureLaw {
  public:
   using FeatureLaw::FeatureLaw;
 
-  LawResult displacement(const Detection& detection) override {
+  LawResult solve(const Detection& detection) const override {
     if (!armed_) return fail(LawStatus::not_armed);
     const PointFeatures current = features(detection);
     std::array<int, 4> ids{};

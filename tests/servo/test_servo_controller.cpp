@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "board_view.hpp"
+#include "markerservo/core/enum_names.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/servo_controller.hpp"
 #include "markerservo/synth/lighting.hpp"
@@ -336,9 +337,9 @@ TEST(ServoController, AStillBoardUnderEveningNoiseCommandsNothing) {
   EXPECT_GT(creeping_under_noise(fixed, 0.1), 10);
 }
 
-/// The command about `axis` after a tilt of 3 degrees held for 10 frames, the board still
+/// The command about `axis` after a tilt of `degrees` held for 10 frames, the board still
 /// before it, under centre noise `noise_px`.
-double command_after_three_degrees(const Config& config, int axis, double noise_px) {
+double command_after_tilt(const Config& config, int axis, double noise_px, double degrees) {
   const Vector6d still = Vector6d::Zero();
   ServoController controller(config, nullptr);
   std::mt19937 rng(42);
@@ -348,23 +349,50 @@ double command_after_three_degrees(const Config& config, int axis, double noise_
     EXPECT_EQ(out.twist[axis], 0.0);
   }
   Vector6d d = Vector6d::Zero();
-  d[axis] = 3 * std::numbers::pi / 180;
+  d[axis] = degrees * std::numbers::pi / 180;
   ServoOutput out;
   for (int k = 0; k < 10; ++k) out = controller.update(noisy_detection(config, d, noise_px, rng));
   EXPECT_TRUE(out.valid());
   return out.twist[axis];
 }
 
+TEST(ServoController, AStillBoardUnderEveningNoiseCommandsNothingWithEveryLaw) {
+  for (const LawKind law : {LawKind::triangles, LawKind::least_squares, LawKind::geometric}) {
+    Config config = default_config();
+    config.servo.law = law;
+    EXPECT_EQ(creeping_under_noise(config, 0.1), 0) << enum_name(law);
+    // Each law's own spread of the noise is what keeps it still: the zones of the floor alone
+    // creep on the same frames.
+    Config fixed = config;
+    fixed.servo.start_sigmas = fixed.servo.stop_sigmas = 0;
+    EXPECT_GT(creeping_under_noise(fixed, 0.1), 10) << enum_name(law);
+  }
+}
+
+TEST(ServoController, ATiltUnderMorningNoiseStartsACommandWithEveryLaw) {
+  // The IBVS laws see a tilt as the pose law does: 3 degrees start it. The geometric law's
+  // tilt is the sides' shortening, 1 - cos: 3 degrees shorten a side by 0.14 %, less than
+  // the noise does at rest, so it needs more.
+  for (const auto& [law, degrees] :
+       {std::pair{LawKind::triangles, 3.0}, std::pair{LawKind::least_squares, 3.0},
+        std::pair{LawKind::geometric, 5.0}}) {
+    Config config = default_config();
+    config.servo.law = law;
+    EXPECT_GT(std::abs(command_after_tilt(config, 3, 0.03, degrees)), 0) << enum_name(law);
+    EXPECT_GT(std::abs(command_after_tilt(config, 4, 0.03, degrees)), 0) << enum_name(law);
+  }
+}
+
 TEST(ServoController, AThreeDegreeTiltUnderMorningNoiseStartsACommand) {
   // 0.03 px: the morning preset's measured noise per centre.
   const Config config = default_config();
-  EXPECT_GT(command_after_three_degrees(config, 3, 0.03), 0);
-  EXPECT_GT(command_after_three_degrees(config, 4, 0.03), 0);
+  EXPECT_GT(command_after_tilt(config, 3, 0.03, 3), 0);
+  EXPECT_GT(command_after_tilt(config, 4, 0.03, 3), 0);
   // Zones from a noise assumed five times the true one (0.15 px) would need more.
   Config assumed = config;
   assumed.servo.noise_px = 0.15;
-  EXPECT_EQ(command_after_three_degrees(assumed, 3, 0.03), 0);
-  EXPECT_EQ(command_after_three_degrees(assumed, 4, 0.03), 0);
+  EXPECT_EQ(command_after_tilt(assumed, 3, 0.03, 3), 0);
+  EXPECT_EQ(command_after_tilt(assumed, 4, 0.03, 3), 0);
 }
 
 TEST(ServoController, ArmingOverAWindowRejectsASingleOutlierFrame) {

@@ -36,10 +36,11 @@ struct LawResult {
   Vector6d displacement = Vector6d::Zero();
   int points = 0;  ///< measured markers the law used
   /// Standard deviation of each displacement axis from the centres' noise (noise_px), the
-  /// armed pose's included [m, rad]; zero when the law does not estimate it.
+  /// armed pose's included [m, rad]: the pose law's from its fit's Jacobian, the other laws'
+  /// by moving each centre by the noise through the law itself.
   Vector6d sigma = Vector6d::Zero();
-  /// The centres' noise sigma assumes: measured from the pose fit's residuals (CentreNoise),
-  /// at least servo.noise_px [px]; zero when the law does not estimate it.
+  /// The centres' noise sigma assumes: measured from a pose fit's residuals (CentreNoise),
+  /// at least servo.noise_px [px].
   double noise_px = 0;
 };
 
