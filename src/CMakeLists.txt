@@ -55,6 +55,7 @@ endfunction()
 markerservo_layer(core
   core/board.cpp
   core/camera.cpp
+  core/camera_file.cpp
   core/colour.cpp
   core/pose.cpp
   core/sink_settings.cpp

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "default_config_text.hpp"
+#include "markerservo/core/camera_file.hpp"
 #include "markerservo/core/enum_names.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/kinematics/arm_kinematics.hpp"
@@ -188,7 +189,28 @@ std::array<int, 2> read_pair(const YAML::Node& n, const std::string& key, int hi
   return out;
 }
 
-CameraModel read_camera(const Section& s) {
+CameraModel read_camera(const Section& s, const std::filesystem::path& base_dir) {
+  if (s.has("calibration_file")) {
+    for (const char* k : {"width", "height", "hfov_deg", "fx", "fy", "cx", "cy", "distortion"}) {
+      if (s.has(k)) {
+        throw Error(
+            fmt::format("{}: give either {} or the size, intrinsics and distortion, not "
+                        "both (the file holds them)",
+                        s.key(k), s.key("calibration_file")));
+      }
+    }
+    const YAML::Node n = s.raw("calibration_file");
+    if (!n.IsScalar() || n.Scalar().empty()) {
+      fail(s.key("calibration_file"), n, "must be the path of a calibration file");
+    }
+    std::filesystem::path file = n.Scalar();
+    if (file.is_relative() && !base_dir.empty()) file = base_dir / file;
+    try {
+      return read_camera_file(file);
+    } catch (const Error& e) {
+      throw Error(fmt::format("{}: {}", s.key("calibration_file"), e.what()));
+    }
+  }
   const int width = s.integer("width", 640, 16, 8192);
   const int height = s.integer("height", 480, 16, 8192);
   const bool has_fov = s.has("hfov_deg");
@@ -490,7 +512,8 @@ void emit_melfa(YAML::Emitter& e, const MelfaSinkSettings& m) {
 
 }  // namespace
 
-Config parse_config(const std::string& yaml_text, const std::string& origin) try {
+Config parse_config(const std::string& yaml_text, const std::string& origin,
+                    const std::filesystem::path& base_dir) try {
   YAML::Node root;
   try {
     root = YAML::Load(yaml_text);
@@ -506,8 +529,9 @@ Config parse_config(const std::string& yaml_text, const std::string& origin) try
                    std::move(allowed));
   };
   Config c;
-  c.camera = read_camera(
-      sub("camera", {"width", "height", "hfov_deg", "fx", "fy", "cx", "cy", "distortion"}));
+  c.camera = read_camera(sub("camera", {"width", "height", "hfov_deg", "fx", "fy", "cx", "cy",
+                                        "distortion", "calibration_file"}),
+                         base_dir);
   if (top.has("colours") != top.has("board")) {
     throw Error(fmt::format("{}: give `colours` and `board` together (the board names colours)",
                             top.has("board") ? "colours" : "board"));
@@ -543,7 +567,7 @@ Config load_config(const std::filesystem::path& path) {
   }
   std::stringstream ss;
   ss << in.rdbuf();
-  return parse_config(ss.str(), path.string());
+  return parse_config(ss.str(), path.string(), path.parent_path());
 }
 
 Config default_config() {

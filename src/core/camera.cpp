@@ -36,6 +36,22 @@ bool CameraModel::is_pinhole() const {
   return std::all_of(distortion.begin(), distortion.end(), [](double k) { return k == 0.0; });
 }
 
+std::optional<CameraModel> CameraModel::scaled_to(int new_width, int new_height) const {
+  if (!(new_width > 0 && new_height > 0 && width > 0 && height > 0)) return std::nullopt;
+  const double sx = static_cast<double>(new_width) / width;
+  const double sy = static_cast<double>(new_height) / height;
+  if (std::abs(height * sx - new_height) > 0.5) return std::nullopt;
+  CameraModel c = *this;
+  c.width = new_width;
+  c.height = new_height;
+  c.fx = fx * sx;
+  c.fy = fy * sy;
+  // Pixel centres at integers: the image's edge, at -0.5, stays at the edge.
+  c.cx = (cx + 0.5) * sx - 0.5;
+  c.cy = (cy + 0.5) * sy - 0.5;
+  return c;
+}
+
 double CameraModel::hfov_deg() const {
   return 360.0 / std::numbers::pi * std::atan(0.5 * width / fx);
 }

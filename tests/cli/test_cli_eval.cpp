@@ -57,6 +57,26 @@ TEST_F(CliEval, HelpSucceeds) {
   EXPECT_THAT(run("--help").output, HasSubstr("eval"));
 }
 
+TEST_F(CliEval, AConfigsCameraIsScaledToFramesOfItsAspectAndRefusedForAnother) {
+  const fs::path same = dir_ / "camera_4x3.yaml";
+  std::ofstream(same) << "camera: {width: 640, height: 480, fx: 600, fy: 602, cx: 321.5, "
+                         "cy: 239.5}\n";
+  Result r = run("detect --config " + same.string() + " --input " + video().string() + " --csv " +
+                 (dir_ / "scaled.csv").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("detect: frames are 320x240: the camera of " + same.string() +
+                                  " (640x480) scaled to them (fx 300.0, fy 301.0, cx 160.5, "
+                                  "cy 119.5)"));
+  const fs::path other = dir_ / "camera_16x9.yaml";
+  std::ofstream(other) << "camera: {width: 1280, height: 720, hfov_deg: 70}\n";
+  r = run("detect --config " + other.string() + " --input " + video().string() + " --csv " +
+          (dir_ / "refused.csv").string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("frames are 320x240, the camera of " + other.string() +
+                                  " is 1280x720: another aspect ratio, which no scaling of its "
+                                  "intrinsics fits; calibrate the camera at the frames' size"));
+}
+
 TEST_F(CliEval, DetectWritesTheCsvAndAnAnnotatedVideo) {
   const fs::path csv = dir_ / "d.csv";
   const fs::path annotated = dir_ / "annotated.avi";

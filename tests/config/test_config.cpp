@@ -80,7 +80,7 @@ TEST(Config, ErrorsNameTheKeyTheValueAndWhatIsAllowed) {
   EXPECT_EQ(error_of("camera: {width: 8}"), "camera.width = 8: must be an integer in [16, 8192]");
   EXPECT_EQ(error_of("camera: {widht: 640}"),
             "camera.widht: unknown key; allowed keys are width, height, hfov_deg, fx, fy, cx, cy, "
-            "distortion");
+            "distortion, calibration_file");
   EXPECT_EQ(error_of("camera: {hfov_deg: 60, fx: 500}"),
             "camera.hfov_deg: give either hfov_deg or fx, fy, cx, cy, not both");
   EXPECT_EQ(error_of("camera: {fx: 500}"), "camera.fy: missing; this key is required");
@@ -112,7 +112,7 @@ TEST(Config, ErrorsNameTheKeyTheValueAndWhatIsAllowed) {
       0u);
   EXPECT_EQ(error_of("camera: [1, 2]"),
             "camera = [1, 2]: must be a map with keys width, height, hfov_deg, fx, fy, cx, cy, "
-            "distortion");
+            "distortion, calibration_file");
   EXPECT_EQ(error_of("colours: {}"),
             "board: give `colours` and `board` together (the board names colours)");
 }

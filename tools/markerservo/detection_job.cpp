@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <cstdio>
+#include <optional>
 
 #include "common.hpp"
 #include "progress.hpp"
@@ -44,15 +45,28 @@ DetectionSetup open_detection(const DetectorArgs& args, const std::string& name)
   const cv::Size size = setup.source->size();
   CameraModel& camera = setup.config.camera;
   if (size != cv::Size(camera.width, camera.height)) {
+    const std::optional<CameraModel> scaled = camera.scaled_to(size.width, size.height);
     if (args.config.empty()) {
       camera = CameraModel::from_fov(size.width, size.height, camera.hfov_deg());
       fmt::print(stderr,
                  "{}: frames are {}x{}: the default camera scaled to them ({:.0f} deg "
                  "field of view)\n",
                  name, size.width, size.height, camera.hfov_deg());
+    } else if (scaled) {
+      fmt::print(stderr,
+                 "{}: frames are {}x{}: the camera of {} ({}x{}) scaled to them (fx {:.1f}, fy "
+                 "{:.1f}, cx {:.1f}, cy {:.1f})\n",
+                 name, size.width, size.height, args.config, camera.width, camera.height,
+                 scaled->fx, scaled->fy, scaled->cx, scaled->cy);
+      camera = *scaled;
     } else {
-      fmt::print(stderr, "{}: warning: frames are {}x{}, the camera of {} is {}x{}\n", name,
-                 size.width, size.height, args.config, camera.width, camera.height);
+      // Cropped or padded frames: no scaling of the intrinsics fits them, and a wrong focal
+      // length is a wrong depth and a wrong speed along z.
+      throw Error(
+          fmt::format("frames are {}x{}, the camera of {} is {}x{}: another aspect "
+                      "ratio, which no scaling of its intrinsics fits; calibrate the "
+                      "camera at the frames' size",
+                      size.width, size.height, args.config, camera.width, camera.height));
     }
   }
   DetectorOptions options;

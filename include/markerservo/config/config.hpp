@@ -26,12 +26,15 @@ struct Config {
   bool operator==(const Config&) const = default;
 };
 
-/// Parses a configuration from YAML text. `origin` names the source in error messages.
-/// Throws Error naming the key, the bad value and what is allowed.
+/// Parses a configuration from YAML text. `origin` names the source in error messages; a
+/// relative `camera.calibration_file` is taken from `base_dir` (the working directory when
+/// empty). Throws Error naming the key, the bad value and what is allowed.
 [[nodiscard]] Config parse_config(const std::string& yaml_text,
-                                  const std::string& origin = "config");
+                                  const std::string& origin = "config",
+                                  const std::filesystem::path& base_dir = {});
 
-/// Reads and parses a configuration file. Throws Error (also for an unreadable file).
+/// Reads and parses a configuration file; a relative `camera.calibration_file` is taken from
+/// the file's folder. Throws Error (also for an unreadable file).
 [[nodiscard]] Config load_config(const std::filesystem::path& path);
 
 /// The built-in default configuration (the same as config/default.yaml).

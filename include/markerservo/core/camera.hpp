@@ -29,6 +29,13 @@ struct CameraModel {
   /// True when the model has no distortion terms.
   [[nodiscard]] bool is_pinhole() const;
 
+  /// The same camera for frames of `width` x `height` [px] with the same aspect ratio (the
+  /// sensor read out at another resolution): focal lengths and principal point scaled, the
+  /// pixel centres kept, the distortion unchanged (it acts on normalised coordinates). None
+  /// when the aspect differs by more than half a pixel: the image was cropped or padded, and
+  /// no scaling gives its intrinsics.
+  [[nodiscard]] std::optional<CameraModel> scaled_to(int width, int height) const;
+
   /// Horizontal field of view [deg].
   [[nodiscard]] double hfov_deg() const;
 
