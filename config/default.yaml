@@ -38,7 +38,7 @@ detector:
   # The fast detector's colour classifier: board follows the light (white balance, exposure,
   # a lamp) from the tracked board's own colours, bounded by the calibrated ranges; off keeps
   # the calibrated ranges as they are.
-  colour_adaptation: board  # board | off
+  colour_adaptation: off  # off | board
   adaptation_rate: 0.5    # share of the measured correction taken per frame, (0, 1]
   max_gain: 8             # largest correction of a channel's light either way [1, 64]
 

@@ -75,11 +75,11 @@ TEST(Config, RoundTripsThroughYaml) {
 
 TEST(Config, DetectorSection) {
   const Config d = default_config();
-  EXPECT_EQ(d.detector.adaptation, ColourAdaptation::board);
+  EXPECT_EQ(d.detector.adaptation, ColourAdaptation::off);
   EXPECT_DOUBLE_EQ(d.detector.adaptation_rate, 0.5);
   EXPECT_DOUBLE_EQ(d.detector.max_gain, 8.0);
-  const Config c = parse_config("detector: {colour_adaptation: off, max_gain: 3}");
-  EXPECT_EQ(c.detector.adaptation, ColourAdaptation::off);
+  const Config c = parse_config("detector: {colour_adaptation: board, max_gain: 3}");
+  EXPECT_EQ(c.detector.adaptation, ColourAdaptation::board);
   EXPECT_DOUBLE_EQ(c.detector.max_gain, 3.0);
   EXPECT_EQ(error_of("detector: {colour_adaptation: auto}"),
             "detector.colour_adaptation = \"auto\": must be one of off, board");
@@ -141,8 +141,8 @@ TEST(Config, ErrorsNameTheKeyTheValueAndWhatIsAllowed) {
   EXPECT_EQ(error_of("camera: {width: 8}"), "camera.width = 8: must be an integer in [16, 8192]");
   EXPECT_EQ(error_of("camera: {widht: 640}"),
             "camera.widht: unknown key; allowed keys are width, height, hfov_deg, fx, fy, cx, cy, "
-            "distortion, auto_exposure, exposure, gain, auto_white_balance, white_balance_k, "
-            "autofocus, focus");
+            "distortion, calibration_file, auto_exposure, exposure, gain, auto_white_balance, "
+            "white_balance_k, autofocus, focus");
   EXPECT_EQ(error_of("camera: {hfov_deg: 60, fx: 500}"),
             "camera.hfov_deg: give either hfov_deg or fx, fy, cx, cy, not both");
   EXPECT_EQ(error_of("camera: {fx: 500}"), "camera.fy: missing; this key is required");
@@ -174,8 +174,8 @@ TEST(Config, ErrorsNameTheKeyTheValueAndWhatIsAllowed) {
       0u);
   EXPECT_EQ(error_of("camera: [1, 2]"),
             "camera = [1, 2]: must be a map with keys width, height, hfov_deg, fx, fy, cx, cy, "
-            "distortion, auto_exposure, exposure, gain, auto_white_balance, white_balance_k, "
-            "autofocus, focus");
+            "distortion, calibration_file, auto_exposure, exposure, gain, auto_white_balance, "
+            "white_balance_k, autofocus, focus");
   EXPECT_EQ(error_of("colours: {}"),
             "board: give `colours` and `board` together (the board names colours)");
 }

@@ -21,7 +21,7 @@ static_assert(enum_names_valid<ColourAdaptation>());
 
 /// The colour classifier's settings: the `detector` section (make_detector, ColourAdapter).
 struct ClassifierSettings {
-  ColourAdaptation adaptation = ColourAdaptation::board;  ///< how the classifier follows the light
+  ColourAdaptation adaptation = ColourAdaptation::off;  ///< how the classifier follows the light
   /// Share of the way from the current correction to the one measured in a frame that is taken
   /// in that frame (1: at once) [-]
   double adaptation_rate = 0.5;
