@@ -121,15 +121,21 @@ class PlanarFit {
     return std::sqrt(sum / static_cast<double>(image.size()));
   }
 
+  /// The four markers' board points and their centres in `d`, A..D.
+  void all_four(const Detection& d, std::vector<cv::Point3d>& object,
+                std::vector<cv::Point2d>& image) const {
+    for (int i = 0; i < 4; ++i) {
+      object.emplace_back(points[i].x(), points[i].y(), points[i].z());
+      image.emplace_back(d.markers[i].uv.x(), d.markers[i].uv.y());
+    }
+  }
+
   /// Both IPPE solutions of a detection with four markers that fit within kAmbiguityPx of the
   /// best, best first; none when OpenCV finds none.
   std::vector<Candidate> solutions(const Detection& d) const {
     std::vector<cv::Point3d> object;
     std::vector<cv::Point2d> image;
-    for (int i = 0; i < 4; ++i) {
-      object.emplace_back(points[i].x(), points[i].y(), points[i].z());
-      image.emplace_back(d.markers[i].uv.x(), d.markers[i].uv.y());
-    }
+    all_four(d, object, image);
     std::vector<Candidate> out;
     try {
       std::vector<cv::Mat> rvecs, tvecs;
@@ -174,10 +180,7 @@ class PlanarFit {
     if (!all_found(d)) return nan;
     std::vector<cv::Point3d> object;
     std::vector<cv::Point2d> image;
-    for (int i = 0; i < 4; ++i) {
-      object.emplace_back(points[i].x(), points[i].y(), points[i].z());
-      image.emplace_back(d.markers[i].uv.x(), d.markers[i].uv.y());
-    }
+    all_four(d, object, image);
     try {
       std::vector<cv::Mat> rvecs, tvecs;
       cv::Mat reprojection;
