@@ -286,7 +286,7 @@ class FeatureLaw : public ControlLaw {
     armed_detection_ = detection;
     c_star_ = centre;
     armed_ = true;
-    rest_noise_ = std::numeric_limits<double>::quiet_NaN();
+    rest_noise_ = std::numeric_limits<double>::quiet_NaN();  // the spread at rest is taken anew
     return true;
   }
 
@@ -294,48 +294,36 @@ class FeatureLaw : public ControlLaw {
   double noise_px() const { return std::max(noise_floor_px_, noise_.sigma().value_or(0.0)); }
 
   /// Per displacement axis, the standard deviation that centres' noise of `noise` [px] gives
-  /// the law's answer [m, rad]: the larger of its spread at this frame and at rest. The armed
-  /// features' own noise, the median of N frames, adds pi / (2 N) of the variance.
+  /// the law's answer [m, rad]: its spread at rest with the markers measured in `d`, which is
+  /// what a zone tells motion from (the zones start from rest). The armed features' own
+  /// noise, the median of N frames, adds pi / (2 N) of the variance. Kept per set of markers
+  /// and taken again when the noise moves by 5 % or the law is armed again, so a frame costs
+  /// no more than its own answer.
   Vector6d spread(const Detection& d, double noise) {
-    const double armed = std::sqrt(1.0 + std::numbers::pi / (2.0 * std::max(1, armed_frames_)));
     if (!(std::abs(noise - rest_noise_) <= 0.05 * noise)) {
       rest_noise_ = noise;
-      rest_spread_ = spread_at_rest(armed * noise);
+      for (std::optional<Vector6d>& r : rest_spread_) r.reset();
     }
-    return (armed * spread_here(d, noise)).cwiseMax(rest_spread_);
-  }
-
-  /// The spread at this frame by divided differences: each measured centre coordinate moved
-  /// by +-noise in turn, half the change of the answer taken as that coordinate's part, the
-  /// parts added in quadrature; for a law linear in the centres, the first-order propagation.
-  /// Infinite where a moved centre leaves the law without an answer.
-  Vector6d spread_here(const Detection& d, double noise) const {
-    Vector6d sum2 = Vector6d::Zero();
-    Detection moved = d;
-    for (int i = 0; i < 4; ++i) {
+    unsigned mask = 0;
+    for (unsigned i = 0; i < 4; ++i) {
       const MarkerObservation& m = d.markers[i];
-      if (m.status != MarkerStatus::found || !m.uv.allFinite()) continue;
-      for (int c = 0; c < 2; ++c) {
-        moved.markers[i].uv[c] = m.uv[c] + noise;
-        const LawResult plus = solve(moved);
-        moved.markers[i].uv[c] = m.uv[c] - noise;
-        const LawResult minus = solve(moved);
-        moved.markers[i].uv[c] = m.uv[c];
-        if (plus.status != LawStatus::ok || minus.status != LawStatus::ok) {
-          return Vector6d::Constant(std::numeric_limits<double>::infinity());
-        }
-        sum2 += (0.5 * (plus.displacement - minus.displacement)).cwiseAbs2();
-      }
+      if (m.status == MarkerStatus::found && m.uv.allFinite()) mask |= 1u << i;
     }
-    return sum2.cwiseSqrt();
+    std::optional<Vector6d>& r = rest_spread_[mask];
+    if (!r) {
+      const double armed = std::sqrt(1.0 + std::numbers::pi / (2.0 * std::max(1, armed_frames_)));
+      r = spread_at_rest(armed * noise, mask);
+    }
+    return *r;
   }
 
   /// The RMS answer over kRestDraws fixed draws of Gaussian noise of `noise` [px] on the armed
-  /// centres: what a still board gives. A law that is not linear in the centres answers noise
-  /// at rest unlike it answers at a displaced frame (the geometric law's tilt is a square root
-  /// of the sides' shortening: steep at rest, flat where noise alone has shortened a side), and
-  /// a zone from the slope at such a frame would start on noise.
-  Vector6d spread_at_rest(double noise) const {
+  /// centres of `markers` (bit i for marker i; the others left out): what a still board gives. A
+  /// law that is not linear in the centres answers noise at rest unlike it answers at a displaced
+  /// frame (the geometric law's tilt is a square root of the sides' shortening: steep at rest, flat
+  /// where noise alone has shortened a side), and a zone from the slope at such a frame would start
+  /// on noise.
+  Vector6d spread_at_rest(double noise, unsigned markers) const {
     constexpr int kRestDraws = 128;
     if (!(noise > 0)) return Vector6d::Zero();
     std::mt19937 rng(1);  // the same draws every time: the zones do not flicker with them
@@ -344,7 +332,11 @@ class FeatureLaw : public ControlLaw {
     int n = 0;
     for (int k = 0; k < kRestDraws; ++k) {
       Detection moved = armed_detection_;
-      for (MarkerObservation& m : moved.markers) m.uv += Eigen::Vector2d(gauss(rng), gauss(rng));
+      for (unsigned i = 0; i < 4; ++i) {
+        MarkerObservation& m = moved.markers[i];
+        m.uv += Eigen::Vector2d(gauss(rng), gauss(rng));
+        if ((markers & (1u << i)) == 0) m.status = MarkerStatus::missing;
+      }
       const LawResult r = solve(moved);
       if (r.status != LawStatus::ok) continue;
       sum2 += r.displacement.cwiseAbs2();
@@ -360,7 +352,7 @@ class FeatureLaw : public ControlLaw {
   int armed_frames_ = 1;  // frames the armed features are the median of
   // The spread at rest and the noise it is for (recomputed when the noise changes by 5 %).
   double rest_noise_ = std::numeric_limits<double>::quiet_NaN();
-  Vector6d rest_spread_ = Vector6d::Zero();
+  std::array<std::optional<Vector6d>, 16> rest_spread_;  // per set of measured markers
 };
 
 /// The thesis's chapter 5.4.2: a 6x6 solve of eq. 4.5 per triangle of markers, the median

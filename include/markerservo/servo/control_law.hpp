@@ -37,7 +37,7 @@ struct LawResult {
   int points = 0;  ///< measured markers the law used
   /// Standard deviation of each displacement axis from the centres' noise (noise_px), the
   /// armed pose's included [m, rad]: the pose law's from its fit's Jacobian, the other laws'
-  /// by moving each centre by the noise through the law itself.
+  /// from their answer to draws of the noise on the armed centres (their spread at rest).
   Vector6d sigma = Vector6d::Zero();
   /// The centres' noise sigma assumes: measured from a pose fit's residuals (CentreNoise),
   /// at least servo.noise_px [px].
