@@ -59,6 +59,20 @@ cv::Mat plate(int rows = 120, int cols = 160) { return {rows, cols, CV_8UC3, kPl
 
 /// A marker rotated by `angle` [rad] with its inner square's centre at `centre` [px] and
 /// side `side` [px], drawn 8 times finer and averaged down in linear light, as a lens
+
+/// Linear light [0, 1] (CV_32FC3) as 8-bit sRGB.
+cv::Mat encoded_srgb(const cv::Mat& linear) {
+  cv::Mat out(linear.size(), CV_8UC3);
+  linear.forEach<cv::Vec3f>([&](const cv::Vec3f& p, const int* pos) {
+    cv::Vec3b& o = out.at<cv::Vec3b>(pos[0], pos[1]);
+    for (int c = 0; c < 3; ++c) {
+      const float v = std::clamp(p[c], 0.0f, 1.0f);
+      const float s = v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1 / 2.4f) - 0.055f;
+      o[c] = static_cast<std::uint8_t>(std::lround(255 * s));
+    }
+  });
+  return out;
+}
 /// would: edge pixels hold the mix of the colours in proportion to their areas.
 cv::Mat subpixel_marker(const Eigen::Vector2d& centre, double side, double angle,
                         cv::Size size = {96, 80}) {
@@ -85,16 +99,7 @@ cv::Mat subpixel_marker(const Eigen::Vector2d& centre, double side, double angle
   });
   cv::Mat small;
   cv::resize(linear, small, size, 0, 0, cv::INTER_AREA);
-  cv::Mat out(size, CV_8UC3);
-  small.forEach<cv::Vec3f>([&](const cv::Vec3f& p, const int* pos) {
-    cv::Vec3b& o = out.at<cv::Vec3b>(pos[0], pos[1]);
-    for (int c = 0; c < 3; ++c) {
-      const float v = std::clamp(p[c], 0.0f, 1.0f);
-      const float s = v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1 / 2.4f) - 0.055f;
-      o[c] = static_cast<std::uint8_t>(std::lround(255 * s));
-    }
-  });
-  return out;
+  return encoded_srgb(small);
 }
 
 /// `img` smeared along `along` over `length` px, as a shutter open while the image moves,
@@ -117,16 +122,7 @@ cv::Mat motion_blurred(const cv::Mat& img, const Eigen::Vector2d& along, int len
   kernel /= cv::sum(kernel)[0];
   cv::Mat smeared;
   cv::filter2D(linear, smeared, -1, kernel, {-1, -1}, 0, cv::BORDER_REPLICATE);
-  cv::Mat out(img.size(), CV_8UC3);
-  smeared.forEach<cv::Vec3f>([&](const cv::Vec3f& p, const int* pos) {
-    cv::Vec3b& o = out.at<cv::Vec3b>(pos[0], pos[1]);
-    for (int c = 0; c < 3; ++c) {
-      const float v = std::clamp(p[c], 0.0f, 1.0f);
-      const float s = v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1 / 2.4f) - 0.055f;
-      o[c] = static_cast<std::uint8_t>(std::lround(255 * s));
-    }
-  });
-  return out;
+  return encoded_srgb(smeared);
 }
 
 // A green marker (inner side 14 px) smeared 12 px along a diagonal, as the evening's
