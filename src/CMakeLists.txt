@@ -56,6 +56,7 @@ markerservo_layer(core
   core/board.cpp
   core/camera.cpp
   core/camera_file.cpp
+  core/camera_calibration.cpp
   core/colour.cpp
   core/pose.cpp
   core/sink_settings.cpp
@@ -129,6 +130,7 @@ endif()
 
 markerservo_layer(sim
   synth/background.cpp
+  synth/calibration_views.cpp
   synth/footage.cpp
   synth/hand.cpp
   synth/lighting.cpp
@@ -146,7 +148,8 @@ if(MARKERSERVO_SANITIZE)
   # The renderer is where the sanitizer suite spends most of its time (every test footage is
   # rendered under it); -O2 halves that at the cost of a few seconds of building.
   set_source_files_properties(synth/background.cpp synth/hand.cpp synth/lighting.cpp
-                              synth/renderer.cpp PROPERTIES COMPILE_OPTIONS -O2)
+                              synth/renderer.cpp synth/calibration_views.cpp
+                              PROPERTIES COMPILE_OPTIONS -O2)
 endif()
 target_link_libraries(markerservo_sim
   PUBLIC markerservo_sinks markerservo_core nlohmann_json::nlohmann_json

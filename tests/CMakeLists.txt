@@ -57,7 +57,8 @@ function(markerservo_test name)
 endfunction()
 
 markerservo_test(test_core core/test_camera.cpp core/test_pose.cpp core/test_colour.cpp
-                           core/test_enum_names.cpp core/test_camera_file.cpp)
+                           core/test_enum_names.cpp core/test_camera_file.cpp
+                           core/test_camera_calibration.cpp)
 markerservo_test(test_config config/test_config.cpp config/test_config_melfa.cpp
                             config/test_config_edit.cpp)
 markerservo_test(test_board_print board_print/test_board_print.cpp)

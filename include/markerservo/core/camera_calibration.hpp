@@ -1,0 +1,162 @@
+#pragma once
+
+#include <array>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "markerservo/core/camera.hpp"
+#include "markerservo/core/enum_names.hpp"
+
+namespace markerservo {
+
+/// The printed target of an intrinsic calibration.
+enum class TargetPattern {
+  chessboard,          ///< black and white squares; its points are the inner corners
+  circles,             ///< a symmetric grid of black dots; its points are the dots' centres
+  asymmetric_circles,  ///< OpenCV's asymmetric grid: every other row shifted by half a pitch
+};
+
+constexpr std::array<EnumName<TargetPattern>, 3> enum_names(TargetPattern) {
+  return {{{TargetPattern::chessboard, "chessboard"},
+           {TargetPattern::circles, "circles"},
+           {TargetPattern::asymmetric_circles, "asymmetric_circles"}}};
+}
+static_assert(enum_names_valid<TargetPattern>());
+
+/// A calibration target: its pattern, how many points it has and how far apart they are.
+/// In the target's frame the first point is the origin, x runs along a row (columns), y down
+/// the rows, z = 0 on the target, metres; a point's place is target_points().
+struct CalibrationTarget {
+  TargetPattern pattern = TargetPattern::chessboard;
+  int rows = 6;            ///< points down the target: inner corners or dots, 2..50 [-]
+  int columns = 9;         ///< points along a row, 2..50 [-]
+  double spacing = 0.025;  ///< square side or dot pitch [m]; asymmetric: half the row pitch
+
+  bool operator==(const CalibrationTarget&) const = default;
+};
+
+/// Throws Error naming the key ("rows = 1: must be an integer in [2, 50]") for a target that
+/// cannot be found or printed: too few or too many points, a spacing outside
+/// [0.001, 1] m.
+void check_target(const CalibrationTarget& target);
+
+/// The target's points in its own frame [m], in the order find_target returns their images.
+[[nodiscard]] std::vector<cv::Point3f> target_points(const CalibrationTarget& target);
+
+/// The image points of the target in `image` (BGR or grey, 8-bit) [px], refined to sub-pixel
+/// for a chessboard; nullopt when the whole target is not found (or the image is smaller than
+/// 16 x 16 px). Precondition: check_target(target) passes.
+[[nodiscard]] std::optional<std::vector<cv::Point2f>> find_target(const cv::Mat& image,
+                                                                  const CalibrationTarget& target);
+
+/// How blurred the target is in `grey` (8-bit, one channel) around its image points [px]:
+/// the target's contrast (95th minus 5th percentile of the grey levels inside the points'
+/// hull) over its steepest gradient in the least sharp of four directions (99th percentile),
+/// the width a step edge spreads over. About 1 to 2 px for a sharp view (2.5 sigma for a
+/// Gaussian blur of sigma px); 0 when the hull is empty or has no contrast.
+[[nodiscard]] double edge_width_px(const cv::Mat& grey, const std::vector<cv::Point2f>& points);
+
+/// Mean distance between two views' points [px], the better of both orders (a target that
+/// looks the same turned half way round is found with its points reversed). Precondition:
+/// both have the same number of points.
+[[nodiscard]] double view_shift_px(const std::vector<cv::Point2f>& a,
+                                   const std::vector<cv::Point2f>& b);
+
+/// When a view is taken and when a calibration is accepted.
+struct CameraCalibrationOptions {
+  double max_edge_width_px = 4.0;  ///< a view whose edge_width_px is above this is blurred [px]
+  double min_shift_px =
+      8.0;  ///< a view that moved less than this from a taken one is a duplicate [px]
+  double max_rms_px = 1.0;   ///< the calibration is refused above this reprojection RMS [px]
+  int min_views = 3;         ///< the calibration is refused with fewer views [-]
+  bool estimate_k3 = false;  ///< estimate k3 too (else it stays 0: steadier with few views)
+};
+
+/// Throws Error naming the key ("max_rms_px = 0: must be a number > 0") for options out of
+/// range: widths and the RMS > 0, the shift >= 0, min_views >= 3.
+void check_calibration_options(const CameraCalibrationOptions& options);
+
+/// What became of one image given to a CameraCalibrator.
+enum class ViewStatus {
+  taken,      ///< the target was found, sharp and new: used in the calibration
+  not_found,  ///< the whole target is not in the image
+  blurred,    ///< edge width above max_edge_width_px
+  duplicate,  ///< moved less than min_shift_px from a taken view
+  wrong_size  ///< another image size than the first view's
+};
+
+constexpr std::array<EnumName<ViewStatus>, 5> enum_names(ViewStatus) {
+  return {{{ViewStatus::taken, "taken"},
+           {ViewStatus::not_found, "not_found"},
+           {ViewStatus::blurred, "blurred"},
+           {ViewStatus::duplicate, "duplicate"},
+           {ViewStatus::wrong_size, "wrong_size"}}};
+}
+static_assert(enum_names_valid<ViewStatus>());
+
+/// One image given to a CameraCalibrator and what became of it.
+struct CalibrationView {
+  int index = 0;  ///< its place among the images given, from 0
+  ViewStatus status = ViewStatus::not_found;
+  std::vector<cv::Point2f> points;  ///< the target's image points when found [px]
+  double edge_width_px = 0;         ///< when found [px]
+  double shift_px = 0;  ///< when found: to the nearest taken view (0 for the first) [px]
+  int nearest = -1;     ///< when found: index of that view, -1 for none
+};
+
+/// An intrinsic calibration and the figures it is judged by.
+struct CameraCalibration {
+  CameraModel camera;               ///< the intrinsics and distortion at the views' size
+  double rms_px = 0;                ///< reprojection RMS over every point of every taken view [px]
+  std::vector<int> view_indices;    ///< the taken views, in order
+  std::vector<double> view_rms_px;  ///< each taken view's reprojection RMS [px]
+};
+
+/// Collects views of a target and calibrates a camera from them with OpenCV's calib3d (Zhang's
+/// method, k1, k2, p1, p2 and optionally k3 in OpenCV's model). Views where the target is not
+/// found, blurred views and near-duplicates are kept out, each with its reason.
+class CameraCalibrator {
+ public:
+  /// Throws Error naming the key for a bad target or bad options.
+  CameraCalibrator(const CalibrationTarget& target, const CameraCalibrationOptions& options = {});
+
+  /// Looks for the target in `image` (BGR or grey, 8-bit) and takes the view when it is found,
+  /// sharp and new; returns what became of it. A bad image (empty, tiny, another size) is a
+  /// view not taken, never an exception.
+  const CalibrationView& add_view(const cv::Mat& image);
+
+  /// Every view given so far.
+  [[nodiscard]] const std::vector<CalibrationView>& views() const { return views_; }
+
+  /// The number of views taken.
+  [[nodiscard]] int taken() const;
+
+  /// The size of the first image given [px]; (0, 0) before.
+  [[nodiscard]] cv::Size image_size() const { return size_; }
+
+  /// Calibrates from the taken views; nullopt when fewer than options.min_views were taken.
+  /// The result is returned whatever its RMS: accepted() judges it.
+  [[nodiscard]] std::optional<CameraCalibration> calibrate() const;
+
+  /// Whether `result` is within options.max_rms_px.
+  [[nodiscard]] bool accepted(const CameraCalibration& result) const;
+
+  [[nodiscard]] const CalibrationTarget& target() const { return target_; }
+  [[nodiscard]] const CameraCalibrationOptions& options() const { return options_; }
+
+ private:
+  CalibrationTarget target_;
+  CameraCalibrationOptions options_;
+  std::vector<CalibrationView> views_;
+  cv::Size size_;
+};
+
+/// A picture of where in the image the taken views' points were: on a dark `size` image,
+/// each view's points as dots joined along the target's rows, one colour per view, so that
+/// empty regions (corners the target never reached) show. BGR 8-bit.
+[[nodiscard]] cv::Mat coverage_image(cv::Size size, const CalibrationTarget& target,
+                                     const std::vector<CalibrationView>& views);
+
+}  // namespace markerservo
