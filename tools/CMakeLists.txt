@@ -11,6 +11,7 @@ add_executable(markerservo_cli
   markerservo/cmd_demo.cpp
   markerservo/cmd_melfa_sim.cpp
   markerservo/cmd_calibrate.cpp
+  markerservo/cmd_calibrate_camera.cpp
   markerservo/detection_job.cpp
   markerservo/sink_factory.cpp
   markerservo/view_hooks.cpp

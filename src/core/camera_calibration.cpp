@@ -64,13 +64,23 @@ std::vector<cv::Point2f> dark_dots(const cv::Mat& grey) {
   cv::adaptiveThreshold(grey, dark, 255, cv::ADAPTIVE_THRESH_MEAN_C, cv::THRESH_BINARY_INV, block,
                         12);
   std::vector<std::vector<cv::Point>> contours;
-  cv::findContours(dark, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  std::vector<cv::Vec4i> hierarchy;
+  // Outer boundaries at every depth: the dots lie inside the ring of wall that the threshold
+  // marks around a bright sheet.
+  cv::findContours(dark, contours, hierarchy, cv::RETR_CCOMP, cv::CHAIN_APPROX_NONE);
   std::vector<cv::Point2f> centres;
   const double max_area = 0.05 * grey.cols * grey.rows;
-  for (const std::vector<cv::Point>& c : contours) {
-    if (c.size() < 8) continue;
+  for (std::size_t i = 0; i < contours.size(); ++i) {
+    const std::vector<cv::Point>& c = contours[i];
+    if (hierarchy[i][3] >= 0 || c.size() < 8) continue;  // a hole's boundary
     const double area = cv::contourArea(c);
     if (area < 8 || area > max_area) continue;
+    // A region cut by the frame's edge is no whole dot (and may be the wall in a corner).
+    const cv::Rect bounds = cv::boundingRect(c);
+    if (bounds.x <= 0 || bounds.y <= 0 || bounds.br().x >= grey.cols ||
+        bounds.br().y >= grey.rows) {
+      continue;
+    }
     const cv::RotatedRect e = cv::fitEllipse(c);
     const double ellipse_area = CV_PI * e.size.width * e.size.height / 4;
     const double minor = std::min(e.size.width, e.size.height);
@@ -79,8 +89,8 @@ std::vector<cv::Point2f> dark_dots(const cv::Mat& grey) {
       continue;
     }
     // Darkness below the paper around the dot, summed over a box a little larger than it.
-    const cv::Rect box = (cv::boundingRect(c) + cv::Size(4, 4) - cv::Point(2, 2)) &
-                         cv::Rect(0, 0, grey.cols, grey.rows);
+    const cv::Rect box =
+        (bounds + cv::Size(4, 4) - cv::Point(2, 2)) & cv::Rect(0, 0, grey.cols, grey.rows);
     const cv::Mat patch = grey(box);
     double paper = 0;
     cv::minMaxLoc(patch, nullptr, &paper);
@@ -120,6 +130,18 @@ void check_target(const CalibrationTarget& target) {
   if (!(target.spacing >= 0.001 && target.spacing <= 1.0)) {
     throw Error(fmt::format("spacing = {:g}: must be a number in [0.001, 1] m", target.spacing));
   }
+}
+
+double dot_diameter(const CalibrationTarget& target) {
+  switch (target.pattern) {
+    case TargetPattern::chessboard:
+      return 0.0;
+    case TargetPattern::circles:
+      return 0.6 * target.spacing;
+    case TargetPattern::asymmetric_circles:
+      return 0.7 * target.spacing;
+  }
+  return 0.0;
 }
 
 std::vector<cv::Point3f> target_points(const CalibrationTarget& target) {

@@ -65,7 +65,7 @@ double shade(const CalibrationTarget& t, double x, double y) {
       const double j = std::round(x / s);
       const double i = std::round(y / s);
       if (i < 0 || j < 0 || i >= t.rows || j >= t.columns) return kPaper;
-      return std::hypot(x - j * s, y - i * s) <= 0.3 * s ? kInk : kPaper;
+      return std::hypot(x - j * s, y - i * s) <= dot_diameter(t) / 2 ? kInk : kPaper;
     }
     case TargetPattern::asymmetric_circles: {
       const double i = std::round(y / s);
@@ -73,7 +73,7 @@ double shade(const CalibrationTarget& t, double x, double y) {
       const double odd = std::fmod(i, 2.0);
       const double j = std::round((x / s - odd) / 2);
       if (j < 0 || j >= t.columns) return kPaper;
-      return std::hypot(x - (2 * j + odd) * s, y - i * s) <= 0.35 * s ? kInk : kPaper;
+      return std::hypot(x - (2 * j + odd) * s, y - i * s) <= dot_diameter(t) / 2 ? kInk : kPaper;
     }
   }
   return kPaper;
@@ -112,14 +112,14 @@ std::vector<Eigen::Isometry3d> calibration_poses(const CameraModel& camera,
   check_target(target);
   // Where the target's centre is put, in halves of the frame from its centre, in turn.
   static constexpr std::array<std::array<double, 2>, 9> kPlaces{{{0, 0},
-                                                                 {-0.45, -0.45},
-                                                                 {0.45, 0.45},
-                                                                 {0.45, -0.45},
-                                                                 {-0.45, 0.45},
-                                                                 {0, -0.5},
-                                                                 {0.5, 0},
-                                                                 {0, 0.5},
-                                                                 {-0.5, 0}}};
+                                                                 {-0.55, -0.55},
+                                                                 {0.55, 0.55},
+                                                                 {0.55, -0.55},
+                                                                 {-0.55, 0.55},
+                                                                 {0, -0.6},
+                                                                 {0.6, 0},
+                                                                 {0, 0.6},
+                                                                 {-0.6, 0}}};
   // Tilts about x and y [deg]: toward and away from the camera, in turn.
   static constexpr std::array<std::array<double, 2>, 6> kTilts{
       {{30, 0}, {0, 30}, {-30, 0}, {0, -30}, {22, 22}, {-22, 22}}};
@@ -138,7 +138,7 @@ std::vector<Eigen::Isometry3d> calibration_poses(const CameraModel& camera,
          Eigen::AngleAxisd((tilt[1] + 5 * jitter(rng)) * deg, Eigen::Vector3d::UnitY()) *
          Eigen::AngleAxisd(12 * jitter(rng) * deg, Eigen::Vector3d::UnitZ()))
             .toRotationMatrix();
-    const double fill = 0.5 + 0.08 * jitter(rng);  // of the frame's width or height
+    const double fill = 0.42 + 0.06 * jitter(rng);  // of the frame's width or height
     double z = std::max(camera.fx * width_m / (fill * camera.width),
                         camera.fy * height_m / (fill * camera.height));
     double shrink = 1.0;

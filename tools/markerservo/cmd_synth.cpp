@@ -2,11 +2,14 @@
 #include <fmt/format.h>
 
 #include <cstdio>
+#include <fstream>
 #include <optional>
 
 #include "commands.hpp"
 #include "common.hpp"
+#include "markerservo/config/config_edit.hpp"
 #include "markerservo/core/error.hpp"
+#include "markerservo/synth/calibration_views.hpp"
 #include "markerservo/synth/footage.hpp"
 #include "progress.hpp"
 
@@ -30,7 +33,43 @@ struct SynthArgs {
   std::string images;
   std::string truth = "synth_truth.csv";
   int threads = 0;
+  std::string calibration_views;
+  TargetArgs target;
+  int views = 12;
+  double blur_px = 0;
 };
+
+/// `synth --calibration-views`: views of a calibration target seen by the config's camera,
+/// and that camera as the truth to compare a calibration with.
+int run_calibration_views(const SynthArgs& a, const Config& config) {
+  const CalibrationTarget target = target_of(a.target);
+  CalibrationRenderOptions render;
+  render.supersample = a.supersample;
+  render.blur_px = a.blur_px;
+  check_writable_folder("--calibration-views", a.calibration_views);
+  const std::vector<std::filesystem::path> files =
+      for_flags({{"--calibration-views", a.calibration_views}}, [&] {
+        return write_calibration_views(config.camera, target, a.views, a.calibration_views, a.seed,
+                                       render);
+      });
+  const CameraModel& c = config.camera;
+  const auto& d = c.distortion;
+  fmt::print("synth: {} views of a {} in {}/view_NNN.png, seed {}\n", files.size(),
+             describe_target(target), a.calibration_views, a.seed);
+  fmt::print(
+      "synth: the camera: {}x{}, fx {:g}, fy {:g}, cx {:g}, cy {:g} px; distortion k1 {:g}, k2 "
+      "{:g}, p1 {:g}, p2 {:g}, k3 {:g}\n",
+      c.width, c.height, c.fx, c.fy, c.cx, c.cy, d[0], d[1], d[2], d[3], d[4]);
+  // The truth as a config file of its own, beside the views.
+  const std::filesystem::path truth =
+      std::filesystem::path(a.calibration_views) / "camera_truth.yaml";
+  std::ofstream out(truth);
+  out << "# The camera that markerservo synth --calibration-views rendered these views with.\n"
+      << set_camera_intrinsics("", c, "camera").text;
+  if (!out) throw Failure(fmt::format("{}: cannot write this file", truth.string()));
+  fmt::print("synth: truth  {}\n", truth.string());
+  return 0;
+}
 
 /// Parses "WxH" into the camera size, keeping the field of view.
 void apply_size(Config& config, const std::string& text) {
@@ -64,6 +103,7 @@ int run_synth(const SynthArgs& a) {
   }
   Config config = config_or_default(a.config);
   if (!a.size.empty()) apply_size(config, a.size);
+  if (!a.calibration_views.empty()) return run_calibration_views(a, config);
   FootageOptions o;
   o.scenario = a.scenario;
   o.lighting = a.lighting;
@@ -144,6 +184,19 @@ Action add_synth(CLI::App& app) {
   sub->add_option("--truth", args->truth, "ground-truth CSV; \"\" for none")->capture_default_str();
   sub->add_option("--threads", args->threads, "render threads (default: all cores)");
   sub->add_flag("--list", args->list, "list the scenarios and lighting presets, then exit");
+  sub->add_option("--calibration-views", args->calibration_views,
+                  "instead of footage, render views of a calibration target (--pattern, --rows, "
+                  "--columns, --square-mm) seen by the config's camera, with its distortion, "
+                  "into this folder, and that camera as camera_truth.yaml")
+      ->type_name("FOLDER");
+  add_target_options(sub, args->target);
+  require_integer(sub->add_option("--views", args->views, "--calibration-views: how many, 1..1000")
+                      ->capture_default_str(),
+                  1, 1000);
+  require_number(sub->add_option("--blur-px", args->blur_px,
+                                 "--calibration-views: Gaussian blur of every view, sigma [px]")
+                     ->capture_default_str(),
+                 0.0, 50.0);
   return [args] { return run_synth(*args); };
 }
 

@@ -18,6 +18,7 @@ Action add_run(CLI::App& app);
 Action add_demo(CLI::App& app);
 Action add_melfa_sim(CLI::App& app);
 Action add_calibrate(CLI::App& app);
+Action add_calibrate_camera(CLI::App& app);
 Action add_bench(CLI::App& app);  // only with MARKERSERVO_BUILD_BENCH (bench/)
 
 }  // namespace markerservo::cli

@@ -132,6 +132,58 @@ void check_writable_file(const std::string& option, const std::filesystem::path&
   if (!ok) throw Failure(fmt::format("{} = {}: cannot write this file", option, path.string()));
 }
 
+void add_target_size_options(CLI::App* sub, TargetArgs& args) {
+  require_integer(sub->add_option("--rows", args.rows,
+                                  "the target's points down it: a chessboard's inner corners (one "
+                                  "fewer than its rows of squares) or rows of dots, 2..50")
+                      ->capture_default_str(),
+                  2, 50);
+  require_integer(sub->add_option("--columns", args.columns,
+                                  "the target's points along a row: inner corners or dots, 2..50")
+                      ->capture_default_str(),
+                  2, 50);
+  require_number(sub->add_option("--square-mm", args.square_mm,
+                                 "a chessboard's square side or the dots' pitch [mm] (asymmetric "
+                                 "grid: the distance between its rows), 1..1000")
+                     ->capture_default_str(),
+                 1.0, 1000.0);
+}
+
+void add_target_options(CLI::App* sub, TargetArgs& args) {
+  sub->add_option("--pattern", args.pattern,
+                  fmt::format("the calibration target: {}", enum_names_text<TargetPattern>(" | ")))
+      ->capture_default_str()
+      ->check(CLI::IsMember(enum_name_list<TargetPattern>()));
+  add_target_size_options(sub, args);
+}
+
+CalibrationTarget target_of(const TargetArgs& args) {
+  const std::optional<TargetPattern> pattern = parse_enum<TargetPattern>(args.pattern);
+  if (!pattern) {
+    throw Error(fmt::format("--pattern = {}: must be one of {}", args.pattern,
+                            enum_names_text<TargetPattern>()));
+  }
+  CalibrationTarget t{*pattern, args.rows, args.columns, args.square_mm / 1000};
+  for_keys({{"--rows", "rows"}, {"--columns", "columns"}, {"--square-mm", "spacing"}},
+           [&] { check_target(t); });
+  return t;
+}
+
+std::string describe_target(const CalibrationTarget& t) {
+  const double mm = t.spacing * 1000;
+  switch (t.pattern) {
+    case TargetPattern::chessboard:
+      return fmt::format("chessboard of {} x {} inner corners, {:g} mm squares", t.columns, t.rows,
+                         mm);
+    case TargetPattern::circles:
+      return fmt::format("grid of {} x {} dots, {:g} mm apart", t.columns, t.rows, mm);
+    case TargetPattern::asymmetric_circles:
+      return fmt::format("asymmetric grid of {} x {} dots, rows {:g} mm apart", t.columns, t.rows,
+                         mm);
+  }
+  return "target";
+}
+
 CLI::Option* require_integer(CLI::Option* option, long long lo, long long hi) {
   const std::string allowed = hi == std::numeric_limits<long long>::max()
                                   ? fmt::format("an integer >= {}", lo)

@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "markerservo/config/config.hpp"
+#include "markerservo/core/camera_calibration.hpp"
 #include "markerservo/core/error.hpp"
 
 namespace markerservo::cli {
@@ -93,6 +94,26 @@ Config config_or_default(const std::string& path);
 struct ConfigOption {
   std::string path;  ///< --config; empty means the built-in default
 };
+
+/// The size of a calibration target on the command line (calibrate-camera, synth, board).
+struct TargetArgs {
+  std::string pattern = "chessboard";  ///< --pattern
+  int rows = 6;                        ///< --rows: points down the target
+  int columns = 9;                     ///< --columns: points along a row
+  double square_mm = 25;               ///< --square-mm: square side or dot pitch [mm]
+};
+
+/// Registers --rows, --columns and --square-mm on `sub`.
+void add_target_size_options(CLI::App* sub, TargetArgs& args);
+
+/// Registers --pattern (chessboard, circles, asymmetric_circles) and the size options.
+void add_target_options(CLI::App* sub, TargetArgs& args);
+
+/// The target the options name; an Error names the flag.
+CalibrationTarget target_of(const TargetArgs& args);
+
+/// "chessboard of 9 x 6 inner corners, 25 mm squares", for messages.
+std::string describe_target(const CalibrationTarget& target);
 
 /// Makes `option` accept only an integer in [lo, hi]; anything else is bad usage, thrown
 /// while parsing as Error "--frames = -5: must be an integer >= 0" (or "in [1, 8]").

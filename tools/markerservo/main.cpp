@@ -41,6 +41,7 @@ int main(int argc, char** argv) {
   add(markerservo::cli::add_synth);
   add(markerservo::cli::add_eval);
   add(markerservo::cli::add_calibrate);
+  add(markerservo::cli::add_calibrate_camera);
   add(markerservo::cli::add_melfa_sim);
 #ifdef MARKERSERVO_WITH_BENCH
   add(markerservo::cli::add_bench);

@@ -42,6 +42,10 @@ struct CalibrationTarget {
 /// [0.001, 1] m.
 void check_target(const CalibrationTarget& target);
 
+/// The printed dots' diameter [m]: 0.6 spacings on a symmetric grid, 0.7 on an asymmetric one
+/// (whose nearest dots are 1.41 spacings apart); 0 for a chessboard.
+[[nodiscard]] double dot_diameter(const CalibrationTarget& target);
+
 /// The target's points in its own frame [m], in the order find_target returns their images.
 [[nodiscard]] std::vector<cv::Point3f> target_points(const CalibrationTarget& target);
 
@@ -66,7 +70,7 @@ void check_target(const CalibrationTarget& target);
 
 /// When a view is taken and when a calibration is accepted.
 struct CameraCalibrationOptions {
-  double max_edge_width_px = 4.0;  ///< a view whose edge_width_px is above this is blurred [px]
+  double max_edge_width_px = 5.0;  ///< a view whose edge_width_px is above this is blurred [px]
   double min_shift_px =
       8.0;  ///< a view that moved less than this from a taken one is a duplicate [px]
   double max_rms_px = 1.0;   ///< the calibration is refused above this reprojection RMS [px]

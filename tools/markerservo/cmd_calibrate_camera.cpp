@@ -1,0 +1,213 @@
+// `markerservo calibrate-camera`: the camera's intrinsics and distortion from views of a
+// chessboard or a circle grid, written into the config file.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <fstream>
+#include <limits>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#include "commands.hpp"
+#include "common.hpp"
+#include "markerservo/config/config_edit.hpp"
+#include "markerservo/core/camera_calibration.hpp"
+#include "markerservo/core/error.hpp"
+#include "markerservo/synth/synth_source.hpp"
+
+namespace markerservo::cli {
+namespace {
+
+struct CalibrateCameraArgs {
+  std::string config;
+  std::string input;
+  TargetArgs target;
+  CameraCalibrationOptions options;
+  int every = 1;
+  int frames = 0;
+  std::string coverage = "camera_coverage.png";
+  bool write = false;
+  std::string output;
+  CaptureOptions capture;
+};
+
+std::string read_config_text(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error(fmt::format("--config = {}: cannot read this file", path));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// One line for a view: what became of it and why.
+std::string view_line(const CalibrationView& v, const CalibrateCameraArgs& a,
+                      const std::vector<int>& frames, cv::Size size) {
+  switch (v.status) {
+    case ViewStatus::taken:
+      return fmt::format("taken ({} points, edges {:.1f} px wide{})", v.points.size(),
+                         v.edge_width_px,
+                         v.nearest < 0 ? std::string()
+                                       : fmt::format(", {:.0f} px from frame {}", v.shift_px,
+                                                     frames[static_cast<std::size_t>(v.nearest)]));
+    case ViewStatus::not_found:
+      return "skipped: the whole target is not found";
+    case ViewStatus::blurred:
+      return fmt::format("rejected: blurred (edges {:.1f} px wide, above --max-edge-px {:g})",
+                         v.edge_width_px, a.options.max_edge_width_px);
+    case ViewStatus::duplicate:
+      return fmt::format(
+          "rejected: a duplicate of frame {} (moved {:.1f} px, under --min-shift-px {:g})",
+          frames[static_cast<std::size_t>(v.nearest)], v.shift_px, a.options.min_shift_px);
+    case ViewStatus::wrong_size:
+      return fmt::format("skipped: another size than the first frame's {}x{}", size.width,
+                         size.height);
+  }
+  return "?";
+}
+
+void write_text(const std::string& option, const std::string& path, const std::string& text) {
+  std::ofstream out(path);
+  out << text;
+  if (!out) throw Failure(fmt::format("{} = {}: cannot write this file", option, path));
+}
+
+int run_calibrate_camera(const CalibrateCameraArgs& a) {
+  if (a.write && a.config.empty()) throw Error("--write: needs --config, the file to write into");
+  const CalibrationTarget target = target_of(a.target);
+  CameraCalibrator calibrator = for_keys({{"--max-edge-px", "max_edge_width_px"},
+                                          {"--min-shift-px", "min_shift_px"},
+                                          {"--max-rms-px", "max_rms_px"}},
+                                         [&] { return CameraCalibrator(target, a.options); });
+  const std::string text =
+      a.config.empty() ? std::string(default_config_text()) : read_config_text(a.config);
+  const std::string origin = a.config.empty() ? "built-in default config" : a.config;
+  const Config config = for_flag("--config", a.config, [&] { return parse_config(text, origin); });
+  const std::string target_file = !a.output.empty() ? a.output : (a.write ? a.config : "");
+  if (!a.output.empty()) check_writable_file("--output", a.output);
+  if (!a.coverage.empty()) check_writable_file("--coverage", a.coverage);
+
+  std::unique_ptr<FrameSource> source =
+      for_flag("--input", a.input, [&] { return open_input(a.input, config, a.capture); });
+  fmt::print("calibrate-camera: {}; a {}\n", source->description(), describe_target(target));
+  std::vector<int> frames;  // the frame number of each view given
+  int frame = 0;
+  for (; a.frames == 0 || frame < a.frames; ++frame) {
+    std::optional<cv::Mat> image = source->next();
+    if (!image) break;
+    if (frame % a.every != 0) continue;
+    frames.push_back(frame);
+    const CalibrationView& v = calibrator.add_view(*image);
+    fmt::print("calibrate-camera: frame {}: {}\n", frame,
+               view_line(v, a, frames, calibrator.image_size()));
+  }
+  if (source->skipped() > 0) {
+    fmt::print("calibrate-camera: {} frames could not be decoded and were skipped\n",
+               source->skipped());
+  }
+  const auto count = [&](ViewStatus s) {
+    return std::count_if(calibrator.views().begin(), calibrator.views().end(),
+                         [s](const CalibrationView& v) { return v.status == s; });
+  };
+  const std::string tally = fmt::format(
+      "{} view{}: {} taken, {} without the whole target, {} blurred, {} duplicates{}",
+      calibrator.views().size(), calibrator.views().size() == 1 ? "" : "s", calibrator.taken(),
+      count(ViewStatus::not_found), count(ViewStatus::blurred), count(ViewStatus::duplicate),
+      count(ViewStatus::wrong_size) > 0
+          ? fmt::format(", {} of another size", count(ViewStatus::wrong_size))
+          : std::string());
+  fmt::print("calibrate-camera: {}\n", tally);
+  if (!a.coverage.empty() && calibrator.taken() > 0) {
+    const cv::Mat picture = coverage_image(calibrator.image_size(), target, calibrator.views());
+    if (!cv::imwrite(a.coverage, picture)) {
+      throw Failure(fmt::format("--coverage = {}: cannot write this image", a.coverage));
+    }
+    fmt::print("calibrate-camera: coverage of the taken views: {}\n", a.coverage);
+  }
+  const std::optional<CameraCalibration> result = calibrator.calibrate();
+  if (!result) {
+    throw Failure(fmt::format(
+        "calibrate-camera: {} views taken, at least {} needed ({}); nothing written. Show the "
+        "target whole, sharp and from other places and angles",
+        calibrator.taken(), a.options.min_views, tally));
+  }
+  for (std::size_t i = 0; i < result->view_indices.size(); ++i) {
+    fmt::print("calibrate-camera: frame {}: reprojection RMS {:.3f} px\n",
+               frames[static_cast<std::size_t>(result->view_indices[i])], result->view_rms_px[i]);
+  }
+  const CameraModel& c = result->camera;
+  const auto& d = c.distortion;
+  fmt::print(
+      "calibrate-camera: {}x{}: fx {:.2f}, fy {:.2f}, cx {:.2f}, cy {:.2f} px; distortion k1 "
+      "{:.5f}, k2 {:.5f}, p1 {:.5f}, p2 {:.5f}, k3 {:.5f}; {:.1f} deg horizontal field of view\n",
+      c.width, c.height, c.fx, c.fy, c.cx, c.cy, d[0], d[1], d[2], d[3], d[4], c.hfov_deg());
+  fmt::print("calibrate-camera: reprojection RMS {:.3f} px over {} views\n", result->rms_px,
+             result->view_indices.size());
+  if (!calibrator.accepted(*result)) {
+    throw Failure(fmt::format(
+        "calibrate-camera: reprojection RMS {:.3f} px, above --max-rms-px {:g}; nothing "
+        "written. Check --rows, --columns and the pattern, or take sharper views",
+        result->rms_px, a.options.max_rms_px));
+  }
+  if (target_file.empty()) {
+    fmt::print("calibrate-camera: nothing written (no --write or --output)\n");
+    return 0;
+  }
+  const ConfigEdit edit =
+      for_flag("--config", a.config, [&] { return set_camera_intrinsics(text, c, origin); });
+  write_text(a.output.empty() ? "--config" : "--output", target_file, edit.text);
+  fmt::print("calibrate-camera: wrote {} (camera: {})\n", target_file,
+             edit.comments_kept ? "only its lines changed, comments kept"
+                                : "rewritten from the parsed config, comments lost");
+  return 0;
+}
+
+}  // namespace
+
+Action add_calibrate_camera(CLI::App& app) {
+  auto args = std::make_shared<CalibrateCameraArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "calibrate-camera",
+      "Calibrate the camera's intrinsics (fx, fy, cx, cy) and distortion from views of a "
+      "printed chessboard or circle grid (`markerservo board --pattern ...` prints one): views "
+      "without the whole target, blurred views and duplicates are left out; the result is "
+      "written into the config file's camera section.");
+  sub->add_option("--config", args->config, "configuration file to start from (default: built-in)")
+      ->type_name("PATH");
+  sub->add_option("--input", args->input,
+                  "the views: a folder of images, a pattern like views/view_%03d.png, a video, "
+                  "or a camera (0, /dev/video0) read without a window")
+      ->required();
+  add_target_options(sub, args->target);
+  require_number(sub->add_option("--max-rms-px", args->options.max_rms_px,
+                                 "refuse the calibration above this reprojection RMS [px]")
+                     ->capture_default_str(),
+                 0.0, std::numeric_limits<double>::infinity(), true);
+  require_number(sub->add_option("--max-edge-px", args->options.max_edge_width_px,
+                                 "reject a view whose edges are wider than this (blurred) [px]")
+                     ->capture_default_str(),
+                 0.0, std::numeric_limits<double>::infinity(), true);
+  require_number(sub->add_option("--min-shift-px", args->options.min_shift_px,
+                                 "reject a view whose points moved less than this from a taken "
+                                 "view's (a duplicate) [px]")
+                     ->capture_default_str(),
+                 0.0);
+  sub->add_flag("--k3", args->options.estimate_k3,
+                "estimate k3 too (default: k1, k2, p1, p2, with k3 = 0)");
+  require_integer(sub->add_option("--every", args->every, "use every Nth frame (for a video)")
+                      ->capture_default_str(),
+                  1);
+  require_integer(sub->add_option("--frames", args->frames, "read at most N frames (default: all)"),
+                  0);
+  sub->add_option("--coverage", args->coverage,
+                  "PNG of where the taken views' points were, one colour per view; \"\" for none")
+      ->capture_default_str();
+  sub->add_flag("--write", args->write, "write the camera into the --config file");
+  sub->add_option("--output", args->output, "write the config with the new camera to this file");
+  require_integer(sub->add_option("--width", args->capture.width, "camera input: frame width [px]"),
+                  1);
+  require_integer(
+      sub->add_option("--height", args->capture.height, "camera input: frame height [px]"), 1);
+  return [args] { return run_calibrate_camera(*args); };
+}
+
+}  // namespace markerservo::cli
