@@ -72,7 +72,7 @@ markerservo_test(test_eval eval/test_detection_eval.cpp eval/test_plot.cpp eval/
                            eval/test_sim_run.cpp)
 target_link_libraries(test_source PRIVATE fmt::fmt)
 target_link_libraries(test_eval PRIVATE fmt::fmt)
-markerservo_test(test_cli cli/test_cli.cpp cli/test_view_hooks.cpp
+markerservo_test(test_cli cli/test_cli.cpp cli/test_view_hooks.cpp cli/test_cli_calibrate_camera.cpp
                           ${PROJECT_SOURCE_DIR}/tools/markerservo/view_hooks.cpp LABELS slow)
 target_include_directories(test_cli PRIVATE ${PROJECT_SOURCE_DIR}/tools/markerservo)
 target_link_libraries(test_cli PRIVATE fmt::fmt)
