@@ -13,7 +13,9 @@
 #include <csetjmp>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <memory>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -58,6 +60,18 @@ struct Page {
   double width, height;  // [mm]
 };
 
+struct Box;
+
+/// What is printed: a plate of `width` x `height` with its cut line, what `draw` puts on it
+/// (in millimetres, given the plate's box on the page), then the scale bar and the note.
+struct Sheet {
+  double width, height;  // the plate [mm]
+  Rgb plate;
+  std::function<void(cairo_t*, const Box&)> draw;
+  std::string note;
+  std::string title;  // the PDF's
+};
+
 struct Box {
   double x0, y0, x1, y1;  // [mm]
   [[nodiscard]] bool overlaps(const Box& o) const {
@@ -82,10 +96,9 @@ void check_options(const BoardPrintOptions& options) {
 // A length in metres as millimetres rounded to 0.1 mm, without a trailing ".0".
 std::string mm_text(double metres) { return fmt::format("{:g}", std::round(metres * 1e4) / 10.0); }
 
-Page choose_page(const BoardModel& board, const BoardPrintOptions& options) {
-  const double need_w =
-      std::max(board.width * 1e3, options.scale_bar_mm + kBarOverhang) + 2 * kMargin;
-  const double need_h = board.height * 1e3 + kNotesHeight + 2 * kMargin;
+Page choose_page(const Sheet& sheet, const BoardPrintOptions& options) {
+  const double need_w = std::max(sheet.width, options.scale_bar_mm + kBarOverhang) + 2 * kMargin;
+  const double need_h = sheet.height + kNotesHeight + 2 * kMargin;
   if (need_w <= kA4Short && need_h <= kA4Long) return {kA4Short, kA4Long};
   if (need_w <= kA4Long && need_h <= kA4Short) return {kA4Long, kA4Short};
   return {need_w, need_h};
@@ -213,7 +226,7 @@ void draw_scale_bar(cairo_t* cr, double length, double x0, double y0) {
 }
 
 // Draws the whole page on `cr`, whose user unit must be 1 mm.
-void draw_page(cairo_t* cr, const BoardModel& board, const BoardPrintOptions& options,
+void draw_page(cairo_t* cr, const Sheet& sheet, const BoardPrintOptions& options,
                const Page& page) {
   // Text is measured for layout; unhinted metrics make the PNG and the PDF lay out alike.
   cairo_font_options_t* font_options = cairo_font_options_create();
@@ -228,19 +241,41 @@ void draw_page(cairo_t* cr, const BoardModel& board, const BoardPrintOptions& op
 
   const double note_width = page.width - 2 * kMargin;
   cairo_set_font_size(cr, kNoteFont);
-  const std::vector<std::string> note = wrap_note(cr, print_note(board, options), note_width);
-  const double plate_w = board.width * 1e3;
-  const double plate_h = board.height * 1e3;
+  const std::vector<std::string> note = wrap_note(cr, sheet.note, note_width);
   const double notes_h = kNotesHeight + (static_cast<double>(note.size()) - 3.0) * kNoteLine;
-  const double top = std::max(kMargin, (page.height - plate_h - notes_h) / 2);
-  const Box plate{(page.width - plate_w) / 2, top, (page.width + plate_w) / 2, top + plate_h};
+  const double top = std::max(kMargin, (page.height - sheet.height - notes_h) / 2);
+  const Box plate{(page.width - sheet.width) / 2, top, (page.width + sheet.width) / 2,
+                  top + sheet.height};
   const double plate_cx = (plate.x0 + plate.x1) / 2;
-  const double plate_cy = (plate.y0 + plate.y1) / 2;
 
-  set_colour(cr, board.plate);
-  cairo_rectangle(cr, plate.x0, plate.y0, plate_w, plate_h);
+  set_colour(cr, sheet.plate);
+  cairo_rectangle(cr, plate.x0, plate.y0, sheet.width, sheet.height);
   cairo_fill(cr);
 
+  sheet.draw(cr, plate);
+
+  // The cut line is centred on the plate edge, so cutting along its middle gives true size.
+  set_colour(cr, kCutColour);
+  cairo_set_line_width(cr, kCutLine);
+  cairo_rectangle(cr, plate.x0, plate.y0, sheet.width, sheet.height);
+  cairo_stroke(cr);
+
+  const double bar_y = plate.y1 + kBarGap;
+  draw_scale_bar(cr, options.scale_bar_mm, plate_cx - options.scale_bar_mm / 2, bar_y);
+
+  set_colour(cr, kInk);
+  cairo_set_font_size(cr, kNoteFont);
+  double baseline = bar_y + kTickLong + kTickLabelGap + kNoteGap;
+  for (const std::string& text : note) {
+    show_text_centred(cr, text, page.width / 2, baseline);
+    baseline += kNoteLine;
+  }
+}
+
+// The markers and their names on the plate.
+void draw_markers(cairo_t* cr, const BoardModel& board, const Box& plate) {
+  const double plate_cx = (plate.x0 + plate.x1) / 2;
+  const double plate_cy = (plate.y0 + plate.y1) / 2;
   // Squares are pixel-exact in the PNG: no blended rim of a third colour between two.
   cairo_set_antialias(cr, CAIRO_ANTIALIAS_NONE);
   for (const MarkerSpec& m : board.markers) {
@@ -253,28 +288,82 @@ void draw_page(cairo_t* cr, const BoardModel& board, const BoardPrintOptions& op
     fill_square(cr, cx, cy, board.inner_size * 1e3, board.colour(m.inner).print);
   }
   cairo_set_antialias(cr, CAIRO_ANTIALIAS_DEFAULT);
-
-  // The cut line is centred on the plate edge, so cutting along its middle gives true size.
-  set_colour(cr, kCutColour);
-  cairo_set_line_width(cr, kCutLine);
-  cairo_rectangle(cr, plate.x0, plate.y0, plate_w, plate_h);
-  cairo_stroke(cr);
-
   cairo_set_font_size(cr, kNameFont);
   for (std::size_t i = 0; i < board.markers.size(); ++i) {
     draw_name(cr, board, i, plate_cx, plate_cy, plate);
   }
+}
 
-  const double bar_y = plate.y1 + kBarGap;
-  draw_scale_bar(cr, options.scale_bar_mm, plate_cx - options.scale_bar_mm / 2, bar_y);
+Sheet board_sheet(const BoardModel& board, const BoardPrintOptions& options) {
+  return {board.width * 1e3,
+          board.height * 1e3,
+          board.plate,
+          [&board](cairo_t* cr, const Box& plate) { draw_markers(cr, board, plate); },
+          print_note(board, options),
+          fmt::format("markerservo board '{}'", board.name)};
+}
 
-  set_colour(cr, kInk);
-  cairo_set_font_size(cr, kNoteFont);
-  double baseline = bar_y + kTickLong + kTickLabelGap + kNoteGap;
-  for (const std::string& text : note) {
-    show_text_centred(cr, text, page.width / 2, baseline);
-    baseline += kNoteLine;
-  }
+// A calibration target's points span [0, x_max] x [0, y_max] [mm]; the sheet adds a quiet
+// margin of 1.5 spacings around them (half a square beyond a chessboard's outer squares), as
+// synth's calibration views show it.
+double target_x_max_mm(const CalibrationTarget& t) {
+  const int steps =
+      t.pattern == TargetPattern::asymmetric_circles ? 2 * t.columns - 1 : t.columns - 1;
+  return steps * t.spacing * 1e3;
+}
+
+std::string target_note(const CalibrationTarget& t, const BoardPrintOptions& options) {
+  const std::string name(enum_name(t.pattern));
+  const std::string what = t.pattern == TargetPattern::chessboard
+                               ? fmt::format("{} x {} inner corners, squares {} mm", t.columns,
+                                             t.rows, mm_text(t.spacing))
+                               : fmt::format("{} x {} dots {} mm across, {} mm apart", t.columns,
+                                             t.rows, mm_text(dot_diameter(t)), mm_text(t.spacing));
+  return fmt::format(
+      "markerservo {}: {}; print at 100 % (no fit-to-page); the bar must measure {:g} mm; keep "
+      "it flat (glue it on card); calibrate-camera --pattern {} --rows {} --columns {} "
+      "--square-mm {}",
+      name, what, options.scale_bar_mm, name, t.rows, t.columns, mm_text(t.spacing));
+}
+
+Sheet target_sheet(const CalibrationTarget& target, const BoardPrintOptions& options) {
+  check_target(target);
+  const double s = target.spacing * 1e3;
+  const double margin = 1.5 * s;
+  const double width = target_x_max_mm(target) + 2 * margin;
+  const double height = (target.rows - 1) * s + 2 * margin;
+  const auto draw = [target, s, margin](cairo_t* cr, const Box& plate) {
+    // The first point's place on the page.
+    const double x0 = plate.x0 + margin;
+    const double y0 = plate.y0 + margin;
+    set_colour(cr, kInk);
+    if (target.pattern == TargetPattern::chessboard) {
+      cairo_set_antialias(cr, CAIRO_ANTIALIAS_NONE);
+      // (columns + 1) x (rows + 1) squares; the inner corners are the points, as the renderer
+      // (synth/calibration_views.cpp) colours them.
+      for (int i = -1; i < target.columns; ++i) {
+        for (int j = -1; j < target.rows; ++j) {
+          if ((i + j) % 2 != 0) continue;
+          cairo_rectangle(cr, x0 + i * s, y0 + j * s, s, s);
+        }
+      }
+      cairo_fill(cr);
+      cairo_set_antialias(cr, CAIRO_ANTIALIAS_DEFAULT);
+      return;
+    }
+    const double r = dot_diameter(target) * 1e3 / 2;
+    for (const cv::Point3f& p : target_points(target)) {
+      cairo_new_sub_path(cr);
+      cairo_arc(cr, x0 + p.x * 1e3, y0 + p.y * 1e3, r, 0, 2 * std::numbers::pi);
+    }
+    cairo_fill(cr);
+  };
+  return {width,
+          height,
+          kPaper,
+          draw,
+          target_note(target, options),
+          fmt::format("markerservo {} calibration target", enum_name(target.pattern))};
 }
 
 struct FileCloser {
@@ -352,15 +441,10 @@ cairo_status_t write_to_file(void* closure, const unsigned char* data, unsigned 
 
 }  // namespace
 
-Eigen::Vector2d board_page_size_mm(const BoardModel& board, const BoardPrintOptions& options) {
-  const Page page = choose_page(board, options);
-  return {page.width, page.height};
-}
-
-void write_board_png(const BoardModel& board, const std::filesystem::path& path,
+void write_sheet_png(const Sheet& sheet, const std::filesystem::path& path,
                      const BoardPrintOptions& options) {
   check_options(options);
-  const Page page = choose_page(board, options);
+  const Page page = choose_page(sheet, options);
   const double px_per_mm = options.dpi / kMmPerInch;
   SurfacePtr image(cairo_image_surface_create(
                        CAIRO_FORMAT_RGB24, static_cast<int>(std::lround(page.width * px_per_mm)),
@@ -374,7 +458,7 @@ void write_board_png(const BoardModel& board, const std::filesystem::path& path,
   {
     ContextPtr cr(cairo_create(image.get()), cairo_destroy);
     cairo_scale(cr.get(), px_per_mm, px_per_mm);
-    draw_page(cr.get(), board, options, page);
+    draw_page(cr.get(), sheet, options, page);
   }
   cairo_surface_flush(image.get());
 
@@ -390,10 +474,10 @@ void write_board_png(const BoardModel& board, const std::filesystem::path& path,
   }
 }
 
-void write_board_pdf(const BoardModel& board, const std::filesystem::path& path,
+void write_sheet_pdf(const Sheet& sheet, const std::filesystem::path& path,
                      const BoardPrintOptions& options) {
   check_options(options);
-  const Page page = choose_page(board, options);
+  const Page page = choose_page(sheet, options);
   FilePtr file = open_for_writing(path);
   cairo_status_t status = CAIRO_STATUS_SUCCESS;
   {
@@ -401,13 +485,12 @@ void write_board_pdf(const BoardModel& board, const std::filesystem::path& path,
         cairo_pdf_surface_create_for_stream(write_to_file, file.get(), page.width * kPointsPerMm,
                                             page.height * kPointsPerMm),
         cairo_surface_destroy);
-    cairo_pdf_surface_set_metadata(pdf.get(), CAIRO_PDF_METADATA_TITLE,
-                                   fmt::format("markerservo board '{}'", board.name).c_str());
+    cairo_pdf_surface_set_metadata(pdf.get(), CAIRO_PDF_METADATA_TITLE, sheet.title.c_str());
     cairo_pdf_surface_set_metadata(pdf.get(), CAIRO_PDF_METADATA_CREATOR, "markerservo");
     {
       ContextPtr cr(cairo_create(pdf.get()), cairo_destroy);
       cairo_scale(cr.get(), kPointsPerMm, kPointsPerMm);
-      draw_page(cr.get(), board, options, page);
+      draw_page(cr.get(), sheet, options, page);
       cairo_show_page(cr.get());
     }
     cairo_surface_finish(pdf.get());
@@ -420,6 +503,37 @@ void write_board_pdf(const BoardModel& board, const std::filesystem::path& path,
     throw_unwritable(path, status != CAIRO_STATUS_SUCCESS ? cairo_status_to_string(status)
                                                           : std::strerror(errno));
   }
+}
+
+Eigen::Vector2d board_page_size_mm(const BoardModel& board, const BoardPrintOptions& options) {
+  const Page page = choose_page(board_sheet(board, options), options);
+  return {page.width, page.height};
+}
+
+void write_board_png(const BoardModel& board, const std::filesystem::path& path,
+                     const BoardPrintOptions& options) {
+  write_sheet_png(board_sheet(board, options), path, options);
+}
+
+void write_board_pdf(const BoardModel& board, const std::filesystem::path& path,
+                     const BoardPrintOptions& options) {
+  write_sheet_pdf(board_sheet(board, options), path, options);
+}
+
+Eigen::Vector2d target_page_size_mm(const CalibrationTarget& target,
+                                    const BoardPrintOptions& options) {
+  const Page page = choose_page(target_sheet(target, options), options);
+  return {page.width, page.height};
+}
+
+void write_target_png(const CalibrationTarget& target, const std::filesystem::path& path,
+                      const BoardPrintOptions& options) {
+  write_sheet_png(target_sheet(target, options), path, options);
+}
+
+void write_target_pdf(const CalibrationTarget& target, const std::filesystem::path& path,
+                      const BoardPrintOptions& options) {
+  write_sheet_pdf(target_sheet(target, options), path, options);
 }
 
 }  // namespace markerservo

@@ -51,7 +51,7 @@ cv::Point2d undistort(const CameraModel& c, double u, double v) {
 /// The printed grey level at (x, y) on the target's plane [m]; negative off the sheet.
 double shade(const CalibrationTarget& t, double x, double y) {
   const double s = t.spacing;
-  const double margin = 2 * s;
+  const double margin = 1.5 * s;  // as board_print prints it
   if (x < -margin || y < -margin || x > x_max(t) + margin || y > y_max(t) + margin) return -1;
   switch (t.pattern) {
     case TargetPattern::chessboard: {

@@ -297,5 +297,59 @@ TEST(BoardPrint, UnwritablePathIsNamedInTheError) {
   }
 }
 
+// The printed target is found by calibrate-camera's finder, its points a spacing apart at
+// the PNG's resolution: true scale.
+void expect_found_at_true_scale(const CalibrationTarget& target, double dpi) {
+  const fs::path path = test::test_dir("board_print") / "target.png";
+  write_target_png(target, path, {.dpi = dpi});
+  const cv::Mat image = cv::imread(path.string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(image.empty());
+  const Eigen::Vector2d page = target_page_size_mm(target, {.dpi = dpi});
+  EXPECT_EQ(image.cols, std::lround(page.x() / 25.4 * dpi));
+  EXPECT_EQ(image.rows, std::lround(page.y() / 25.4 * dpi));
+  const std::optional<std::vector<cv::Point2f>> points = find_target(image, target);
+  ASSERT_TRUE(points.has_value()) << enum_name(target.pattern);
+  const double px_per_m = dpi / kMetresPerInch;
+  const std::vector<cv::Point3f> object = target_points(target);
+  // The first point to the last of its row and to the first of the last row.
+  const auto far = [&](std::size_t i) {
+    return std::hypot(object[i].x - object[0].x, object[i].y - object[0].y) * px_per_m;
+  };
+  const std::size_t row_end = static_cast<std::size_t>(target.columns) - 1;
+  const std::size_t last_row = static_cast<std::size_t>((target.rows - 1) * target.columns);
+  EXPECT_NEAR(cv::norm((*points)[row_end] - (*points)[0]), far(row_end), 1.0);
+  EXPECT_NEAR(cv::norm((*points)[last_row] - (*points)[0]), far(last_row), 1.0);
+}
+
+TEST(TargetPng, TheDefaultChessboardIsFoundAtTrueScaleOnAnA4LandscapePage) {
+  const CalibrationTarget chessboard{TargetPattern::chessboard, 6, 9, 0.018};
+  expect_found_at_true_scale(chessboard, 100);
+  const Eigen::Vector2d page = target_page_size_mm(chessboard);
+  EXPECT_DOUBLE_EQ(page.x(), 297);
+  EXPECT_DOUBLE_EQ(page.y(), 210);
+}
+
+TEST(TargetPng, CircleGridsAreFoundAtTrueScale) {
+  expect_found_at_true_scale({TargetPattern::circles, 5, 7, 0.02}, 100);
+  expect_found_at_true_scale({TargetPattern::asymmetric_circles, 7, 4, 0.015}, 100);
+}
+
+TEST(TargetPdf, IsAPageOfTheTargetsSize) {
+  const fs::path path = test::test_dir("board_print") / "target.pdf";
+  const CalibrationTarget big{TargetPattern::chessboard, 9, 12, 0.03};
+  write_target_pdf(big, path);
+  double w = 0, h = 0;
+  ASSERT_TRUE(media_box(read_text(path), w, h));
+  // 13 x 10 squares and half a square of margin around them: 420 x 330 mm, 15 mm margins.
+  EXPECT_NEAR(w, 450 / 25.4 * 72, 0.5);
+  EXPECT_GT(h, 360 / 25.4 * 72);
+  try {
+    write_target_pdf({TargetPattern::chessboard, 1, 9, 0.02}, path);
+    FAIL() << "no Error thrown";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "rows = 1: must be an integer in [2, 50]");
+  }
+}
+
 }  // namespace
 }  // namespace markerservo

@@ -67,9 +67,6 @@ TEST(CameraCalibration, KnownIntrinsicsFromAChessboard) {
   expect_known_intrinsics(r.result.camera);
   EXPECT_LT(r.result.rms_px, 0.3);
   ASSERT_EQ(r.result.view_rms_px.size(), 9U);
-  const CameraModel& c = r.result.camera;
-  std::printf("chessboard: fx %.2f fy %.2f cx %.2f cy %.2f k1 %.4f k2 %.4f rms %.3f\n", c.fx, c.fy,
-              c.cx, c.cy, c.distortion[0], c.distortion[1], r.result.rms_px);
 }
 
 TEST(CameraCalibration, KnownIntrinsicsFromACircleGrid) {
@@ -77,18 +74,12 @@ TEST(CameraCalibration, KnownIntrinsicsFromACircleGrid) {
   const Recovered r = calibrate_rendered(target, 9);
   EXPECT_EQ(r.taken, 9);
   expect_known_intrinsics(r.result.camera);
-  const CameraModel& c = r.result.camera;
-  std::printf("circles: fx %.2f fy %.2f cx %.2f cy %.2f k1 %.4f k2 %.4f rms %.3f\n", c.fx, c.fy,
-              c.cx, c.cy, c.distortion[0], c.distortion[1], r.result.rms_px);
 }
 
 TEST(CameraCalibration, KnownIntrinsicsFromAnAsymmetricCircleGrid) {
   const CalibrationTarget target{TargetPattern::asymmetric_circles, 7, 4, 0.02};
   const Recovered r = calibrate_rendered(target, 9);
   expect_known_intrinsics(r.result.camera);
-  const CameraModel& c = r.result.camera;
-  std::printf("asym: fx %.2f fy %.2f cx %.2f cy %.2f k1 %.4f k2 %.4f rms %.3f\n", c.fx, c.fy, c.cx,
-              c.cy, c.distortion[0], c.distortion[1], r.result.rms_px);
 }
 
 const CalibrationTarget kChessboard{TargetPattern::chessboard, 6, 9, 0.025};

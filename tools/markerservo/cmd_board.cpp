@@ -4,6 +4,7 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "commands.hpp"
 #include "common.hpp"
@@ -17,6 +18,7 @@ struct BoardArgs {
   std::string png = "board.png";
   std::string pdf = "board.pdf";
   BoardPrintOptions print;
+  TargetArgs target{"markers"};
 };
 
 std::string paper_name(double width_mm, double height_mm) {
@@ -26,7 +28,28 @@ std::string paper_name(double width_mm, double height_mm) {
   return " (larger than A4)";
 }
 
+/// `board --pattern chessboard|circles|asymmetric_circles`: the camera calibration's target.
+int run_target(const BoardArgs& args) {
+  const CalibrationTarget target = target_of(args.target);
+  for_keys({{"--dpi", "dpi"}, {"--scale-bar-mm", "scale_bar_mm"}}, [&] {
+    for_flags({{"--png", args.png}}, [&] { write_target_png(target, args.png, args.print); });
+    for_flags({{"--pdf", args.pdf}}, [&] { write_target_pdf(target, args.pdf, args.print); });
+  });
+  const Eigen::Vector2d page = target_page_size_mm(target, args.print);
+  fmt::print("wrote {} ({:g} dpi)\nwrote {}\n", args.png, args.print.dpi, args.pdf);
+  fmt::print("a {}\n", describe_target(target));
+  fmt::print("page {:.0f} x {:.0f} mm{}\n", page.x(), page.y(), paper_name(page.x(), page.y()));
+  fmt::print(
+      "print at 100 % (no fit-to-page), check that the scale bar measures {:g} mm, keep it "
+      "flat; then: markerservo calibrate-camera --pattern {} --rows {} --columns {} "
+      "--square-mm {:g} ...\n",
+      args.print.scale_bar_mm, args.target.pattern, target.rows, target.columns,
+      args.target.square_mm);
+  return 0;
+}
+
 int run_board(const BoardArgs& args) {
+  if (args.target.pattern != "markers") return run_target(args);
   const Config config = config_or_default(args.config.path);
   // The library names the option's key ("dpi = 20: ...") or the file; the user sees the flag.
   for_keys({{"--dpi", "dpi"}, {"--scale-bar-mm", "scale_bar_mm"}}, [&] {
@@ -64,6 +87,15 @@ Action add_board(CLI::App& app) {
   sub->add_option("--scale-bar-mm", args->print.scale_bar_mm,
                   "length of the printed scale bar [mm], 10..250")
       ->capture_default_str();
+  std::vector<std::string> patterns{"markers"};
+  for (const std::string& name : enum_name_list<TargetPattern>()) patterns.push_back(name);
+  sub->add_option("--pattern", args->target.pattern,
+                  "markers: the marker board of the config; or a camera calibration target "
+                  "(markerservo calibrate-camera): chessboard, circles, asymmetric_circles, sized "
+                  "by --rows, --columns and --square-mm")
+      ->capture_default_str()
+      ->check(CLI::IsMember(patterns));
+  add_target_size_options(sub, args->target);
   return [args] { return run_board(*args); };
 }
 

@@ -100,7 +100,7 @@ struct TargetArgs {
   std::string pattern = "chessboard";  ///< --pattern
   int rows = 6;                        ///< --rows: points down the target
   int columns = 9;                     ///< --columns: points along a row
-  double square_mm = 25;               ///< --square-mm: square side or dot pitch [mm]
+  double square_mm = 18;  ///< --square-mm: square side or dot pitch [mm]; 9 x 6 fits A4
 };
 
 /// Registers --rows, --columns and --square-mm on `sub`.

@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "markerservo/core/board.hpp"
+#include "markerservo/core/camera_calibration.hpp"
 
 namespace markerservo {
 
@@ -27,5 +28,21 @@ void write_board_png(const BoardModel& board, const std::filesystem::path& path,
 /// Writes the same page as a vector PDF at true scale (1 pt = 1/72 inch).
 void write_board_pdf(const BoardModel& board, const std::filesystem::path& path,
                      const BoardPrintOptions& options = {});
+
+/// The page a calibration target is printed on, width and height [mm], chosen as for the board.
+[[nodiscard]] Eigen::Vector2d target_page_size_mm(const CalibrationTarget& target,
+                                                  const BoardPrintOptions& options = {});
+
+/// Writes a calibration target at true scale as a PNG (pHYs carries `dpi`): a chessboard of
+/// (columns + 1) x (rows + 1) squares, or its grid of dots (dot_diameter), on a white sheet
+/// with a margin of 1.5 spacings around its points, the cut line, a scale bar and a note
+/// naming the calibrate-camera options that find it. Errors as write_board_png; Error naming
+/// the key for a bad target (check_target).
+void write_target_png(const CalibrationTarget& target, const std::filesystem::path& path,
+                      const BoardPrintOptions& options = {});
+
+/// Writes the same page as a vector PDF at true scale.
+void write_target_pdf(const CalibrationTarget& target, const std::filesystem::path& path,
+                      const BoardPrintOptions& options = {});
 
 }  // namespace markerservo

@@ -32,7 +32,7 @@ struct CalibrationTarget {
   TargetPattern pattern = TargetPattern::chessboard;
   int rows = 6;            ///< points down the target: inner corners or dots, 2..50 [-]
   int columns = 9;         ///< points along a row, 2..50 [-]
-  double spacing = 0.025;  ///< square side or dot pitch [m]; asymmetric: half the row pitch
+  double spacing = 0.018;  ///< square side or dot pitch [m]; asymmetric: half the row pitch
 
   bool operator==(const CalibrationTarget&) const = default;
 };

@@ -26,7 +26,7 @@ struct CalibrationRenderOptions {
                                                                const CalibrationTarget& target,
                                                                int count, std::uint64_t seed = 1);
 
-/// Renders the target printed on a white sheet (a margin of two spacings around its points)
+/// Renders the target printed on a white sheet (a margin of 1.5 spacings around its points)
 /// in front of a grey wall, seen by `camera` with its distortion: every subsample's ray is
 /// traced back through the distortion (OpenCV's model, inverted by fixed-point iteration) to
 /// the target's plane. A grey BGR 8-bit image of the camera's size.
