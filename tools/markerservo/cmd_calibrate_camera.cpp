@@ -108,13 +108,14 @@ int run_calibrate_camera(const CalibrateCameraArgs& a) {
     return std::count_if(calibrator.views().begin(), calibrator.views().end(),
                          [s](const CalibrationView& v) { return v.status == s; });
   };
-  const std::string tally = fmt::format(
-      "{} view{}: {} taken, {} without the whole target, {} blurred, {} duplicates{}",
-      calibrator.views().size(), calibrator.views().size() == 1 ? "" : "s", calibrator.taken(),
-      count(ViewStatus::not_found), count(ViewStatus::blurred), count(ViewStatus::duplicate),
-      count(ViewStatus::wrong_size) > 0
-          ? fmt::format(", {} of another size", count(ViewStatus::wrong_size))
-          : std::string());
+  const std::string tally =
+      fmt::format("{} view{}: {} taken, {} without the whole target, {} blurred, {} duplicate{}{}",
+                  calibrator.views().size(), calibrator.views().size() == 1 ? "" : "s",
+                  calibrator.taken(), count(ViewStatus::not_found), count(ViewStatus::blurred),
+                  count(ViewStatus::duplicate), count(ViewStatus::duplicate) == 1 ? "" : "s",
+                  count(ViewStatus::wrong_size) > 0
+                      ? fmt::format(", {} of another size", count(ViewStatus::wrong_size))
+                      : std::string());
   fmt::print("calibrate-camera: {}\n", tally);
   if (!a.coverage.empty() && calibrator.taken() > 0) {
     const cv::Mat picture = coverage_image(calibrator.image_size(), target, calibrator.views());
