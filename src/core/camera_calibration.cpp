@@ -280,8 +280,7 @@ CameraCalibrator::CameraCalibrator(const CalibrationTarget& target,
 const CalibrationView& CameraCalibrator::add_view(const cv::Mat& image) {
   CalibrationView& v = views_.emplace_back();
   v.index = static_cast<int>(views_.size()) - 1;
-  if (size_.empty() && !image.empty()) size_ = image.size();
-  if (!image.empty() && image.size() != size_) {
+  if (!size_.empty() && !image.empty() && image.size() != size_) {
     v.status = ViewStatus::wrong_size;
     return v;
   }
@@ -290,6 +289,8 @@ const CalibrationView& CameraCalibrator::add_view(const cv::Mat& image) {
     v.status = ViewStatus::not_found;
     return v;
   }
+  // The first view with the target sets the size: a stray small image before it does not.
+  if (size_.empty()) size_ = image.size();
   v.points = std::move(*found);
   v.edge_width_px = edge_width_px(to_grey(image), v.points);
   v.shift_px = 0;

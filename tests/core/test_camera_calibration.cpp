@@ -142,9 +142,12 @@ TEST(CameraCalibration, FewerThanThreeViewsAreRefused) {
   EXPECT_FALSE(calibrator.calibrate().has_value());
   EXPECT_EQ(calibrator.add_view(renderer.render(poses[2])).status, ViewStatus::taken);
   EXPECT_TRUE(calibrator.calibrate().has_value());
+  // A 1x1 image first does not set the size the views must have.
   CameraCalibrator tiny(kChessboard);
   EXPECT_EQ(tiny.add_view(cv::Mat(1, 1, CV_8UC3, cv::Scalar(0, 0, 0))).status,
             ViewStatus::not_found);
+  EXPECT_EQ(tiny.add_view(renderer.render(poses[0])).status, ViewStatus::taken);
+  EXPECT_EQ(tiny.image_size(), cv::Size(640, 480));
 }
 
 TEST(CameraCalibration, TheRmsThresholdJudgesTheResult) {

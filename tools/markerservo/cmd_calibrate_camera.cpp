@@ -59,7 +59,7 @@ std::string view_line(const CalibrationView& v, const CalibrateCameraArgs& a,
           "rejected: a duplicate of frame {} (moved {:.1f} px, under --min-shift-px {:g})",
           frames[static_cast<std::size_t>(v.nearest)], v.shift_px, a.options.min_shift_px);
     case ViewStatus::wrong_size:
-      return fmt::format("skipped: another size than the first frame's {}x{}", size.width,
+      return fmt::format("skipped: not the {}x{} of the first view with the target", size.width,
                          size.height);
   }
   return "?";

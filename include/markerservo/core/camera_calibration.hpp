@@ -88,7 +88,7 @@ enum class ViewStatus {
   not_found,  ///< the whole target is not in the image
   blurred,    ///< edge width above max_edge_width_px
   duplicate,  ///< moved less than min_shift_px from a taken view
-  wrong_size  ///< another image size than the first view's
+  wrong_size  ///< another image size than the first view's with the target found
 };
 
 constexpr std::array<EnumName<ViewStatus>, 5> enum_names(ViewStatus) {
@@ -137,7 +137,7 @@ class CameraCalibrator {
   /// The number of views taken.
   [[nodiscard]] int taken() const;
 
-  /// The size of the first image given [px]; (0, 0) before.
+  /// The size of the first image the target was found in [px]; (0, 0) before.
   [[nodiscard]] cv::Size image_size() const { return size_; }
 
   /// Calibrates from the taken views; nullopt when fewer than options.min_views were taken.
