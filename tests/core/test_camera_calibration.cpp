@@ -34,7 +34,9 @@ struct Recovered {
 
 Recovered calibrate_rendered(const CalibrationTarget& target, int views) {
   const CameraModel truth = true_camera();
-  const CalibrationViewRenderer renderer(truth, target);
+  // Two rays per pixel along each axis: enough for sub-pixel edges, and quick under the
+  // sanitizers.
+  const CalibrationViewRenderer renderer(truth, target, {.supersample = 2});
   CameraCalibrator calibrator(target);
   int k = 0;
   for (const Eigen::Isometry3d& T : calibration_poses(truth, target, views, 7)) {
@@ -107,7 +109,7 @@ TEST(CameraCalibration, ABlurredViewIsRejected) {
 
 TEST(CameraCalibration, ADuplicateViewIsRejected) {
   const CameraModel truth = true_camera();
-  const CalibrationViewRenderer renderer(truth, kChessboard);
+  const CalibrationViewRenderer renderer(truth, kChessboard, {.supersample = 2});
   const std::vector<Eigen::Isometry3d> poses = calibration_poses(truth, kChessboard, 2, 3);
   CameraCalibrator calibrator(kChessboard);
   EXPECT_EQ(calibrator.add_view(renderer.render(poses[0], 1)).status, ViewStatus::taken);
@@ -128,7 +130,7 @@ TEST(CameraCalibration, ADuplicateViewIsRejected) {
 
 TEST(CameraCalibration, FewerThanThreeViewsAreRefused) {
   const CameraModel truth = true_camera();
-  const CalibrationViewRenderer renderer(truth, kChessboard);
+  const CalibrationViewRenderer renderer(truth, kChessboard, {.supersample = 2});
   const std::vector<Eigen::Isometry3d> poses = calibration_poses(truth, kChessboard, 3, 5);
   CameraCalibrator calibrator(kChessboard);
   EXPECT_EQ(calibrator.add_view(renderer.render(poses[0])).status, ViewStatus::taken);
@@ -152,7 +154,7 @@ TEST(CameraCalibration, FewerThanThreeViewsAreRefused) {
 
 TEST(CameraCalibration, TheRmsThresholdJudgesTheResult) {
   const CameraModel truth = true_camera();
-  const CalibrationViewRenderer renderer(truth, kChessboard);
+  const CalibrationViewRenderer renderer(truth, kChessboard, {.supersample = 2});
   CameraCalibrationOptions strict;
   strict.max_rms_px = 0.01;  // below what sub-pixel corners reach
   CameraCalibrator calibrator(kChessboard, strict);
