@@ -19,6 +19,8 @@ constexpr int kBackground = 0;
 constexpr int kPlate = 1;
 constexpr int kHandFront = 2;
 constexpr int kHandBack = 3;
+// Not a region: the instants of the shutter see different ones (BoardShader::corner_regions).
+constexpr int kMixed = -1;
 constexpr int kMarkerBase = 4;
 
 /// Linear [0, 1] to sRGB 8 bit through a table fine enough for 8-bit output.
@@ -267,32 +269,41 @@ class BoardShader {
         changed_(main_colour != Eigen::Vector3f::Ones() || lamp_colour != Eigen::Vector3f::Zero()) {
   }
 
-  /// The region ids the first instant shows at the corners of the pixels in `box`,
-  /// (box.width + 1) x (box.height + 1), row by row.
+  /// The region ids that every instant of the shutter shows at the corners of the pixels in
+  /// `box`, (box.width + 1) x (box.height + 1), row by row; kMixed where the instants differ.
   [[nodiscard]] std::vector<std::int8_t> corner_regions(const cv::Rect& box) const {
     const int bw = box.width, bh = box.height;
     std::vector<std::int8_t> ids(static_cast<std::size_t>((bw + 1) * (bh + 1)));
-    for (int j = 0; j <= bh; ++j) {
-      for (int i = 0; i <= bw; ++i) {
-        const Eigen::Vector2f& r =
-            corner_rays_[static_cast<std::size_t>((box.y + j) * (w_ + 1) + (box.x + i))];
-        Eigen::Vector2f q;
-        float shade = 0;
-        const int id =
-            ex_[0].hit(r.x(), r.y(), q) ? region(ex_[0], layout_, q, shade) : kBackground;
-        ids[static_cast<std::size_t>(j * (bw + 1) + i)] = static_cast<std::int8_t>(id);
+    for (int t = 0; t < T_; ++t) {
+      const Exposure& e = ex_[static_cast<std::size_t>(t)];
+      for (int j = 0; j <= bh; ++j) {
+        for (int i = 0; i <= bw; ++i) {
+          const std::size_t k = static_cast<std::size_t>(j * (bw + 1) + i);
+          if (t > 0 && ids[k] == kMixed) continue;
+          const Eigen::Vector2f& r =
+              corner_rays_[static_cast<std::size_t>((box.y + j) * (w_ + 1) + (box.x + i))];
+          Eigen::Vector2f q;
+          float shade = 0;
+          const auto id = static_cast<std::int8_t>(
+              e.hit(r.x(), r.y(), q) ? region(e, layout_, q, shade) : kBackground);
+          ids[k] = t == 0 || ids[k] == id ? id : static_cast<std::int8_t>(kMixed);
+        }
       }
     }
     return ids;
   }
 
-  /// The mean radiance of pixel (u, v) over its samples (one through its centre when
-  /// `uniform`), under the light field `illum` and the lamp's `lamp_illum` in front of the
-  /// room's `bg`.
+  /// Whether finding the uniform pixels (corner_regions, a ray per corner and instant) costs
+  /// less than it saves: with few instants, when the board is still or moves slowly.
+  [[nodiscard]] bool worth_finding_uniform_pixels() const { return 4 * T_ <= N_; }
+
+  /// The mean radiance of pixel (u, v) over its samples, under the light field `illum` and
+  /// the lamp's `lamp_illum` in front of the room's `bg`. A `uniform` pixel (one region at its
+  /// corners over the whole shutter) takes one ray through its centre per instant.
   [[nodiscard]] Eigen::Vector3f pixel(int u, int v, bool uniform, float illum, float lamp_illum,
                                       const cv::Vec3f& bg) const {
     Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-    const int samples = uniform ? 1 : N_;
+    const int samples = uniform ? T_ : N_;
     for (int s = 0; s < samples; ++s) {
       // Stratified and jittered: a regular grid would quantise the coverage of every pixel
       // along a straight edge alike, and bias the centroid of a square by up to 1/(2S) px.
@@ -303,7 +314,8 @@ class BoardShader {
           uniform ? kPixelCentre
                   : (static_cast<float>(s / S_) + jitter(u, v, 2 * s + 1)) / static_cast<float>(S_);
       // A fixed permutation of the samples over the shutter instants.
-      const Exposure& e = ex_[static_cast<std::size_t>(((s * kShutterStride) % N_) * T_ / N_)];
+      const Exposure& e =
+          ex_[static_cast<std::size_t>(uniform ? s : ((s * kShutterStride) % N_) * T_ / N_)];
       const Eigen::Vector2f r = ray_at(u, v, a, b);
       Eigen::Vector2f q;
       float shade = 0;
@@ -511,12 +523,12 @@ void SceneRenderer::render_board(const std::vector<SceneState>& shutter, const L
   const BoardLayout layout(board_, options_.hand);
   const BoardShader shader(ex, layout, corner_rays_, w, albedo_, sigma2, options_.supersample,
                            main_colour(change), lamp_colour(lamp_, change));
-  // For a still frame, a pixel whose four corners see the same region is uniform enough for
-  // one ray; only edge pixels get the full supersampling.
-  const bool still = ex.size() == 1;
+  // A pixel whose four corners see the same region at every instant of the shutter is uniform
+  // enough for one ray per instant; only edge pixels get the full supersampling.
+  const bool find_uniform = options_.adaptive && shader.worth_finding_uniform_pixels();
   const int bw = box->width;
   std::vector<std::int8_t> corner_id;
-  if (still) corner_id = shader.corner_regions(*box);
+  if (find_uniform) corner_id = shader.corner_regions(*box);
 
   for (int v = box->y; v < box->y + box->height; ++v) {
     auto* row = linear.ptr<cv::Vec3f>(v);
@@ -524,10 +536,11 @@ void SceneRenderer::render_board(const std::vector<SceneState>& shutter, const L
     const auto* lamp_row = lamp_field_.ptr<float>(v);
     for (int u = box->x; u < box->x + box->width; ++u) {
       bool uniform = false;
-      if (still) {
+      if (find_uniform) {
         const std::size_t k = static_cast<std::size_t>((v - box->y) * (bw + 1) + (u - box->x));
         const std::int8_t id = corner_id[k];
-        uniform = id == corner_id[k + 1] && id == corner_id[k + static_cast<std::size_t>(bw) + 1] &&
+        uniform = id != kMixed && id == corner_id[k + 1] &&
+                  id == corner_id[k + static_cast<std::size_t>(bw) + 1] &&
                   id == corner_id[k + static_cast<std::size_t>(bw) + 2];
         if (uniform && id == kBackground) continue;
       }

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "markerservo/config/config.hpp"
 #include "markerservo/core/pose.hpp"
 #include "markerservo/synth/renderer.hpp"
@@ -206,6 +208,41 @@ TEST(Renderer, MotionBlurSpreadsAnEdge) {
     return n;
   };
   EXPECT_GT(mixed(blurred), 2 * mixed(sharp));
+}
+
+// A slowly moving board (three instants over the shutter, as in most moving frames): the
+// pixels inside one region take a ray per instant instead of sixteen, with the hand and the
+// room in view. The image is the full supersampling's but for the shading inside a pixel,
+// and the markers' centroids do not move.
+TEST(Renderer, UniformPixelsOfAMovingBoardTakeOneRayPerInstantAndLookTheSame) {
+  const Config c = default_config();
+  RenderOptions adaptive;  // the hand and the room too
+  RenderOptions full = adaptive;
+  full.adaptive = false;
+  const SceneRenderer fast(c.camera, c.board, lighting_preset("clean"), adaptive, 1);
+  const SceneRenderer slow(c.camera, c.board, lighting_preset("clean"), full, 1);
+  std::vector<SceneState> shutter;
+  for (int k = 0; k < 3; ++k) {
+    shutter.push_back(state({0.02 + 0.0004 * k, -0.01, 0.9}, {0.3, -0.25, 0.2 + 0.001 * k}));
+  }
+  const cv::Mat a = fast.render(shutter, 7);
+  const cv::Mat b = slow.render(shutter, 7);
+  cv::Mat diff;
+  cv::absdiff(a, b, diff);
+  double max_diff = 0;
+  cv::minMaxLoc(diff.reshape(1), nullptr, &max_diff);
+  const double mean_diff = cv::mean(diff.reshape(1))[0];
+  std::printf("adaptive against full supersampling: %.0f levels at most, %.4f on average\n",
+              max_diff, mean_diff);
+  EXPECT_LE(max_diff, 2) << "8-bit levels";
+  EXPECT_LT(mean_diff, 0.01) << "8-bit levels";
+  EXPECT_GT(cv::countNonZero(diff.reshape(1)), 0) << "the same rays: nothing was saved";
+  const SceneState& mid = shutter[1];
+  for (std::size_t k = 0; k < 4; ++k) {
+    const Eigen::Vector2d ca = inner_centroid(a, c.camera, c.board, mid.T_camera_board, k);
+    const Eigen::Vector2d cb = inner_centroid(b, c.camera, c.board, mid.T_camera_board, k);
+    EXPECT_LT((ca - cb).norm(), 0.01) << "marker " << kMarkerNames[k];
+  }
 }
 
 }  // namespace

@@ -15,7 +15,11 @@ namespace markerservo {
 
 /// Options of the synthetic camera.
 struct RenderOptions {
-  int supersample = 4;           ///< samples per pixel along each axis (4 -> 16 samples) [1..8]
+  int supersample = 4;  ///< samples per pixel along each axis (4 -> 16 samples) [1..8]
+  /// A pixel whose four corners see one region (plate, square, room) at every instant of the
+  /// shutter takes one ray per instant instead of supersample^2: the same image but for the
+  /// shading's variation inside a pixel. Off: every pixel is supersampled.
+  bool adaptive = true;
   bool hand = true;              ///< draw the operator's hand
   BackgroundOptions background;  ///< what stands behind the board
 };
