@@ -8,11 +8,12 @@
 #include "markerservo/core/error.hpp"
 #include "markerservo/kinematics/arm_kinematics.hpp"
 #include "markerservo/robot/sim_arm.hpp"
+#include "support/units.hpp"
 
 namespace markerservo {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
+using test::kDeg;
 
 Vector6d deg(double a, double b, double c, double d, double e, double f) {
   Vector6d q;

@@ -11,6 +11,7 @@
 #include "markerservo/core/error.hpp"
 #include "markerservo/robot/melfa_sim.hpp"
 #include "support/temp_dir.hpp"
+#include "support/units.hpp"
 
 namespace markerservo {
 namespace {
@@ -18,7 +19,7 @@ namespace {
 using test::RawPeer;
 using test::wait_for;
 
-constexpr double kDeg = std::numbers::pi / 180.0;
+using test::kDeg;
 
 MelfaSimOptions options() {
   MelfaSimOptions o;

@@ -8,11 +8,12 @@
 #include "markerservo/core/error.hpp"
 #include "markerservo/robot/sim_arm.hpp"
 #include "markerservo/robot/sim_arm_sink.hpp"
+#include "support/units.hpp"
 
 namespace markerservo {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
+using test::kDeg;
 
 Vector6d twist(double vx, double vy, double vz, double wx, double wy, double wz) {
   Vector6d t;

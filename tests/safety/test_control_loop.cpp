@@ -16,45 +16,14 @@
 #include "markerservo/safety/control_loop.hpp"
 #include "markerservo/sinks/udp_sink.hpp"
 #include "markerservo/source/frame_source.hpp"
+#include "support/recording_sink.hpp"
 
 namespace markerservo {
 namespace {
 
 using namespace std::chrono_literals;
 
-/// A sink that records every command with the steady-clock time it arrived.
-class RecordingSink : public Sink {
- public:
-  struct Entry {
-    TwistCommand command;
-    ControlLoop::Clock::time_point received;
-  };
-  [[nodiscard]] std::string name() const override { return "recording"; }
-  void send(const TwistCommand& command) override {
-    const std::lock_guard lock(mutex_);
-    if (stopped_) return;
-    entries_.push_back({command, ControlLoop::Clock::now()});
-  }
-  void stop() override {
-    const std::lock_guard lock(mutex_);
-    stopped_ = true;
-    ++stop_calls_;
-  }
-  [[nodiscard]] std::vector<Entry> entries() const {
-    const std::lock_guard lock(mutex_);
-    return entries_;
-  }
-  [[nodiscard]] int stop_calls() const {
-    const std::lock_guard lock(mutex_);
-    return stop_calls_;
-  }
-
- private:
-  mutable std::mutex mutex_;
-  std::vector<Entry> entries_;
-  bool stopped_ = false;
-  int stop_calls_ = 0;
-};
+using test::RecordingSink;
 
 class ThrowingSink : public Sink {
  public:

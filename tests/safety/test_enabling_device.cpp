@@ -20,6 +20,7 @@
 #include "markerservo/safety/control_loop.hpp"
 #include "markerservo/safety/enabling_device.hpp"
 #include "support/error_of.hpp"
+#include "support/recording_sink.hpp"
 
 namespace markerservo {
 namespace {
@@ -111,28 +112,7 @@ TEST(EnablingKey, NamesResolveThroughLibevdevAndAnUnknownNameIsAnErrorNamingIt) 
   }
 }
 
-/// Records every command with the time it arrived.
-class RecordingSink : public Sink {
- public:
-  struct Entry {
-    TwistCommand command;
-    Clock::time_point received;
-  };
-  [[nodiscard]] std::string name() const override { return "recording"; }
-  void send(const TwistCommand& command) override {
-    const std::lock_guard lock(mutex_);
-    entries_.push_back({command, Clock::now()});
-  }
-  void stop() override {}
-  [[nodiscard]] std::vector<Entry> entries() const {
-    const std::lock_guard lock(mutex_);
-    return entries_;
-  }
-
- private:
-  mutable std::mutex mutex_;
-  std::vector<Entry> entries_;
-};
+using test::RecordingSink;
 
 /// A 100 Hz control loop fed a fresh twist every 5 ms, so only the dead-man halts it.
 struct Rig {

@@ -12,13 +12,14 @@
 #include "markerservo/safety/control_loop.hpp"
 #include "markerservo/sinks/melfa_sink.hpp"
 #include "melfa_test_util.hpp"
+#include "support/units.hpp"
 
 namespace markerservo {
 namespace {
 
 using test::wait_for;
 
-constexpr double kDeg = std::numbers::pi / 180.0;
+using test::kDeg;
 
 Vector6d twist(double vx, double vy, double vz, double wx, double wy, double wz) {
   Vector6d t;

@@ -7,11 +7,12 @@
 #include "markerservo/synth/footage.hpp"
 #include "markerservo/synth/scenario.hpp"
 #include "markerservo/synth/truth.hpp"
+#include "support/units.hpp"
 
 namespace markerservo {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
+using test::kDeg;
 
 Vector6d displacement_at(const Scenario& s, double t) {
   return board_displacement(s.at(0.0).T_camera_board, s.at(t).T_camera_board);
