@@ -17,6 +17,7 @@ option(MARKERSERVO_FUZZ "Build the libFuzzer targets (clang only)" OFF)
 
 include(cmake/Warnings.cmake)
 include(cmake/Dependencies.cmake)
+include(cmake/BuildSpeed.cmake)
 
 add_subdirectory(src)
 add_subdirectory(tools)

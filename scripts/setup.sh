@@ -40,8 +40,12 @@ case "$kind" in
   sanitize) flags=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DMARKERSERVO_SANITIZE=ON) ;;
   *) echo "setup: unknown build kind '$kind' (release or sanitize)" >&2; exit 2 ;;
 esac
-# A developer's ccache, when there is one, makes rebuilds of other checkouts quick.
-command -v ccache >/dev/null && flags+=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+# A developer's ccache, when there is one, makes rebuilds of other checkouts quick. It caches
+# sources compiled with the precompiled headers (cmake/Pch.cmake) only when told to trust them.
+if command -v ccache >/dev/null; then
+  flags+=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+  export CCACHE_SLOPPINESS=${CCACHE_SLOPPINESS:-pch_defines,time_macros,include_file_mtime,include_file_ctime}
+fi
 if [[ ! -f "$build/build.ninja" ]]; then
   cmake -S "$root" -B "$build" -G Ninja "${flags[@]}"
 fi

@@ -39,6 +39,11 @@ function(markerservo_layer layer)
   target_include_directories(markerservo_${layer}
     PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
   target_link_libraries(markerservo_${layer} PRIVATE $<BUILD_INTERFACE:markerservo_warnings>)
+  if(layer STREQUAL "core")
+    markerservo_pch(markerservo_core)
+  else()
+    markerservo_pch(markerservo_${layer} FROM markerservo_core)
+  endif()
   # Each source must lie in a folder of its layer.
   foreach(source IN LISTS ARGN)
     get_filename_component(folder ${source} DIRECTORY)

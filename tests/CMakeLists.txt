@@ -23,12 +23,21 @@ target_link_libraries(markerservo_test_support INTERFACE GTest::gtest)
 function(markerservo_test name)
   cmake_parse_arguments(PARSE_ARGV 1 arg "" "SLOW" "LABELS;FIXTURES")
   add_executable(${name} ${arg_UNPARSED_ARGUMENTS})
+  markerservo_unity(${name})
+  # One precompiled header for every test program: test_core's, the first.
+  if(name STREQUAL "test_core")
+    markerservo_pch(test_core HEADERS <gtest/gtest.h>)
+  else()
+    markerservo_pch(${name} FROM test_core)
+  endif()
   # libstdc++ first: GoogleTest's archive refers to std::string's members, which GCC 12 in
   # C++20 instantiates in every object. Found first in the library's archives, they would
   # pull in objects the test never calls, and with them every library those objects need.
   target_link_libraries(${name} PRIVATE stdc++)
+  # fmt for all, though not all use it: its FMT_SHARED must be the same in every program that
+  # shares the precompiled header.
   target_link_libraries(${name} PRIVATE markerservo::markerservo markerservo_test_support
-                                        markerservo_warnings
+                                        markerservo_warnings fmt::fmt
                                         GTest::gtest GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE
     MARKERSERVO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -69,12 +78,9 @@ markerservo_test(test_source source/test_frame_source.cpp source/test_camera_con
 markerservo_test(test_eval eval/test_detection_eval.cpp eval/test_plot.cpp eval/test_detection_run.cpp
                            eval/test_twist_eval.cpp eval/test_closed_loop.cpp
                            eval/test_sim_run.cpp)
-target_link_libraries(test_source PRIVATE fmt::fmt)
-target_link_libraries(test_eval PRIVATE fmt::fmt)
 markerservo_test(test_cli cli/test_cli.cpp cli/test_view_hooks.cpp
                           ${PROJECT_SOURCE_DIR}/tools/markerservo/view_hooks.cpp LABELS slow)
 target_include_directories(test_cli PRIVATE ${PROJECT_SOURCE_DIR}/tools/markerservo)
-target_link_libraries(test_cli PRIVATE fmt::fmt)
 add_dependencies(test_cli markerservo_cli)
 markerservo_test(test_cli_eval cli/test_cli_eval.cpp LABELS slow)
 add_dependencies(test_cli_eval markerservo_cli)
@@ -111,7 +117,7 @@ markerservo_test(test_servo servo/test_interaction.cpp servo/test_control_law.cp
                  SLOW "ServoController.AStillBoardOverRenderedFramesCommandsNothing")
 markerservo_test(test_safety safety/test_safety_filter.cpp safety/test_control_loop.cpp
                              safety/test_enabling_device.cpp)
-target_link_libraries(test_safety PRIVATE fmt::fmt PkgConfig::EVDEV)
+target_link_libraries(test_safety PRIVATE PkgConfig::EVDEV)
 markerservo_test(test_robot robot/test_arm_kinematics.cpp robot/test_sim_arm.cpp)
 # The robot-side sinks, the space-mouse server against the real libspnav.
 markerservo_test(test_sinks sinks/test_spnav_protocol.cpp sinks/test_spnav_server.cpp

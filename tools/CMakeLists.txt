@@ -16,6 +16,7 @@ add_executable(markerservo_cli
   markerservo/view_hooks.cpp
 )
 set_target_properties(markerservo_cli PROPERTIES OUTPUT_NAME markerservo)
+markerservo_pch(markerservo_cli HEADERS <CLI/CLI.hpp>)
 target_link_libraries(markerservo_cli PRIVATE markerservo::markerservo markerservo_warnings
                                               CLI11::CLI11 fmt::fmt)
 if(MARKERSERVO_BUILD_BENCH)
