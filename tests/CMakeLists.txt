@@ -1,10 +1,12 @@
 include(GoogleTest)
 
-# Footage that the CLI tests share, rendered once per test run by the fixture `footage`.
+# Footage that the CLI tests share, rendered once per test run by the fixture `footage`: 5 s,
+# of which the tests read at most 80 frames or stop the program earlier, with 4 rays a pixel
+# (a quarter of synth's default), which is all the detection of a clean board needs.
 set(MARKERSERVO_TEST_FOOTAGE ${CMAKE_CURRENT_BINARY_DIR}/footage/axes_clean.avi)
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/footage)
 add_test(NAME footage.axes_clean
-         COMMAND markerservo_cli synth --scenario axes --lighting clean --frames 300
+         COMMAND markerservo_cli synth --scenario axes --lighting clean --frames 150 --supersample 2
                  -o ${MARKERSERVO_TEST_FOOTAGE} --truth ${CMAKE_CURRENT_BINARY_DIR}/footage/axes_clean.csv)
 set_tests_properties(footage.axes_clean PROPERTIES FIXTURES_SETUP footage TIMEOUT 300 LABELS slow)
 
