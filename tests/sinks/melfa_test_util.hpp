@@ -159,6 +159,22 @@ class StandInController {
     const std::lock_guard lock(mutex_);
     return replies_;
   }
+  /// The median interval between its last `last` replies (all with 0) [ms], the cycle it
+  /// really kept: on a loaded machine its thread misses ticks and answers later than its
+  /// nominal cycle; 0 with fewer than two replies.
+  [[nodiscard]] double kept_cycle_ms(std::size_t last = 0) const {
+    const std::lock_guard lock(mutex_);
+    const std::size_t n = last == 0 ? reply_s_.size() : std::min(last + 1, reply_s_.size());
+    if (n < 2) return 0;
+    std::vector<double> intervals;
+    for (std::size_t i = reply_s_.size() - n + 1; i < reply_s_.size(); ++i) {
+      intervals.push_back(reply_s_[i] - reply_s_[i - 1]);
+    }
+    std::nth_element(intervals.begin(),
+                     intervals.begin() + static_cast<std::ptrdiff_t>(intervals.size() / 2),
+                     intervals.end());
+    return 1000.0 * intervals[intervals.size() / 2];
+  }
 
  private:
   void answer(const mxt::Packet& request, int to_port) {
@@ -173,6 +189,8 @@ class StandInController {
     peer_.send_to(to_port, mxt::encode(r, mxt::Direction::to_pc));
     const std::lock_guard lock(mutex_);
     ++replies_;
+    reply_s_.push_back(
+        std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count());
   }
   void take(const std::vector<std::uint8_t>& bytes, double stamp_s) {
     const mxt::Decoded d = mxt::decode(bytes, mxt::Direction::to_controller);
@@ -223,6 +241,7 @@ class StandInController {
   mutable std::mutex mutex_;
   std::vector<ReceivedMove> moves_;
   std::size_t replies_ = 0;
+  std::vector<double> reply_s_;  // when each reply went out, steady clock [s]
   std::atomic<bool> done_{false};
   std::thread thread_;
 };

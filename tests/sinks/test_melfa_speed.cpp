@@ -110,22 +110,26 @@ TEST_P(MelfaSpeed, CommandedToolNeverExceedsTheLimitOverAny100msWindow) {
   EXPECT_LE(peak, config.limits.linear_speed * (saturated ? 1.01 : 1.0));
   // It followed the footage: not held still by some fault.
   EXPECT_GT(peak, 0.6 * std::min(wanted, config.limits.linear_speed));
-  // The cycle the sink measured, reported when 20 % off its cycle_ms. The stand-in's own
-  // thread lags on a busy machine (8 ms seen for 7.11), so a matching one is judged by what
-  // the sink measured, a mismatching one (3.5 ms, at once) must be reported.
-  if (cycle_ms == 7.11) {
-    EXPECT_EQ(s.cycle_mismatch, std::abs(s.measured_cycle_ms - 7.11) > 0.2 * 7.11)
-        << s.measured_cycle_ms;
-  } else {
-    EXPECT_TRUE(s.cycle_mismatch) << s.measured_cycle_ms;
+  // The sink measures the cycle the stand-in kept (the median of its last 64 replies, as the
+  // sink's): its nominal cycle on an idle machine, longer on a loaded one, where the stand-in's
+  // thread misses ticks (a 3.5 ms stand-in kept 8 ms under a load of 7).
+  const double kept_ms = controller.kept_cycle_ms(64);
+  const double kept_all_ms = controller.kept_cycle_ms();
+  EXPECT_NEAR(s.measured_cycle_ms, kept_ms, 0.25 * std::max(kept_ms, 1.0));
+  // A mismatch with cycle_ms (7.11) is reported when the kept cycle is 20 % off it; judged
+  // here only away from that edge.
+  const double off = std::abs(kept_all_ms - 7.11) / 7.11;
+  if (off > 0.3) {
+    EXPECT_TRUE(s.cycle_mismatch) << kept_all_ms;
+  }
+  if (off < 0.1 && std::abs(kept_ms - 7.11) / 7.11 < 0.1) {
+    EXPECT_FALSE(s.cycle_mismatch) << kept_ms;
   }
   if (s.cycle_mismatch) {
     EXPECT_NE(s.cycle_message.find("sinks.melfa.cycle_ms is 7.11 ms"), std::string::npos)
         << s.cycle_message;
   }
-  if (cycle_ms > 0) {
-    EXPECT_NEAR(s.measured_cycle_ms, cycle_ms, 0.25 * cycle_ms);
-  }
+  std::printf("stand-in kept %.2f ms (last 64 replies), %.2f ms (all)\n", kept_ms, kept_all_ms);
 }
 
 std::string case_name(const ::testing::TestParamInfo<SpeedCase>& p) {
