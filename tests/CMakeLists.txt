@@ -68,7 +68,8 @@ function(markerservo_test name)
 endfunction()
 
 markerservo_test(test_core core/test_camera.cpp core/test_pose.cpp core/test_colour.cpp
-                           core/test_enum_names.cpp core/test_camera_file.cpp)
+                           core/test_enum_names.cpp core/test_camera_file.cpp
+                           core/test_camera_calibration.cpp)
 markerservo_test(test_config config/test_config.cpp config/test_config_melfa.cpp
                             config/test_config_edit.cpp)
 markerservo_test(test_board_print board_print/test_board_print.cpp)
@@ -80,7 +81,7 @@ markerservo_test(test_source source/test_frame_source.cpp source/test_camera_con
 markerservo_test(test_eval eval/test_detection_eval.cpp eval/test_plot.cpp eval/test_detection_run.cpp
                            eval/test_twist_eval.cpp eval/test_closed_loop.cpp
                            eval/test_sim_run.cpp)
-markerservo_test(test_cli cli/test_cli.cpp cli/test_view_hooks.cpp
+markerservo_test(test_cli cli/test_cli.cpp cli/test_view_hooks.cpp cli/test_cli_calibrate_camera.cpp
                           ${PROJECT_SOURCE_DIR}/tools/markerservo/view_hooks.cpp LABELS slow)
 target_include_directories(test_cli PRIVATE ${PROJECT_SOURCE_DIR}/tools/markerservo)
 add_dependencies(test_cli markerservo_cli)
