@@ -152,6 +152,18 @@ std::vector<Segment> tilt_segments() {
            [](double) { return grip(); }}};
 }
 
+std::vector<Segment> steep_segments() {
+  // Tilts far beyond the tour's 60 degrees, slowly (at most about 45 degrees a second, so a
+  // marker travels 1 to 2 px a frame and blurs less than that): each axis to 75 degrees
+  // either way, then to 80, where a marker's ring is a few pixels across the tilt.
+  return {still("still", 1.0),
+          single_axis("steep-rx", 3, 75 * kDeg, 10.0),
+          single_axis("steep-ry", 4, 75 * kDeg, 10.0),
+          single_axis("steep-rx-80", 3, 80 * kDeg, 10.0),
+          single_axis("steep-ry-80", 4, 80 * kDeg, 10.0),
+          still("still", 1.0)};
+}
+
 std::vector<Segment> edge_segments() {
   // At 0.8 m the 60 degree view is +-0.46 m wide and +-0.35 m high: these offsets put the
   // outer markers beyond the image border.
@@ -266,6 +278,7 @@ std::vector<Segment> segments_of(const std::string& name) {
   if (name == "ramp") return ramp_segments();
   if (name == "violent-shake") return violent_shake_segments();
   if (name == "light") return light_segments();
+  if (name == "steep") return steep_segments();
   if (name == "tour") {
     std::vector<Segment> all;
     for (const char* part : {"axes", "combined", "shake", "far", "tilt", "edge", "occluded"}) {
@@ -307,6 +320,7 @@ const std::vector<ScenarioInfo>& scenario_catalogue() {
          "the light changes while the board moves gently: 6500 K to 3000 K, "
          "exposure steps of one stop, a lamp switched on",
          0},
+        {"steep", "slow extreme tilts: to 75 degrees about x, about y, then to 80 degrees", 0},
     };
     for (ScenarioInfo& info : c) info.duration_s = total_duration(segments_of(info.name));
     return c;

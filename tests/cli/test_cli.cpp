@@ -111,7 +111,7 @@ TEST(Cli, UsageErrorsExitWithTwoAndRunTimeFailuresWithOne) {
        "markerservo: error: --input = " + garbage.string() + ": cannot open this video"},
       {"synth --scenario spin -o '' --truth ''", 2,
        "markerservo: error: --scenario = \"spin\": unknown scenario; known are axes, combined, "
-       "shake, far, tilt, edge, occluded, still, ramp, tour, violent-shake, light"},
+       "shake, far, tilt, edge, occluded, still, ramp, tour, violent-shake, light, steep"},
       {"eval --input synth:axes:clean --frames 2 --wrong-px 1", 2,
        "markerservo: error: --wrong-px = 1: must be in [--accurate-px = 1.5, 10000) px"},
       {"board --png /nonexistent/dir/b.png", 1,

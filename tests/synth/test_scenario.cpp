@@ -64,7 +64,7 @@ TEST(Scenario, UnknownNameListsTheKnownOnes) {
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(),
                  "\"spin\": unknown scenario; known are axes, combined, shake, far, "
-                 "tilt, edge, occluded, still, ramp, tour, violent-shake, light");
+                 "tilt, edge, occluded, still, ramp, tour, violent-shake, light, steep");
   }
 }
 
