@@ -45,6 +45,29 @@ TEST(Config, ShippedFileIsTheBuiltInDefault) {
   EXPECT_TRUE(c.board.colour("red").hsv.wraps());
 }
 
+// The shipped boards with narrow margins and with a plate of the outer squares' black: the
+// default markers and colours, the plate 3 mm beyond the outer squares (the default: 10 mm).
+TEST(Config, ShippedNarrowMarginAndBlackPlateBoards) {
+  const Config d = default_config();
+  for (const char* name : {"narrow-margins", "black-plate"}) {
+    const Config c = load_config(std::string(MARKERSERVO_SOURCE_DIR) + "/config/" + name + ".yaml");
+    EXPECT_EQ(c.board.name, name);
+    EXPECT_EQ(c.board.markers, d.board.markers) << name;
+    EXPECT_EQ(c.board.colours, d.board.colours) << name;
+    EXPECT_EQ(c.camera, d.camera) << name;
+    const double margin_x = 0.5 * c.board.width - 0.075 - 0.5 * c.board.outer_size;
+    const double margin_y = 0.5 * c.board.height - 0.044 - 0.5 * c.board.outer_size;
+    EXPECT_NEAR(margin_x, 0.003, 1e-9) << name;
+    EXPECT_NEAR(margin_y, 0.003, 1e-9) << name;
+  }
+  EXPECT_EQ(
+      load_config(std::string(MARKERSERVO_SOURCE_DIR) + "/config/narrow-margins.yaml").board.plate,
+      d.board.plate);
+  EXPECT_EQ(
+      load_config(std::string(MARKERSERVO_SOURCE_DIR) + "/config/black-plate.yaml").board.plate,
+      d.board.colour("black").print);
+}
+
 TEST(Config, RoundTripsThroughYaml) {
   Config c = default_config();
   c.camera.distortion = {0.1, -0.01, 0.001, 0.002, 0.0};
