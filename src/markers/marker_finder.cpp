@@ -79,8 +79,9 @@ float colour_contrast(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
 class SquareProbe {
  public:
   SquareProbe(const cv::Mat& bgr, const ColourLut& lut, const Eigen::Vector2d& centre,
-              const Eigen::Matrix2d& L, const Eigen::Vector2d& motion = Eigen::Vector2d::Zero())
-      : bgr_(bgr), lut_(lut), centre_(centre), L_(L) {
+              const Eigen::Matrix2d& L, const Eigen::Vector2d& motion = Eigen::Vector2d::Zero(),
+              bool paired = false, bool all_round = true)
+      : bgr_(bgr), lut_(lut), centre_(centre), L_(L), paired_(paired), all_round_(all_round) {
     // The shape's axes, in closed form for a symmetric 2 x 2 matrix.
     const Eigen::Matrix2d S = L * L.transpose();
     const double half_gap =
@@ -163,33 +164,69 @@ class SquareProbe {
   /// Fraction of the ring's directions with a sample between radii `r_lo` and `r_hi`
   /// (unit-square units, half a pixel apart) that `accept` takes, among the directions
   /// whose samples are not all outside the image; the mean linear colour of
-  /// the first accepted sample per direction into `colour` when given.
+  /// the first accepted sample per direction into `colour` when given. A stretched shape
+  /// is judged across its stretch, or all round where that says more: a square seen at a
+  /// strong tilt is as stretched as a blurred one, but its ring is whole, and across the
+  /// tilt it is thinnest, a pixel or two, where its samples miss it. All round, a direction
+  /// counts only with the opposite one (where that is in the image) when the probe and the
+  /// call are `paired`: a tilted square's ring is on both sides of it, a small blob beside a
+  /// dark line (a finger's edge) has one side. (The plate beyond is not paired: a narrow
+  /// margin leaves it on the board's inner side only.) Without `all_round`, a stretched
+  /// shape is judged across its stretch only.
   template <class Accept>
   [[nodiscard]] double scan(double r_lo, double r_hi, Accept accept,
-                            Eigen::Vector3f* colour = nullptr) const {
+                            Eigen::Vector3f* colour = nullptr, bool paired = true) const {
+    paired = paired && paired_;
+    const double across = scan_directions(r_lo, r_hi, accept, stretched_, false, colour);
+    if (!stretched_ || !all_round_) return across;
+    Eigen::Vector3f all_colour = Eigen::Vector3f::Zero();
+    const double all = scan_directions(r_lo, r_hi, accept, false, paired, &all_colour);
+    if (!(all > across)) return across;
+    if (colour != nullptr) *colour = all_colour;
+    return all;
+  }
+
+ private:
+  /// scan() over every direction of the ring or, with `across_only`, over those across the
+  /// shape's major axis; with `paired`, a direction is taken only with its opposite.
+  template <class Accept>
+  [[nodiscard]] double scan_directions(double r_lo, double r_hi, Accept& accept, bool across_only,
+                                       bool paired, Eigen::Vector3f* colour) const {
+    constexpr std::size_t kDirs = kRingSamples;
     const int n = samples_between(r_lo, r_hi);
-    int hits = 0;
-    int used = 0;
-    Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-    for (const Eigen::Vector2d& dir : ring_directions()) {
-      if (stretched_ && std::abs((L_ * dir).normalized().dot(major_)) > 0.7) continue;
-      bool seen = false;
+    std::array<bool, kDirs> seen{}, hit{};
+    std::array<Eigen::Vector3f, kDirs> first{};
+    for (std::size_t d = 0; d < kDirs; ++d) {
+      const Eigen::Vector2d& dir = ring_directions()[d];
+      if (across_only && std::abs((L_ * dir).normalized().dot(major_)) > 0.7) continue;
       for (int i = 0; i < n; ++i) {
         const cv::Vec3b* px = at(radius(r_lo, r_hi, i, n) * dir);
         if (px == nullptr) continue;
-        seen = true;
+        seen[d] = true;
         if (!accept(*px)) continue;
-        ++hits;
-        if (colour != nullptr) sum += linear_colour(*px);
+        hit[d] = true;
+        if (colour != nullptr) first[d] = linear_colour(*px);
         break;
       }
-      if (seen) ++used;
+    }
+    int hits = 0;
+    int used = 0;
+    Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+    for (std::size_t d = 0; d < kDirs; ++d) {
+      if (!seen[d]) continue;
+      ++used;
+      // The opposite direction, or one beside it: a thin ring's sample may miss it there.
+      const std::size_t opposite = (d + kDirs / 2) % kDirs;
+      const bool across = !seen[opposite] || hit[opposite] || hit[(opposite + 1) % kDirs] ||
+                          hit[(opposite + kDirs - 1) % kDirs];
+      if (!hit[d] || (paired && !across)) continue;
+      ++hits;
+      if (colour != nullptr) sum += first[d];
     }
     if (colour != nullptr && hits > 0) *colour = sum / static_cast<float>(hits);
     return used > 0 ? static_cast<double>(hits) / used : 0.0;
   }
 
- private:
   [[nodiscard]] int samples_between(double r_lo, double r_hi) const {
     const double reach = std::sqrt(std::abs(L_.determinant())) * (r_hi - r_lo);
     return std::clamp(static_cast<int>(std::ceil(reach / 0.5)) + 1, 1, 16);
@@ -203,6 +240,8 @@ class SquareProbe {
   Eigen::Vector2d centre_;
   Eigen::Matrix2d L_;
   bool stretched_ = false;
+  bool paired_ = false;
+  bool all_round_ = true;
   Eigen::Vector2d major_{1, 0};
 };
 
@@ -222,7 +261,9 @@ MarkerFinder::MarkerFinder(const BoardModel& board, const ColourLut& lut)
               linear_bgr(board.plate),
               luminance(linear_bgr(board.colour(m.inner).print)),
               colour_contrast(linear_bgr(board.colour(m.inner).print),
-                              linear_bgr(board.colour(m.outer).print))};
+                              linear_bgr(board.colour(m.outer).print)),
+              colour_contrast(linear_bgr(board.plate), linear_bgr(board.colour(m.outer).print)) >=
+                  kMinContrast};
     bool merged = false;
     for (Kind& existing : kinds_) {
       if (existing.inner == kind.inner && existing.outer == kind.outer &&
@@ -351,6 +392,16 @@ constexpr double kMinFilterRing = 0.6;
 
 // Least determinant of the weights' shape [px^2] to take it for the candidate's shape.
 constexpr double kMinShapeDet = 1e-9;
+
+/// The shorter side of the parallelogram `L` maps the unit square to [px]: its image's
+/// smaller standard deviation times sqrt(12). A square seen at a strong tilt is short across
+/// the tilt, and its ring there is as thin as a far marker's.
+double minor_side(const Eigen::Matrix2d& L) {
+  const Eigen::Matrix2d S = L * L.transpose();
+  const double half_gap =
+      std::sqrt(0.25 * (S(0, 0) - S(1, 1)) * (S(0, 0) - S(1, 1)) + S(0, 1) * S(0, 1));
+  return std::sqrt(std::max(0.0, 0.5 * (S(0, 0) + S(1, 1)) - half_gap));
+}
 
 /// The affine image of the unit square from a blob's moments: L L^T = 12 * covariance maps
 /// unit-square coordinates to pixels. Nullopt for a blob too small or too thin to map.
@@ -485,9 +536,15 @@ struct OuterLike {
 /// it; a plate in the shade may be dark enough for the outer colour's range, which this
 /// tells apart. The circle stays on the plate (markers sit a few millimetres from its edge)
 /// and crosses the square's corners on about an eighth of its length, whatever the rotation.
+/// And the plate seen there must differ from the ring seen (`ring_colour`) as their prints
+/// do, if by less (`min_contrast` of colour_contrast of the prints): a plate dimmed by a
+/// grazing light passes for the outer colour, and a blob of noise in it has a ring and a
+/// "plate" of one colour. A plate printed in the outer colour shows no such difference,
+/// and none is asked of it.
 double plate_fraction(const SquareProbe& probe, double outer_ratio,
-                      const Eigen::Vector3f& inner_colour, float inner_print_luma,
-                      const Eigen::Vector3f& plate_print, const Eigen::Vector3f& outer_print) {
+                      const Eigen::Vector3f& inner_colour, const Eigen::Vector3f& ring_colour,
+                      float inner_print_luma, const Eigen::Vector3f& plate_print,
+                      const Eigen::Vector3f& outer_print, float min_contrast) {
   // Glare on the inner square can make it brighter than its print under the plate's
   // light; the plate is never seen brighter than white.
   const float gain = std::min(luminance(inner_colour) / inner_print_luma,
@@ -495,21 +552,29 @@ double plate_fraction(const SquareProbe& probe, double outer_ratio,
   const Eigen::Vector3f outer_seen = gain * outer_print;
   // A pixel nearer the plate than the outer colour is further than half their distance.
   const float half = 0.25f * (gain * plate_print - outer_seen).squaredNorm();
-  return probe.scan(
+  Eigen::Vector3f plate_seen = Eigen::Vector3f::Zero();
+  const double fraction = probe.scan(
       kPlateCircle * outer_ratio, kPlateCircle * outer_ratio,
-      [&](const cv::Vec3b& px) { return (linear_colour(px) - outer_seen).squaredNorm() > half; });
+      [&](const cv::Vec3b& px) { return (linear_colour(px) - outer_seen).squaredNorm() > half; },
+      &plate_seen, false);
+  if (fraction > 0 && colour_contrast(plate_seen, ring_colour) <
+                          min_contrast * colour_contrast(plate_print, outer_print)) {
+    return 0.0;
+  }
+  return fraction;
 }
 
-/// The ring test at the measured size and place (`probe`, inner side `inner_side` [px]):
-/// the fraction of the ring's directions at the band radius `ring_r` of class `outer`. A
-/// small marker's ring is only a few pixels wide and its samples lie within a pixel of an
-/// edge, where blur mixes the colours: a thin one, or one `blurred` by a fast motion, is
-/// scanned across its width, mixes included.
+/// The ring test at the measured size and place (`probe`, inner side `inner_side` [px], its
+/// shorter side `short_side` [px]): the fraction of the ring's directions at the band radius
+/// `ring_r` of class `outer`. A small marker's ring is only a few pixels wide and its
+/// samples lie within a pixel of an edge, where blur mixes the colours: a thin one (also
+/// across a strong tilt), or one `blurred` by a fast motion, is scanned across its width,
+/// mixes included.
 double measured_ring(const SquareProbe& probe, double ring_r, std::uint8_t outer, double inner_side,
-                     bool blurred, const OuterLike& outer_like) {
+                     double short_side, bool blurred, const OuterLike& outer_like) {
   const double ring = probe.ring(ring_r, outer, nullptr);
   const double needed = inner_side >= kLargeSide ? kMinRingLarge : kMinRing;
-  if ((inner_side < kThinMeasuredSide || blurred) && ring < needed) {
+  if ((short_side < kThinMeasuredSide || blurred) && ring < needed) {
     return std::max(ring, probe.scan(kMeasuredScanFrom, kMeasuredScanTo, outer_like));
   }
   return ring;
@@ -671,8 +736,17 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   // filter ring. A blob of the inner colour elsewhere has no such ring. The first look is a
   // generous one; the test at the measured size below decides. Colours are mixed in linear
   // light, the way the optics mix them (linear_colour).
-  const SquareProbe first(bgr, lut_, blob.centroid, *L, motion);
-  const bool small = blob.area < kSmallBlobArea;
+  // A small blob judged all round takes a direction of its ring only with the opposite one.
+  // On a plate of the outer colour the ring never thins across a tilt (the plate goes on
+  // where the outer square ends) and the plate test says nothing: a stretched shape is
+  // judged across its stretch only, and only a small blob's ring as a thin one, as a blob
+  // in a dark room would be.
+  const bool paired = blob.area < kSmallBlobArea;
+  const bool tilt_tests = kind.plate_unlike_outer;
+  const SquareProbe first(bgr, lut_, blob.centroid, *L, motion, paired, tilt_tests);
+  // A blob short across a strong tilt has a ring as thin as a small one's there.
+  const bool small =
+      blob.area < kSmallBlobArea || (tilt_tests && minor_side(*L) < std::sqrt(kSmallBlobArea));
   const bool relaxed = small && blob.area >= kMinScannedArea;
   // A square that tracking saw move fast may be blurred: the blur widens its blob over the
   // inner part of the ring, whose first look then tries smaller radii too, and leaves its
@@ -682,6 +756,9 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   double first_look =
       first_ring_look(first, lut_, kind.outer, ring_r, small || blurred, relaxed, outer_colour);
   if (!(first_look > 0)) return false;
+  // The ring's mean colour, before a thin ring's darkest sample stands in for it: what the
+  // plate beyond must differ from.
+  const Eigen::Vector3f ring_colour = outer_colour;
   if (relaxed) nearest_to_print(first, lut_, kind.outer, kind.outer_print, outer_colour);
   const std::optional<Eigen::Vector3f> inner_colour = mean_inner_colour(first, lut_, kind.inner);
   if (!inner_colour) return false;
@@ -703,22 +780,32 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   }
   if (first_look < kMinRing) return false;
   // And the outer square ends in the plate (or, on a board with filter squares, in no more
-  // of the filter colour): a blob on a wall of the outer colour has no plate around it.
+  // of the filter colour): a blob on a wall of the outer colour has no plate around it. A
+  // dim, noisy inner square (blue under the evening's warm light) classifies as a blob
+  // smaller than the square, and its circle falls short of the plate, inside the ring:
+  // where the blob's circle sees some plate, the circle at the measured size decides.
+  const auto plate_around = [&](const SquareProbe& probe) {
+    return plate_fraction(probe, outer_ratio_, *inner_colour, ring_colour, kind.inner_print_luma,
+                          kind.plate_print, kind.outer_print, kMinContrast);
+  };
+  const bool plate_test = filter_ratio_ <= 0 && kind.inner_print_luma > kMinInnerPrintLuma;
+  double plate = 1.0;
   if (filter_ratio_ > 0) {
     const double beyond = 0.5 * std::numbers::sqrt2 * filter_ratio_ + kBeyondFilter;
     if (first.ring(beyond, kind.filter, nullptr) > kMaxFilterBeyond) return false;
-  } else if (kind.inner_print_luma > kMinInnerPrintLuma &&
-             plate_fraction(first, outer_ratio_, *inner_colour, kind.inner_print_luma,
-                            kind.plate_print, kind.outer_print) < kMinPlate) {
-    return false;
+  } else if (plate_test) {
+    plate = plate_around(first);
+    if (!(plate > 0)) return false;
   }
   const std::optional<MeasuredSquare> m =
       measure_square(bgr, first, *line, blob.centroid, *L, ring_r);
   if (!m) return false;
+  const SquareProbe measured(bgr, lut_, m->centre, m->L, motion, paired, tilt_tests);
+  if (plate_test && plate < kMinPlate && plate_around(measured) < kMinPlate) return false;
   // The same ring test at the measured size and place.
-  const SquareProbe measured(bgr, lut_, m->centre, m->L, motion);
   const double inner_side = std::sqrt(std::abs(m->L.determinant()));
-  c.ring = measured_ring(measured, ring_r, kind.outer, inner_side, blurred, outer_like);
+  c.ring = measured_ring(measured, ring_r, kind.outer, inner_side,
+                         tilt_tests ? minor_side(m->L) : inner_side, blurred, outer_like);
   // A small marker's ring needs fewer directions in the outer colour. Motion blur smears
   // the inner colour over the ring along the motion: the ring then holds on the sides
   // only. The board model, not the ring, rejects what gets through.

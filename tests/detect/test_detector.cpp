@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <array>
 #include <opencv2/imgproc.hpp>
 
 #include "markerservo/config/config.hpp"
@@ -255,6 +256,57 @@ TEST(FastDetector, EveningViolentShakeKeepsEveryMarker) {
   EXPECT_EQ(s.wrong, 0);
   EXPECT_EQ(s.all_found, s.frames);
   EXPECT_LT(s.rms(), 0.5);
+}
+
+/// The shipped board of `name` (config/NAME.yaml).
+Config shipped(const std::string& name) {
+  return load_config(std::string(MARKERSERVO_SOURCE_DIR) + "/config/" + name + ".yaml");
+}
+
+/// `steep` at its largest tilts to 75 degrees, tracked from two frames before: +75 degrees
+/// about x (frame 105) and about y (405); in the release build also -75 about x (255) and
+/// about y (555). The scores of the frames at 73.5 to 75 degrees, added up.
+Score steep_at_75_degrees(const Config& c, const std::string& preset) {
+  constexpr std::array<int, 4> kPeaks{105, 405, 255, 555};
+  Score all;
+  for (std::size_t i = 0; i < static_cast<std::size_t>(frames_for_build(2, 4)); ++i) {
+    const int peak = kPeaks[i];
+    const Score s = run_scenario(c, "fast", true, "steep", preset, 3, 1, peak - 2);
+    all.frames += s.frames;
+    all.all_found += s.all_found;
+    all.wrong += s.wrong;
+    all.sum_sq += s.sum_sq;
+    all.measured += s.measured;
+    all.max_error = std::max(all.max_error, s.max_error);
+  }
+  return all;
+}
+
+// `steep` at 73.5 to 75 degrees of tilt in the cluttered room: across the tilt each inner
+// square is 3 to 4 px and its black ring 2 px, a blur of the plate, the black and (JPEG's
+// halved chroma) the inner colour. Such a square is as stretched as a blurred one; judged
+// only across its stretch, where its ring is thinnest, 1 to 4 markers were lost in most of
+// these frames. Judged all round and scanned across its thin side, every marker is found
+// in all of them but one (morning, a frame searched whole: 11 of 12 in the release build).
+TEST(FastDetector, FindsEveryMarkerOfABoardTiltedTo75Degrees) {
+  for (const char* preset : {"morning", "afternoon"}) {
+    const Score s = steep_at_75_degrees(default_config(), preset);
+    EXPECT_EQ(s.wrong, 0) << preset;
+    EXPECT_GE(s.all_found, s.frames - 1) << preset;
+    EXPECT_LT(s.rms(), 0.25) << preset;
+  }
+}
+
+// The board with narrow margins (config/narrow-margins.yaml: the plate ends 3 mm beyond
+// the outer squares, 2 px at 0.8 m) at 75 degrees: the circle the plate test looks at lies
+// beyond the plate on the board's outer sides, and on the plate on its inner sides.
+TEST(FastDetector, NarrowMarginsTiltedTo75Degrees) {
+  for (const char* preset : {"morning", "afternoon"}) {
+    const Score s = steep_at_75_degrees(shipped("narrow-margins"), preset);
+    EXPECT_EQ(s.wrong, 0) << preset;
+    EXPECT_EQ(s.all_found, s.frames) << preset;
+    EXPECT_LT(s.rms(), 0.25) << preset;
+  }
 }
 
 TEST(FastDetector, TracksAStillBoardInWindows) {

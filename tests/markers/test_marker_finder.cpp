@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
@@ -32,10 +33,10 @@ class Finder {
 
   [[nodiscard]] std::vector<MarkerCandidate> find(
       const cv::Mat& bgr, std::uint8_t wanted = 0x0f,
-      const Eigen::Vector2d& motion = Eigen::Vector2d::Zero()) const {
+      const Eigen::Vector2d& motion = Eigen::Vector2d::Zero(), int step = 1) const {
     cv::Mat classes;
-    lut_.classify(bgr, {0, 0, bgr.cols, bgr.rows}, 1, classes);
-    return finder_.find(bgr, find_blobs(classes, {0, 0}, 1, finder_.inner_classes()), wanted,
+    lut_.classify(bgr, {0, 0, bgr.cols, bgr.rows}, step, classes);
+    return finder_.find(bgr, find_blobs(classes, {0, 0}, step, finder_.inner_classes()), wanted,
                         motion);
   }
   [[nodiscard]] const MarkerFinder& finder() const { return finder_; }
@@ -144,6 +145,77 @@ TEST(MarkerFinder, AMotionBlurredMarkerWhenTheMotionIsKnown) {
   cv::Mat bare = plate();
   cv::rectangle(bare, cv::Rect(73, 53, 14, 14), kGreen, cv::FILLED);
   EXPECT_TRUE(f.find(motion_blurred(bare, along, 12), 0x0f, 10.0 * along).empty());
+}
+
+/// A marker seen at `tilt` [rad] about the image's u axis, as a camera far from it sees it:
+/// its squares foreshortened along v by cos(tilt), the inner square `side` px wide centred at
+/// `centre`, the outer square twice as wide, at the top left corner of a plate that ends
+/// `margin` px (before the foreshortening) beyond its left and top sides and reaches the
+/// image's edge on the right and at the bottom, on `background`; the plate is `plate_colour`.
+/// Drawn 8 times finer,
+/// averaged down and blurred in linear light as a lens would (sigma 0.6 px), then through a
+/// JPEG round trip at quality 80, whose halved chroma spreads each colour over a thin ring.
+cv::Mat tilted_marker(const Eigen::Vector2d& centre, double side, double tilt,
+                      const cv::Scalar& inner, double margin, const cv::Scalar& background,
+                      const cv::Scalar& plate_colour = kPlate, cv::Size size = {96, 64}) {
+  constexpr int kUp = 8;
+  const double squash = std::cos(tilt);
+  cv::Mat big(size.height * kUp, size.width * kUp, CV_8UC3, background);
+  const auto bgr = [](const cv::Scalar& c) {
+    return cv::Vec3b(static_cast<std::uint8_t>(c[0]), static_cast<std::uint8_t>(c[1]),
+                     static_cast<std::uint8_t>(c[2]));
+  };
+  big.forEach<cv::Vec3b>([&](cv::Vec3b& p, const int* pos) {
+    const Eigen::Vector2d uv((pos[1] + 0.5) / kUp - 0.5, (pos[0] + 0.5) / kUp - 0.5);
+    const Eigen::Vector2d q((uv.x() - centre.x()), (uv.y() - centre.y()) / squash);
+    const double reach = q.cwiseAbs().maxCoeff();
+    if (reach <= 0.5 * side) {
+      p = bgr(inner);
+    } else if (reach <= side) {
+      p = bgr(kBlack);
+    } else if (q.x() >= -(side + margin) && q.y() >= -(side + margin)) {
+      p = bgr(plate_colour);
+    }
+  });
+  cv::Mat linear(big.size(), CV_32FC3);
+  const std::array<float, 256>& to_linear = srgb_to_linear_table();
+  big.forEach<cv::Vec3b>([&](const cv::Vec3b& p, const int* pos) {
+    linear.at<cv::Vec3f>(pos[0], pos[1]) = {to_linear[p[0]], to_linear[p[1]], to_linear[p[2]]};
+  });
+  cv::Mat small;
+  cv::resize(linear, small, size, 0, 0, cv::INTER_AREA);
+  cv::GaussianBlur(small, small, {0, 0}, 0.6);
+  std::vector<std::uint8_t> jpeg;
+  cv::imencode(".jpg", encoded_srgb(small), jpeg, {cv::IMWRITE_JPEG_QUALITY, 80});
+  return cv::imdecode(jpeg, cv::IMREAD_COLOR);
+}
+
+// A marker at 75 degrees of tilt, found on the full-frame search's grid of every second
+// pixel: its green square 24 px wide and 6 px high, its black ring 12 px wide beside it and
+// 3 px across the tilt, where the lens and JPEG's halved chroma leave it a band of dark
+// green. Its shape is stretched as a blurred one is, but its ring is whole: judged across
+// the tilt only, where its samples miss the thin ring, it failed. Its centre within 0.3 px
+// (JPEG's chroma blocks move it by 0.23 to 0.26 px across the tilt; 0.01 without JPEG); and
+// the same with the plate ending 3 px (2.5 mm) beyond the outer square on the
+// left and at the top, as at a board's corner. Without a ring, or on a wall of the outer
+// colour, it is no marker.
+TEST(MarkerFinder, AMarkerAt75DegreesOfTilt) {
+  const Finder f;
+  const Eigen::Vector2d centre(47.3, 31.6);
+  const double tilt = 75.0 * std::numbers::pi / 180.0;
+  const cv::Scalar kRoom(120, 110, 100);  // a grey-blue wall
+  for (const double margin : {12.0, 3.0}) {
+    const std::vector<MarkerCandidate> c =
+        f.find(tilted_marker(centre, 24, tilt, kGreen, margin, kRoom), 0x0f, {0, 0}, 2);
+    ASSERT_EQ(c.size(), 1u) << "margin " << margin;
+    EXPECT_EQ(c[0].markers, 0x02);
+    EXPECT_LT((c[0].uv - centre).norm(), 0.3) << "margin " << margin;
+  }
+  cv::Mat bare(64, 96, CV_8UC3, kPlate);
+  cv::rectangle(bare, cv::Rect(35, 29, 24, 6), kGreen, cv::FILLED);
+  EXPECT_TRUE(f.find(bare, 0x0f, {0, 0}, 2).empty());
+  EXPECT_TRUE(
+      f.find(tilted_marker(centre, 24, tilt, kGreen, 3, kBlack, kBlack), 0x0f, {0, 0}, 2).empty());
 }
 
 // A hard-edged square's centre is the mean of its pixels' centres, to rounding; its outer

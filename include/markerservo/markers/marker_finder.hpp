@@ -49,7 +49,8 @@ class MarkerFinder {
     Eigen::Vector3f outer_print = Eigen::Vector3f::Zero();  // printed outer colour, linear BGR
     Eigen::Vector3f plate_print = Eigen::Vector3f::Zero();  // printed plate colour, linear BGR
     float inner_print_luma = 0;                             // printed inner colour's luminance
-    float print_contrast = 0;  // colour_contrast of the inner and outer prints
+    float print_contrast = 0;        // colour_contrast of the inner and outer prints
+    bool plate_unlike_outer = true;  // the plate's print differs from the outer's (a ring ends)
   };
   [[nodiscard]] bool refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind,
                             const Eigen::Vector2d& motion, MarkerCandidate& c) const;
