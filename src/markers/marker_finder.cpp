@@ -101,6 +101,11 @@ class SquareProbe {
         major_ = along;
       }
     }
+    if (stretched_) {
+      for (std::size_t d = 0; d < along_.size(); ++d) {
+        along_[d] = std::abs((L_ * ring_directions()[d]).normalized().dot(major_)) > 0.7;
+      }
+    }
   }
 
   /// The pixel at unit-square coordinates `q`, or nullptr outside the image.
@@ -176,29 +181,16 @@ class SquareProbe {
   template <class Accept>
   [[nodiscard]] double scan(double r_lo, double r_hi, Accept accept,
                             Eigen::Vector3f* colour = nullptr, bool paired = true) const {
-    paired = paired && paired_;
-    const double across = scan_directions(r_lo, r_hi, accept, stretched_, false, colour);
-    if (!stretched_ || !all_round_) return across;
-    Eigen::Vector3f all_colour = Eigen::Vector3f::Zero();
-    const double all = scan_directions(r_lo, r_hi, accept, false, paired, &all_colour);
-    if (!(all > across)) return across;
-    if (colour != nullptr) *colour = all_colour;
-    return all;
-  }
-
- private:
-  /// scan() over every direction of the ring or, with `across_only`, over those across the
-  /// shape's major axis; with `paired`, a direction is taken only with its opposite.
-  template <class Accept>
-  [[nodiscard]] double scan_directions(double r_lo, double r_hi, Accept& accept, bool across_only,
-                                       bool paired, Eigen::Vector3f* colour) const {
     constexpr std::size_t kDirs = kRingSamples;
+    const bool all_round = stretched_ && all_round_;
+    paired = paired && paired_;
+    // One pass over the directions either judgement needs: the first accepted sample of each.
     const int n = samples_between(r_lo, r_hi);
     std::array<bool, kDirs> seen{}, hit{};
     std::array<Eigen::Vector3f, kDirs> first{};
     for (std::size_t d = 0; d < kDirs; ++d) {
+      if (stretched_ && along_[d] && !all_round) continue;
       const Eigen::Vector2d& dir = ring_directions()[d];
-      if (across_only && std::abs((L_ * dir).normalized().dot(major_)) > 0.7) continue;
       for (int i = 0; i < n; ++i) {
         const cv::Vec3b* px = at(radius(r_lo, r_hi, i, n) * dir);
         if (px == nullptr) continue;
@@ -209,24 +201,35 @@ class SquareProbe {
         break;
       }
     }
-    int hits = 0;
-    int used = 0;
-    Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-    for (std::size_t d = 0; d < kDirs; ++d) {
-      if (!seen[d]) continue;
-      ++used;
-      // The opposite direction, or one beside it: a thin ring's sample may miss it there.
-      const std::size_t opposite = (d + kDirs / 2) % kDirs;
-      const bool across = !seen[opposite] || hit[opposite] || hit[(opposite + 1) % kDirs] ||
+    // Across the stretch (or all round for a shape that is not stretched), unpaired.
+    const auto judge = [&](bool across_only, bool pair, Eigen::Vector3f* mean) {
+      int hits = 0;
+      int used = 0;
+      Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+      for (std::size_t d = 0; d < kDirs; ++d) {
+        if (!seen[d] || (across_only && along_[d])) continue;
+        ++used;
+        // The opposite direction, or one beside it: a thin ring's sample may miss it there.
+        const std::size_t opposite = (d + kDirs / 2) % kDirs;
+        const bool both = !seen[opposite] || hit[opposite] || hit[(opposite + 1) % kDirs] ||
                           hit[(opposite + kDirs - 1) % kDirs];
-      if (!hit[d] || (paired && !across)) continue;
-      ++hits;
-      if (colour != nullptr) sum += first[d];
-    }
-    if (colour != nullptr && hits > 0) *colour = sum / static_cast<float>(hits);
-    return used > 0 ? static_cast<double>(hits) / used : 0.0;
+        if (!hit[d] || (pair && !both)) continue;
+        ++hits;
+        if (mean != nullptr) sum += first[d];
+      }
+      if (mean != nullptr && hits > 0) *mean = sum / static_cast<float>(hits);
+      return used > 0 ? static_cast<double>(hits) / used : 0.0;
+    };
+    const double across = judge(stretched_, false, colour);
+    if (!all_round) return across;
+    Eigen::Vector3f all_colour = Eigen::Vector3f::Zero();
+    const double all = judge(false, paired, colour != nullptr ? &all_colour : nullptr);
+    if (!(all > across)) return across;
+    if (colour != nullptr) *colour = all_colour;
+    return all;
   }
 
+ private:
   [[nodiscard]] int samples_between(double r_lo, double r_hi) const {
     const double reach = std::sqrt(std::abs(L_.determinant())) * (r_hi - r_lo);
     return std::clamp(static_cast<int>(std::ceil(reach / 0.5)) + 1, 1, 16);
@@ -242,6 +245,7 @@ class SquareProbe {
   bool stretched_ = false;
   bool paired_ = false;
   bool all_round_ = true;
+  std::array<bool, kRingSamples> along_{};  // directions along a stretched shape's major axis
   Eigen::Vector2d major_{1, 0};
 };
 
