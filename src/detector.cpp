@@ -89,7 +89,13 @@ class FastDetector final : public Detector {
         lut_(board.colours),
         finder_(board, lut_),
         matcher_(board),
-        adapter_(board, options.classifier) {}
+        adapter_(board, options.classifier) {
+    // Eigen's vectors start uninitialised: a board first seen with three markers is
+    // predicted with no perspective part yet, not with whatever the memory held.
+    velocity_.fill(Eigen::Vector2d::Zero());
+    residual_.fill(Eigen::Vector2d::Zero());
+    layout_.fill(Eigen::Vector2d::Zero());
+  }
 
   Detection detect(const cv::Mat& frame) override {
     Detection det;
