@@ -97,14 +97,15 @@ DriftRun warm_drift(ColourAdaptation adaptation, int end_frames) {
 
 // Under the evening's warm lamp, light drifting to 3000 K (the camera's white balance fixed)
 // darkens the blue square below its calibrated range: the calibrated classifier loses marker
-// D, the adapted one keeps all four, with no wrong identity either way.
+// D (in 2 of the 3 frames at 3000 K: what is left of its blob is measured, the plate test at
+// the measured size), the adapted one keeps all four, with no wrong identity either way.
 TEST(ColourAdapter, KeepsTheBlueMarkerWhenTheLightTurnsWarm) {
   constexpr int kEnd = 3;
   const DriftRun off = warm_drift(ColourAdaptation::off, kEnd);
   const DriftRun board = warm_drift(ColourAdaptation::board, kEnd);
   EXPECT_EQ(off.wrong, 0);
   EXPECT_EQ(board.wrong, 0);
-  EXPECT_EQ(off.all_four, 0) << "the calibrated ranges should lose a marker at 3000 K";
+  EXPECT_LT(off.all_four, kEnd) << "the calibrated ranges should lose a marker at 3000 K";
   EXPECT_EQ(board.all_four, kEnd);
 }
 
