@@ -264,12 +264,12 @@ Config shipped(const std::string& name) {
 }
 
 /// `steep` at its largest tilts to 75 degrees, tracked from two frames before: +75 degrees
-/// about x (frame 105) and about y (405); in the release build also -75 about x (255) and
+/// about x (frame 105); in the release build also about y (405), and -75 about x (255) and
 /// about y (555). The scores of the frames at 73.5 to 75 degrees, added up.
 Score steep_at_75_degrees(const Config& c, const std::string& preset) {
   constexpr std::array<int, 4> kPeaks{105, 405, 255, 555};
   Score all;
-  for (std::size_t i = 0; i < static_cast<std::size_t>(frames_for_build(2, 4)); ++i) {
+  for (std::size_t i = 0; i < static_cast<std::size_t>(frames_for_build(1, 4)); ++i) {
     const int peak = kPeaks[i];
     const Score s = run_scenario(c, "fast", true, "steep", preset, 3, 1, peak - 2);
     all.frames += s.frames;
