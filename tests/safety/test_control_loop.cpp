@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <mutex>
 #include <stdexcept>
@@ -151,12 +152,25 @@ TEST(ControlLoop, DrivesTheSimulatedArmWithinTheSpeedLimit) {
     loop.stop();
   }
   const auto sent = commands.entries();
-  double last_v = 0, peak_v = 0;
+  // The acceleration between two commands the sink took, over the loop's time between them:
+  // a sink busy when a command is due takes the newest one when it is free (on a loaded
+  // machine the lane's thread once missed commands 12 to 19 at the start), so two commands it
+  // took can lie several periods apart, and so may their speeds.
+  double last_v = 0, last_t = 0, peak_v = 0;
+  std::uint64_t last_sequence = 0;
   for (const auto& e : sent) {
     const double v = e.command.twist.head<3>().norm();
     EXPECT_LE(v, limits.linear_speed + 1e-12) << e.command.sequence;
-    EXPECT_LE(v - last_v, limits.linear_accel * period_s + 1e-12) << e.command.sequence;
+    if (e.command.sequence > 0) {
+      const double periods = static_cast<double>(e.command.sequence - last_sequence);
+      EXPECT_LE(v - last_v, limits.linear_accel * period_s * periods + 1e-12)
+          << "command " << e.command.sequence << " after " << last_sequence;
+      EXPECT_LE(v - last_v, limits.linear_accel * (e.command.time_s - last_t) + 1e-9)
+          << "command " << e.command.sequence << " after " << last_sequence;
+    }
     last_v = v;
+    last_t = e.command.time_s;
+    last_sequence = e.command.sequence;
     peak_v = std::max(peak_v, v);
   }
   EXPECT_GT(peak_v, 0.1);  // it did move, toward the limit
