@@ -58,9 +58,6 @@ void draw_marker(cv::Mat& img, cv::Point tl, int side, const cv::Scalar& inner =
 
 cv::Mat plate(int rows = 120, int cols = 160) { return {rows, cols, CV_8UC3, kPlate}; }
 
-/// A marker rotated by `angle` [rad] with its inner square's centre at `centre` [px] and
-/// side `side` [px], drawn 8 times finer and averaged down in linear light, as a lens
-
 /// Linear light [0, 1] (CV_32FC3) as 8-bit sRGB.
 cv::Mat encoded_srgb(const cv::Mat& linear) {
   cv::Mat out(linear.size(), CV_8UC3);
@@ -74,6 +71,19 @@ cv::Mat encoded_srgb(const cv::Mat& linear) {
   });
   return out;
 }
+
+/// 8-bit sRGB as linear light [0, 1] (CV_32FC3).
+cv::Mat decoded_linear(const cv::Mat& srgb) {
+  const std::array<float, 256>& to_linear = srgb_to_linear_table();
+  cv::Mat linear(srgb.size(), CV_32FC3);
+  srgb.forEach<cv::Vec3b>([&](const cv::Vec3b& p, const int* pos) {
+    linear.at<cv::Vec3f>(pos[0], pos[1]) = {to_linear[p[0]], to_linear[p[1]], to_linear[p[2]]};
+  });
+  return linear;
+}
+
+/// A marker rotated by `angle` [rad] with its inner square's centre at `centre` [px] and
+/// side `side` [px], drawn 8 times finer and averaged down in linear light, as a lens
 /// would: edge pixels hold the mix of the colours in proportion to their areas.
 cv::Mat subpixel_marker(const Eigen::Vector2d& centre, double side, double angle,
                         cv::Size size = {96, 80}) {
@@ -93,24 +103,15 @@ cv::Mat subpixel_marker(const Eigen::Vector2d& centre, double side, double angle
            static_cast<std::uint8_t>(kBlack[2])};
     }
   });
-  cv::Mat linear(big.size(), CV_32FC3);
-  const std::array<float, 256>& to_linear = srgb_to_linear_table();
-  big.forEach<cv::Vec3b>([&](const cv::Vec3b& p, const int* pos) {
-    linear.at<cv::Vec3f>(pos[0], pos[1]) = {to_linear[p[0]], to_linear[p[1]], to_linear[p[2]]};
-  });
   cv::Mat small;
-  cv::resize(linear, small, size, 0, 0, cv::INTER_AREA);
+  cv::resize(decoded_linear(big), small, size, 0, 0, cv::INTER_AREA);
   return encoded_srgb(small);
 }
 
 /// `img` smeared along `along` over `length` px, as a shutter open while the image moves,
 /// in linear light.
 cv::Mat motion_blurred(const cv::Mat& img, const Eigen::Vector2d& along, int length) {
-  const std::array<float, 256>& to_linear = srgb_to_linear_table();
-  cv::Mat linear(img.size(), CV_32FC3);
-  img.forEach<cv::Vec3b>([&](const cv::Vec3b& p, const int* pos) {
-    linear.at<cv::Vec3f>(pos[0], pos[1]) = {to_linear[p[0]], to_linear[p[1]], to_linear[p[2]]};
-  });
+  const cv::Mat linear = decoded_linear(img);
   const int k = length + 1;
   cv::Mat kernel = cv::Mat::zeros(k, k, CV_32F);
   const Eigen::Vector2d d = along.normalized();
@@ -177,13 +178,8 @@ cv::Mat tilted_marker(const Eigen::Vector2d& centre, double side, double tilt,
       p = bgr(plate_colour);
     }
   });
-  cv::Mat linear(big.size(), CV_32FC3);
-  const std::array<float, 256>& to_linear = srgb_to_linear_table();
-  big.forEach<cv::Vec3b>([&](const cv::Vec3b& p, const int* pos) {
-    linear.at<cv::Vec3f>(pos[0], pos[1]) = {to_linear[p[0]], to_linear[p[1]], to_linear[p[2]]};
-  });
   cv::Mat small;
-  cv::resize(linear, small, size, 0, 0, cv::INTER_AREA);
+  cv::resize(decoded_linear(big), small, size, 0, 0, cv::INTER_AREA);
   cv::GaussianBlur(small, small, {0, 0}, 0.6);
   std::vector<std::uint8_t> jpeg;
   cv::imencode(".jpg", encoded_srgb(small), jpeg, {cv::IMWRITE_JPEG_QUALITY, 80});
