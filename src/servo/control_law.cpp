@@ -130,6 +130,14 @@ class PlanarFit {
     }
   }
 
+  /// IPPE's closed-form solutions for the four points (at most two), with each one's RMS
+  /// reprojection error [px]; returns how many. May throw cv::Exception.
+  int ippe(const std::vector<cv::Point3d>& object, const std::vector<cv::Point2d>& image,
+           std::vector<cv::Mat>& rvecs, std::vector<cv::Mat>& tvecs, cv::Mat& reprojection) const {
+    return cv::solvePnPGeneric(object, image, K, distortion, rvecs, tvecs, false, cv::SOLVEPNP_IPPE,
+                               cv::noArray(), cv::noArray(), reprojection);
+  }
+
   /// Both IPPE solutions of a detection with four markers that fit within kAmbiguityPx of the
   /// best, best first; none when OpenCV finds none.
   std::vector<Candidate> solutions(const Detection& d) const {
@@ -140,9 +148,7 @@ class PlanarFit {
     try {
       std::vector<cv::Mat> rvecs, tvecs;
       cv::Mat reprojection;
-      const int found =
-          cv::solvePnPGeneric(object, image, K, distortion, rvecs, tvecs, false, cv::SOLVEPNP_IPPE,
-                              cv::noArray(), cv::noArray(), reprojection);
+      const int found = ippe(object, image, rvecs, tvecs, reprojection);
       for (int k = 0; k < found; ++k) {
         // Refined as every tracked frame is (from the last pose): IPPE's closed form and the
         // least-squares fit differ along the weakly seen tilt by some 0.03 rad, which an armed
@@ -184,9 +190,7 @@ class PlanarFit {
     try {
       std::vector<cv::Mat> rvecs, tvecs;
       cv::Mat reprojection;
-      const int found =
-          cv::solvePnPGeneric(object, image, K, distortion, rvecs, tvecs, false, cv::SOLVEPNP_IPPE,
-                              cv::noArray(), cv::noArray(), reprojection);
+      const int found = ippe(object, image, rvecs, tvecs, reprojection);
       if (found < 1) return nan;
       int best = 0;
       for (int k = 1; k < found; ++k) {
