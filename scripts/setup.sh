@@ -13,6 +13,7 @@ packages=(
   libcairo2-dev libpng-dev libspnav-dev libevdev-dev cyclonedds-dev cyclonedds-tools
   libgtest-dev libgmock-dev libbenchmark-dev
   libopencv-contrib-dev libapriltag-dev
+  gstreamer1.0-plugins-base
   xvfb xauth clang-format
 )
 

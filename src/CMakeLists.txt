@@ -69,6 +69,7 @@ markerservo_layer(core
   config/config_edit.cpp
   source/camera_controls.cpp
   source/frame_source.cpp
+  source/stream_source.cpp
   classify/colour_adapter.cpp
   classify/colour_lut.cpp
   classify/hsv.cpp

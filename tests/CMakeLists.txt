@@ -77,7 +77,8 @@ target_link_libraries(test_board_print PRIVATE PNG::PNG)
 markerservo_test(test_synth synth/test_renderer.cpp synth/test_scenario.cpp synth/test_truth.cpp
                             synth/test_footage.cpp
                  SLOW "Footage.SameSeedSameBytesWhateverTheThreadCount:Renderer.AnyResolutionShowsTheSameScene")
-markerservo_test(test_source source/test_frame_source.cpp source/test_camera_controls.cpp)
+markerservo_test(test_source source/test_frame_source.cpp source/test_camera_controls.cpp
+                             source/test_stream_source.cpp)
 markerservo_test(test_eval eval/test_detection_eval.cpp eval/test_plot.cpp eval/test_detection_run.cpp
                            eval/test_twist_eval.cpp eval/test_closed_loop.cpp
                            eval/test_sim_run.cpp)

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "markerservo/core/error.hpp"
+#include "markerservo/source/stream_source.hpp"
 
 namespace markerservo {
 namespace {
@@ -354,6 +355,7 @@ std::unique_ptr<FrameSource> open_source(const std::string& spec, const CaptureO
                     "synth_source.hpp), not open_source",
                     spec));
   }
+  if (is_stream_spec(spec)) return open_stream_source(spec, capture.stream);
   if (is_camera_spec(spec)) return std::make_unique<CameraSource>(spec, capture);
   if (spec.empty()) throw Error("\"\": names no video, folder, image pattern or synth:");
   if (spec.find('%') != std::string::npos && !fs::exists(spec)) {

@@ -154,8 +154,9 @@ int run_headless(const CalibrateArgs& a, const Config& config, const std::string
     throw Error("--headless: needs --roi x,y,w,h and --colour NAME (the rectangle over a marker)");
   }
   const Colour& colour = find_colour(config, a.colour);
-  std::unique_ptr<FrameSource> source =
-      for_flag("--input", a.input, [&] { return open_input(a.input, config, a.capture); });
+  std::unique_ptr<FrameSource> source = for_flag("--input", a.input, [&] {
+    return open_input(a.input, config, with_stream_reports(a.capture, "calibrate"));
+  });
   const cv::Mat frame = frame_at(*source, a.frame, a.input);
   const cv::Rect roi = checked_roi(a.roi, frame.size());
   const AutoRange range = auto_range(frame, roi, colour, config);
@@ -225,8 +226,9 @@ int run_window(const CalibrateArgs& a, const Config& config, const std::string& 
   if (!display_available()) {
     throw Error("no display (neither DISPLAY nor WAYLAND_DISPLAY is set): use --headless");
   }
-  std::unique_ptr<FrameSource> source =
-      for_flag("--input", a.input, [&] { return open_input(a.input, config, a.capture); });
+  std::unique_ptr<FrameSource> source = for_flag("--input", a.input, [&] {
+    return open_input(a.input, config, with_stream_reports(a.capture, "calibrate"));
+  });
   cv::Mat frame = frame_at(*source, a.frame, a.input);
   open_window_or_headless(kWindow);
   // Six trackbars: the thesis's two for the hue (first above second: the wrap for red) and

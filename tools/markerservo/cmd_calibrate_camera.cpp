@@ -86,8 +86,9 @@ int run_calibrate_camera(const CalibrateCameraArgs& a) {
   if (!a.output.empty()) check_writable_file("--output", a.output);
   if (!a.coverage.empty()) check_writable_file("--coverage", a.coverage);
 
-  std::unique_ptr<FrameSource> source =
-      for_flag("--input", a.input, [&] { return open_input(a.input, config, a.capture); });
+  std::unique_ptr<FrameSource> source = for_flag("--input", a.input, [&] {
+    return open_input(a.input, config, with_stream_reports(a.capture, "calibrate-camera"));
+  });
   fmt::print("calibrate-camera: {}; a {}\n", source->description(), describe_target(target));
   std::vector<int> frames;  // the frame number of each view given
   int frame = 0;

@@ -23,6 +23,7 @@
 #include "markerservo/servo_controller.hpp"
 #include "markerservo/sinks/melfa_sink.hpp"
 #include "markerservo/sinks/spnav_server.hpp"
+#include "markerservo/source/stream_source.hpp"
 #include "markerservo/view/live_view.hpp"
 #include "sink_factory.hpp"
 #include "stop_signal.hpp"
@@ -77,7 +78,13 @@ class StoppableSource final : public FrameSource {
     return inner_->capture_time();
   }
   bool live() const override { return inner_->live(); }
-  void stop() { stopped_.store(true); }
+  void interrupt() override { stop(); }
+  /// Ends the sequence: the next next() returns nullopt, and so does one that waits for a
+  /// stream to come back. From any thread.
+  void stop() {
+    stopped_.store(true);
+    inner_->interrupt();
+  }
   [[nodiscard]] bool stopped() const { return stopped_.load(); }
   [[nodiscard]] std::chrono::steady_clock::time_point read_at() const { return read_at_; }
 
@@ -407,10 +414,18 @@ void RunFrames::show(int i, const cv::Mat& frame, const Detection& d, const Serv
   }
 }
 
-/// Says on stderr when a live camera stopped delivering frames before the run's end.
+/// Says on stderr when a live camera or stream stopped delivering frames before the run's end.
 void warn_if_camera_lost(const StoppableSource& source, const RunArgs& a, int frames) {
-  if (source.live() && !source.stopped() &&
-      (a.detector.frames == 0 || frames < a.detector.frames)) {
+  if (!source.live() || source.stopped() ||
+      (a.detector.frames > 0 && frames >= a.detector.frames)) {
+    return;
+  }
+  if (is_stream_spec(a.detector.input)) {
+    fmt::print(stderr,
+               "run: the stream was down longer than --max-outage {:g} s after {} frames: the "
+               "sinks were halted\n",
+               a.detector.capture.stream.max_outage_s, frames);
+  } else {
     fmt::print(stderr,
                "run: the camera delivered no frame after {} (unplugged?): the sinks were "
                "halted\n",

@@ -1,6 +1,7 @@
 #include "common.hpp"
 
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <charconv>
@@ -103,6 +104,15 @@ void open_window_or_headless(const std::string& name) {
   } catch (const Error& e) {
     throw Error(fmt::format("{}: use --headless", e.what()), e.kind());
   }
+}
+
+CaptureOptions with_stream_reports(CaptureOptions capture, const std::string& name) {
+  // On a terminal the line starts afresh: the progress line may be standing there.
+  const bool tty = isatty(fileno(stderr)) != 0;
+  capture.stream.report = [name, tty](const std::string& message) {
+    fmt::print(stderr, "{}{}: {}\n", tty ? "\n" : "", name, message);
+  };
+  return capture;
 }
 
 Config config_or_default(const std::string& path) {

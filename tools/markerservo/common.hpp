@@ -14,6 +14,7 @@
 #include "markerservo/config/config.hpp"
 #include "markerservo/core/camera_calibration.hpp"
 #include "markerservo/core/error.hpp"
+#include "markerservo/source/frame_source.hpp"
 
 namespace markerservo::cli {
 
@@ -85,6 +86,10 @@ decltype(auto) for_flags(std::initializer_list<FlagOf> flags, Body&& body) {
 /// Opens the window `name` (open_window_or_throw); without a display the Error says what
 /// to do: "no display (neither DISPLAY nor WAYLAND_DISPLAY is set): use --headless".
 void open_window_or_headless(const std::string& name);
+
+/// `capture` with a network stream's reports (drops, reconnection attempts) printed on
+/// stderr, each line beginning with the command's `name`.
+CaptureOptions with_stream_reports(CaptureOptions capture, const std::string& name);
 
 /// The config named by --config, or the built-in default when the path is empty; an Error
 /// in the file names --config and the file.

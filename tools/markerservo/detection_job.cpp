@@ -16,7 +16,8 @@ CLI::Option* add_detector_options(CLI::App* sub, DetectorArgs& args, bool input_
       "--input", args.input,
       "frames: a video file, a folder of images, a pattern like frames/frame_%06d.png, or "
       "synth:SCENARIO[:LIGHTING[:SEED]] rendered on the fly, or a camera: 0 or /dev/video0 "
-      "(V4L2)");
+      "(V4L2), a network stream rtsp://... or http://... (Motion JPEG), or a GStreamer "
+      "pipeline gst:PIPELINE");
   if (input_required) input->required();
   sub->add_option("--detector", args.detector, "fast | reference (the thesis's chain)")
       ->capture_default_str()
@@ -34,14 +35,19 @@ CLI::Option* add_detector_options(CLI::App* sub, DetectorArgs& args, bool input_
   require_number(
       sub->add_option("--fps", args.capture.fps, "camera input: frame rate to ask for [1/s]"), 0.0,
       std::numeric_limits<double>::infinity(), true);
+  require_number(sub->add_option("--max-outage", args.capture.stream.max_outage_s,
+                                 "stream input: end when the stream has been down this long "
+                                 "[s] (default 0: reconnect until stopped)"),
+                 0.0, std::numeric_limits<double>::infinity());
   return input;
 }
 
 DetectionSetup open_detection(const DetectorArgs& args, const std::string& name) {
   DetectionSetup setup;
   setup.config = config_or_default(args.config);
-  setup.source = for_flag("--input", args.input,
-                          [&] { return open_input(args.input, setup.config, args.capture); });
+  setup.source = for_flag("--input", args.input, [&] {
+    return open_input(args.input, setup.config, with_stream_reports(args.capture, name));
+  });
   const cv::Size size = setup.source->size();
   CameraModel& camera = setup.config.camera;
   if (size != cv::Size(camera.width, camera.height)) {

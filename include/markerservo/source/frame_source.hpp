@@ -8,6 +8,7 @@
 
 #include "markerservo/source/camera_controls.hpp"
 #include "markerservo/source/frame_truth.hpp"
+#include "markerservo/source/stream_options.hpp"
 
 namespace markerservo {
 
@@ -40,6 +41,7 @@ class FrameSource {
   /// that buffers, a pipeline that falls behind) is halted, not only one that stops:
   ///  - a V4L2 camera: the driver's buffer timestamp (see steady_time_from_v4l2_ms), or the
   ///    time the frame was read where the driver gives none on the monotonic clock;
+  ///  - a network stream or a GStreamer pipeline: the time the frame arrived;
   ///  - a recorded video, an image sequence and synth: the time the frame is due when played
   ///    at fps() from the first next() on, start + index / fps, or the time it is handed out
   ///    when that is earlier (a reader faster than real time sees fresh frames).
@@ -48,9 +50,14 @@ class FrameSource {
   /// Ground truth of the frame last returned by next(), for synthetic sources; else nullopt.
   [[nodiscard]] virtual std::optional<FrameTruth> truth() const { return std::nullopt; }
 
-  /// True for a camera: frames come as they are captured, the sequence ends only when the
-  /// camera stops delivering them (unplugged).
+  /// True for a camera or a stream: frames come as they are captured; a camera's sequence
+  /// ends when it stops delivering them (unplugged), a stream's when it is interrupted.
   [[nodiscard]] virtual bool live() const { return false; }
+
+  /// Asks a next() that waits for frames (a network stream during an outage) to return
+  /// nullopt, the end of the sequence, and every later next() to do the same; callable from
+  /// any thread. Sources whose next() never waits long ignore it.
+  virtual void interrupt() {}
 
   /// Frames that decoded to an image that could not be converted to BGR 8-bit, or not at all.
   [[nodiscard]] int skipped() const { return skipped_; }
@@ -77,6 +84,7 @@ struct CaptureOptions {
   int height = 0;             ///< frame height [px]
   double fps = 0;             ///< frame rate [1/s]
   CameraControls controls{};  ///< exposure, gain, white balance, focus (`camera.*` keys)
+  StreamOptions stream{};     ///< timeouts and reconnection of a network stream or pipeline
 };
 
 /// True when `spec` names a camera: a device index of up to three digits ("0") or a device
@@ -87,6 +95,9 @@ struct CaptureOptions {
 ///  - a camera, "0" or "/dev/video0", through OpenCV's V4L2 backend with `capture`'s size,
 ///    rate and controls (what the driver accepted is in its description()); a read that
 ///    fails (the camera unplugged) ends the sequence;
+///  - a network stream, `rtsp://`, `rtsps://`, `http://`, `https://`, or a GStreamer
+///    pipeline, `gst:PIPELINE`, read and reconnected with `capture.stream` as
+///    open_stream_source (markerservo/source/stream_source.hpp) says;
 ///  - a video file (anything OpenCV's VideoCapture reads: .avi, .mkv, .mp4 ...);
 ///  - a folder of images (.png, .jpg, .jpeg, .bmp, .tif, .tiff, .ppm, .pgm, .webp), read in
 ///    the order of their names;
@@ -96,7 +107,7 @@ struct CaptureOptions {
 /// names nothing that can be read: a missing file, a file that is not a video, an empty
 /// folder, a `synth:` spec (synthetic footage is the simulation layer's: open_input of
 /// markerservo/synth/synth_source.hpp opens it and everything here); Failure when a camera
-/// cannot be opened or delivers no frame.
+/// or a stream cannot be opened or delivers no frame.
 [[nodiscard]] std::unique_ptr<FrameSource> open_source(const std::string& spec,
                                                        const CaptureOptions& capture = {});
 
