@@ -9,12 +9,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <optional>
@@ -27,6 +29,7 @@
 #include "markerservo/sinks/udp_sink.hpp"
 #include "markerservo/synth/synth_source.hpp"
 #include "run_cli.hpp"
+#include "support/mjpeg_server.hpp"
 #include "support/temp_dir.hpp"
 #include "udp_receiver.hpp"
 
@@ -412,6 +415,175 @@ TEST(CliRunSignals, ASecondSignalEndsAtOnce) {
   EXPECT_NE(r.output.find("markerservo: second signal: ending at once"), std::string::npos)
       << r.output;
   EXPECT_EQ(r.output.find("run: stopped by"), std::string::npos) << r.output;
+}
+
+// Network streams: `run` on a Motion JPEG server on loopback (tests/support/mjpeg_server.hpp).
+
+/// The first `count` frames of the test footage as JPEG, what an IP camera would send.
+std::shared_ptr<const std::vector<std::vector<unsigned char>>> footage_jpegs(int count) {
+  auto jpegs = std::make_shared<std::vector<std::vector<unsigned char>>>();
+  cv::VideoCapture video(markerservo::test::test_footage());
+  cv::Mat frame;
+  while (static_cast<int>(jpegs->size()) < count && video.read(frame)) {
+    std::vector<unsigned char> jpeg;
+    cv::imencode(".jpg", frame, jpeg, {cv::IMWRITE_JPEG_QUALITY, 90});
+    jpegs->push_back(std::move(jpeg));
+  }
+  return jpegs;
+}
+
+/// A command and when the test received it.
+struct Received {
+  markerservo::TwistCommand command;
+  std::chrono::steady_clock::time_point at;
+};
+
+/// Receives commands for `seconds` [s], or until `stop(command)` holds, into `into`.
+template <class Stop>
+void receive_for(UdpReceiver& udp, double seconds, std::vector<Received>& into, Stop stop) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (std::chrono::steady_clock::now() < until) {
+    const auto c = udp.next(10);
+    if (!c) continue;
+    into.push_back({*c, std::chrono::steady_clock::now()});
+    if (stop(*c)) return;
+  }
+}
+
+/// Kills the program a test started when the test ends before it waited for it (a failed
+/// ASSERT), so that no run is left reconnecting to a stream for ever.
+struct KillUnlessWaited {
+  pid_t pid;
+  ~KillUnlessWaited() {
+    if (pid <= 0) return;
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, nullptr, 0);
+  }
+  /// wait_for, after which there is nothing to kill.
+  std::optional<int> wait(double timeout_s) {
+    const std::optional<int> status = wait_for(pid, timeout_s);
+    pid = -1;
+    return status;
+  }
+};
+
+bool moving(const markerservo::TwistCommand& c) { return c.valid && c.twist.norm() > 0; }
+bool never(const markerservo::TwistCommand&) { return false; }
+
+// The camera's server stops for a second while the robot moves: the watchdog halts the sink
+// through the outage, `run` says it reconnects, and the robot moves again on the new frames.
+TEST(CliRunStream, AStreamThatDropsHaltsTheSinkUntilItIsBack) {
+  using markerservo::test::MjpegServer;
+  MjpegServer::Options o;
+  o.fps = 30;
+  o.jpegs = footage_jpegs(150);
+  ASSERT_EQ(o.jpegs->size(), 150u);
+  auto server = std::make_unique<MjpegServer>(o);
+  const std::string url = server->url();
+  UdpReceiver udp;
+  const fs::path log = temp_dir("cli_run") / "stream_drop.log";
+  const pid_t pid = spawn_cli({"run", "--input", url, "--headless", "--enable", "--sink",
+                               "udp:127.0.0.1:" + std::to_string(udp.port)},
+                              log);
+  KillUnlessWaited child{pid};
+  std::vector<Received> before, outage, after;
+  receive_for(udp, 20, before, moving);
+  ASSERT_TRUE(!before.empty() && moving(before.back().command)) << read_text(log);
+  receive_for(udp, 0.3, before, never);
+  const auto stopped = std::chrono::steady_clock::now();
+  o.port = server->port();
+  server.reset();
+  receive_for(udp, 1.0, outage, never);
+  o.first_number = 45;  // the footage goes on where it stopped
+  server = std::make_unique<MjpegServer>(o);
+  receive_for(udp, 10, after, moving);
+  receive_for(udp, 0.3, after, never);
+  ::kill(pid, SIGINT);
+  const std::optional<int> status = child.wait(20);
+  const std::string output = read_text(log);
+  ASSERT_TRUE(status.has_value()) << output;
+  ASSERT_TRUE(WIFEXITED(*status)) << output;
+  EXPECT_EQ(WEXITSTATUS(*status), 130) << output;
+
+  // The last frame came before the stop: the watchdog (100 ms) halts within a period of
+  // it; slack for a loaded machine.
+  int halted = 0;
+  for (const Received& r : outage) {
+    if (r.at < stopped + std::chrono::milliseconds(300)) continue;
+    ++halted;
+    EXPECT_FALSE(r.command.valid) << std::chrono::duration<double>(r.at - stopped).count()
+                                  << " s into the outage\n"
+                                  << output;
+    EXPECT_EQ(r.command.twist, markerservo::Vector6d::Zero());
+  }
+  EXPECT_GT(halted, 30) << "the loop ticks at 100 Hz through the outage";
+  EXPECT_TRUE(std::any_of(after.begin(), after.end(), [](const Received& r) {
+    return moving(r.command);
+  })) << output;
+  EXPECT_NE(output.find("run: stream " + url), std::string::npos) << output;
+  EXPECT_NE(output.find("run: " + url + ": dropped (the stream ended); reconnecting in 0.25 s"),
+            std::string::npos)
+      << output;
+  EXPECT_NE(output.find("run: " + url + ": reconnected after"), std::string::npos) << output;
+}
+
+// Ctrl-C while the stream is down and next() waits for it: the run ends at once, not after
+// the program's grace period for a frame source that does not return.
+TEST(CliRunStream, SigintDuringAnOutageEndsTheRunAtOnce) {
+  using markerservo::test::MjpegServer;
+  auto server = std::make_unique<MjpegServer>(MjpegServer::Options{});
+  const std::string url = server->url();
+  UdpReceiver udp;
+  const fs::path log = temp_dir("cli_run") / "stream_sigint.log";
+  const pid_t pid = spawn_cli({"run", "--input", url, "--headless", "--enable", "--sink",
+                               "udp:127.0.0.1:" + std::to_string(udp.port)},
+                              log);
+  KillUnlessWaited child{pid};
+  std::vector<Received> got;
+  receive_for(udp, 20, got, [](const auto&) { return true; });
+  ASSERT_FALSE(got.empty()) << read_text(log);
+  receive_for(udp, 0.3, got, never);
+  server.reset();
+  const auto dropped = std::chrono::steady_clock::now();
+  while (read_text(log).find(": dropped (") == std::string::npos &&
+         std::chrono::steady_clock::now() - dropped < std::chrono::seconds(10)) {
+    receive_for(udp, 0.05, got, never);
+  }
+  receive_for(udp, 0.3, got, never);
+  const auto signalled = std::chrono::steady_clock::now();
+  ::kill(pid, SIGINT);
+  const std::optional<int> status = child.wait(20);
+  const double took =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - signalled).count();
+  const std::string output = read_text(log);
+  ASSERT_TRUE(status.has_value()) << output;
+  ASSERT_TRUE(WIFEXITED(*status)) << output;
+  EXPECT_EQ(WEXITSTATUS(*status), 130) << output;
+  EXPECT_LT(took, 2.0) << output;
+  EXPECT_EQ(output.find("did not return"), std::string::npos) << output;
+  EXPECT_NE(output.find("run: stopped by SIGINT"), std::string::npos) << output;
+}
+
+// An address nothing serves is a run-time failure at the start, naming --input.
+TEST(CliRunStream, AStreamThatCannotBeOpenedIsExitOneNamingTheInput) {
+  const int s = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ::bind(s, reinterpret_cast<sockaddr*>(&address), sizeof address);
+  socklen_t length = sizeof address;
+  ::getsockname(s, reinterpret_cast<sockaddr*>(&address), &length);
+  ::close(s);  // nothing listens there now
+  const std::string url =
+      "rtsp://operator:hunter2@127.0.0.1:" + std::to_string(ntohs(address.sin_port)) + "/live";
+  const auto r = run_cli("run --input " + url + " --headless");
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("--input = rtsp://operator:***@127.0.0.1:"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("/live: cannot open this stream through FFmpeg within 5 s"),
+            std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("hunter2"), std::string::npos) << r.output;
 }
 
 }  // namespace

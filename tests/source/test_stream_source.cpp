@@ -113,7 +113,7 @@ class StreamConsumer {
 
 /// A loopback port that nothing listens on (bound once, then closed).
 int closed_port() {
-  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
+  const int s = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
   sockaddr_in address{};
   address.sin_family = AF_INET;
   address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);

@@ -12,6 +12,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -69,11 +70,15 @@ class MjpegServer {
     int stop_after = -1;      ///< frames to serve on a connection; -1: no end
     bool hang_after = false;  ///< after stop_after frames, hold the connection open, silent
     cv::Size size{160, 120};  ///< frame size [px]
+    /// When set, frame n is jpegs[n % size] (footage) instead of its number drawn.
+    std::shared_ptr<const std::vector<std::vector<unsigned char>>> jpegs;
   };
 
   explicit MjpegServer(const Options& options)
       : options_(options), next_number_(options.first_number) {
-    listener_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    // Close-on-exec: a program the test starts must not hold the port open after the test
+    // closes it.
+    listener_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
     if (listener_ < 0) throw std::runtime_error("MjpegServer: socket() failed");
     const int yes = 1;
     ::setsockopt(listener_, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
@@ -110,7 +115,7 @@ class MjpegServer {
   [[nodiscard]] int frames_sent() const { return frames_sent_.load(); }
   /// Connections accepted so far.
   [[nodiscard]] int connections() const { return connections_.load(); }
-  /// The number of the last frame sent; nullopt before the first.
+  /// The number of the last frame the server began to send; nullopt before the first.
   [[nodiscard]] std::optional<int> last_number() const {
     const std::lock_guard lock(mutex_);
     return last_number_;
@@ -121,7 +126,7 @@ class MjpegServer {
     while (!stopping_) {
       pollfd p{listener_, POLLIN, 0};
       if (::poll(&p, 1, 20) <= 0) continue;
-      const int client = ::accept(listener_, nullptr, nullptr);
+      const int client = ::accept4(listener_, nullptr, nullptr, SOCK_CLOEXEC);
       if (client < 0) continue;
       ++connections_;
       if (read_request(client)) answer(client);
@@ -182,9 +187,20 @@ class MjpegServer {
       std::this_thread::sleep_until(due);
       due += period;
       const int number = next_number_++;
-      std::vector<unsigned char> jpeg;
-      cv::imencode(".jpg", FrameNumberCode::draw(number, options_.size), jpeg,
-                   {cv::IMWRITE_JPEG_QUALITY, 90});
+      std::vector<unsigned char> drawn;
+      if (!options_.jpegs) {
+        cv::imencode(".jpg", FrameNumberCode::draw(number, options_.size), drawn,
+                     {cv::IMWRITE_JPEG_QUALITY, 90});
+      }
+      const std::vector<unsigned char>& jpeg =
+          options_.jpegs
+              ? (*options_.jpegs)[static_cast<std::size_t>(number) % options_.jpegs->size()]
+              : drawn;
+      {
+        // Before the bytes go out: a reader may decode the frame before send() returns.
+        const std::lock_guard lock(mutex_);
+        last_number_ = number;
+      }
       const std::string part =
           "--frame\r\nContent-Type: image/jpeg\r\nContent-Length: " + std::to_string(jpeg.size()) +
           "\r\n\r\n";
@@ -193,8 +209,6 @@ class MjpegServer {
         return;
       }
       ++frames_sent_;
-      const std::lock_guard lock(mutex_);
-      last_number_ = number;
     }
     while (options_.hang_after && !stopping_)
       std::this_thread::sleep_for(std::chrono::milliseconds(5));

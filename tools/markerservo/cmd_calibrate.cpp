@@ -142,7 +142,8 @@ cv::Mat frame_at(FrameSource& source, int index, const std::string& input) {
   for (int i = 0; i <= index; ++i) {
     std::optional<cv::Mat> f = source.next();
     if (!f) {
-      throw Error(fmt::format("--frame = {}: {} has only {} frames", index, input, i));
+      throw Error(
+          fmt::format("--frame = {}: {} has only {} frames", index, hide_passwords(input), i));
     }
     frame = std::move(*f);
   }
@@ -154,9 +155,7 @@ int run_headless(const CalibrateArgs& a, const Config& config, const std::string
     throw Error("--headless: needs --roi x,y,w,h and --colour NAME (the rectangle over a marker)");
   }
   const Colour& colour = find_colour(config, a.colour);
-  std::unique_ptr<FrameSource> source = for_flag("--input", a.input, [&] {
-    return open_input(a.input, config, with_stream_reports(a.capture, "calibrate"));
-  });
+  std::unique_ptr<FrameSource> source = open_input_for("calibrate", a.input, config, a.capture);
   const cv::Mat frame = frame_at(*source, a.frame, a.input);
   const cv::Rect roi = checked_roi(a.roi, frame.size());
   const AutoRange range = auto_range(frame, roi, colour, config);
@@ -226,9 +225,7 @@ int run_window(const CalibrateArgs& a, const Config& config, const std::string& 
   if (!display_available()) {
     throw Error("no display (neither DISPLAY nor WAYLAND_DISPLAY is set): use --headless");
   }
-  std::unique_ptr<FrameSource> source = for_flag("--input", a.input, [&] {
-    return open_input(a.input, config, with_stream_reports(a.capture, "calibrate"));
-  });
+  std::unique_ptr<FrameSource> source = open_input_for("calibrate", a.input, config, a.capture);
   cv::Mat frame = frame_at(*source, a.frame, a.input);
   open_window_or_headless(kWindow);
   // Six trackbars: the thesis's two for the hue (first above second: the wrap for red) and

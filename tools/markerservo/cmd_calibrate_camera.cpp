@@ -86,9 +86,8 @@ int run_calibrate_camera(const CalibrateCameraArgs& a) {
   if (!a.output.empty()) check_writable_file("--output", a.output);
   if (!a.coverage.empty()) check_writable_file("--coverage", a.coverage);
 
-  std::unique_ptr<FrameSource> source = for_flag("--input", a.input, [&] {
-    return open_input(a.input, config, with_stream_reports(a.capture, "calibrate-camera"));
-  });
+  std::unique_ptr<FrameSource> source =
+      open_input_for("calibrate-camera", a.input, config, a.capture);
   fmt::print("calibrate-camera: {}; a {}\n", source->description(), describe_target(target));
   std::vector<int> frames;  // the frame number of each view given
   int frame = 0;

@@ -106,13 +106,15 @@ void open_window_or_headless(const std::string& name) {
   }
 }
 
-CaptureOptions with_stream_reports(CaptureOptions capture, const std::string& name) {
-  // On a terminal the line starts afresh: the progress line may be standing there.
+std::unique_ptr<FrameSource> open_input_for(const std::string& name, const std::string& input,
+                                            const Config& config, CaptureOptions capture) {
+  // On a terminal a report starts on a line of its own: the progress line may stand there.
   const bool tty = isatty(fileno(stderr)) != 0;
   capture.stream.report = [name, tty](const std::string& message) {
     fmt::print(stderr, "{}{}: {}\n", tty ? "\n" : "", name, message);
   };
-  return capture;
+  return for_flag("--input", hide_passwords(input),
+                  [&] { return open_input(input, config, capture); });
 }
 
 Config config_or_default(const std::string& path) {

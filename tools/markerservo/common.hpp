@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <initializer_list>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -15,6 +16,8 @@
 #include "markerservo/core/camera_calibration.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/source/frame_source.hpp"
+#include "markerservo/source/stream_source.hpp"
+#include "markerservo/synth/synth_source.hpp"
 
 namespace markerservo::cli {
 
@@ -87,9 +90,11 @@ decltype(auto) for_flags(std::initializer_list<FlagOf> flags, Body&& body) {
 /// to do: "no display (neither DISPLAY nor WAYLAND_DISPLAY is set): use --headless".
 void open_window_or_headless(const std::string& name);
 
-/// `capture` with a network stream's reports (drops, reconnection attempts) printed on
-/// stderr, each line beginning with the command's `name`.
-CaptureOptions with_stream_reports(CaptureOptions capture, const std::string& name);
+/// Opens --input = `input` for the command `name` (open_input): a network stream's reports
+/// (drops, reconnection attempts) are printed on stderr, each line beginning with `name`; an
+/// Error names --input, the password of a stream's URL hidden.
+std::unique_ptr<FrameSource> open_input_for(const std::string& name, const std::string& input,
+                                            const Config& config, CaptureOptions capture);
 
 /// The config named by --config, or the built-in default when the path is empty; an Error
 /// in the file names --config and the file.

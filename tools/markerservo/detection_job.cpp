@@ -45,9 +45,7 @@ CLI::Option* add_detector_options(CLI::App* sub, DetectorArgs& args, bool input_
 DetectionSetup open_detection(const DetectorArgs& args, const std::string& name) {
   DetectionSetup setup;
   setup.config = config_or_default(args.config);
-  setup.source = for_flag("--input", args.input, [&] {
-    return open_input(args.input, setup.config, with_stream_reports(args.capture, name));
-  });
+  setup.source = open_input_for(name, args.input, setup.config, args.capture);
   const cv::Size size = setup.source->size();
   CameraModel& camera = setup.config.camera;
   if (size != cv::Size(camera.width, camera.height)) {
