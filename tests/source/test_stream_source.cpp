@@ -8,8 +8,12 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iterator>
 #include <memory>
 #include <mutex>
+#include <opencv2/videoio.hpp>
 #include <string>
 #include <thread>
 #include <vector>
@@ -411,6 +415,33 @@ TEST(StreamSource, GarbageInsteadOfMjpegIsAClearError) {
   MjpegServer server(o);
   EXPECT_THAT(stream_error(server.url(), {}),
               HasSubstr(server.url() + ": cannot open this stream through FFmpeg"));
+}
+
+TEST(StreamSource, ARecordedVideoServedOverHttpIsAnErrorNotAStream) {
+  std::vector<unsigned char> avi;
+  {
+    const std::string path =
+        ::testing::TempDir() + "stream_clip_" + std::to_string(::getpid()) + ".avi";
+    {
+      cv::VideoWriter writer(path, cv::CAP_OPENCV_MJPEG,
+                             cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25.0, {160, 120});
+      ASSERT_TRUE(writer.isOpened());
+      for (int i = 0; i < 10; ++i) writer.write(FrameNumberCode::draw(i));
+    }
+    std::ifstream in(path, std::ios::binary);
+    avi.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    std::remove(path.c_str());
+  }
+  MjpegServer::Options o;
+  o.mode = MjpegServer::Mode::file;
+  o.body.assign(avi.begin(), avi.end());
+  MjpegServer server(o);
+  ErrorKind kind = ErrorKind::failure;
+  EXPECT_EQ(stream_error(server.url(), {}, &kind),
+            server.url() +
+                ": a recorded video of 10 frames, not a live stream: download it and give the "
+                "file");
+  EXPECT_EQ(kind, ErrorKind::usage);
 }
 
 TEST(StreamSource, BadOptionsAreErrorsNamingThem) {

@@ -60,6 +60,7 @@ class MjpegServer {
     mjpeg,    ///< multipart/x-mixed-replace JPEG frames at `fps`
     stall,    ///< accepts and reads the request, then sends nothing
     garbage,  ///< an HTTP 200 whose body is text, not a video
+    file,     ///< an HTTP 200 whose body is `body`, a recorded video
   };
 
   struct Options {
@@ -72,6 +73,7 @@ class MjpegServer {
     cv::Size size{160, 120};  ///< frame size [px]
     /// When set, frame n is jpegs[n % size] (footage) instead of its number drawn.
     std::shared_ptr<const std::vector<std::vector<unsigned char>>> jpegs;
+    std::string body;  ///< Mode::file: the file's bytes
   };
 
   explicit MjpegServer(const Options& options)
@@ -166,6 +168,12 @@ class MjpegServer {
     using Clock = std::chrono::steady_clock;
     if (options_.mode == Mode::stall) {
       while (!stopping_) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      return;
+    }
+    if (options_.mode == Mode::file) {
+      (void)send_text(client,
+                      "HTTP/1.0 200 OK\r\nContent-Type: video/x-msvideo\r\nContent-Length: " +
+                          std::to_string(options_.body.size()) + "\r\n\r\n" + options_.body);
       return;
     }
     if (options_.mode == Mode::garbage) {

@@ -35,8 +35,9 @@ namespace markerservo {
 /// out afterwards, and frames of another size than the first are skipped. The sequence ends
 /// when interrupt() is called or the outage passes options.max_outage_s.
 /// Throws Error (usage) beginning with the spec, its password hidden, when this OpenCV lacks
-/// the backend, for an empty pipeline or bad options; Failure when the stream cannot be
-/// opened or delivers no frame within the timeouts.
+/// the backend, for an empty pipeline, bad options or a recorded video (a URL of a file,
+/// which has a frame count: read as a stream it would lose frames and play again after its
+/// end); Failure when the stream cannot be opened or delivers no frame within the timeouts.
 [[nodiscard]] std::unique_ptr<FrameSource> open_stream_source(const std::string& spec,
                                                               const StreamOptions& options = {});
 
