@@ -101,14 +101,14 @@ class StreamSource final : public FrameSource {
                             "video FFmpeg reads?)",
                             shown_, options_.open_timeout_s));
     }
-    // A live stream has no length (FFmpeg says a negative count); a file served over HTTP
-    // has one, and read as a stream it would lose frames and play again after its end.
+    // A live stream has no length (the backends say a negative count); a file served over
+    // HTTP or read by a pipeline has one, and read as a stream it would lose frames and play
+    // again after its end.
     const double count = capture_.get(cv::CAP_PROP_FRAME_COUNT);
     if (count >= 1 && count < 1e9) {
-      throw Error(
-          fmt::format("{}: a recorded video of {:.0f} frames, not a live stream: download "
-                      "it and give the file",
-                      shown_, count));
+      throw Error(fmt::format("{}: a recorded video of {:.0f} frames, not a live stream: {}",
+                              shown_, count,
+                              gst ? "read the file itself" : "download it and give the file"));
     }
     std::optional<cv::Mat> first = read_usable();
     if (!first) {
