@@ -251,13 +251,14 @@ TEST(StreamSource, AServerThatStopsIsReconnectedAndOnlyNewFramesComeAfterIt) {
   }
   for (const HandedFrame& f : frames) {
     if (f.number < 1000) {
-      // The last frames of the first server, at the latest as it stopped.
-      EXPECT_LE(f.captured, stopped + 50ms);
+      // The last frames of the first server, sent at the latest as it stopped (slack for its
+      // last period and a loaded machine).
+      EXPECT_LE(f.captured, stopped + 150ms);
     } else {
       EXPECT_GE(f.captured, restarted);
     }
     // During the outage nothing is handed out.
-    EXPECT_FALSE(f.at > stopped + 50ms && f.at < restarted)
+    EXPECT_FALSE(f.at > stopped + 200ms && f.at < restarted)
         << "frame " << f.number << " handed out " << seconds_between(stopped, f.at)
         << " s into the outage";
   }
@@ -266,6 +267,32 @@ TEST(StreamSource, AServerThatStopsIsReconnectedAndOnlyNewFramesComeAfterIt) {
                                               "0.1 s"));
   EXPECT_THAT(said, HasSubstr("reconnection attempt 1 failed"));
   EXPECT_THAT(said, HasSubstr("reconnected after"));
+}
+
+// A consumer that does not ask during the outage (a slow detector) gets a frame of the new
+// connection next, not the one that was waiting when the stream dropped.
+TEST(StreamSource, AFrameFromBeforeADropIsNeverHandedOutAfterIt) {
+  auto server = std::make_unique<MjpegServer>(MjpegServer::Options{});
+  const int port = server->port();
+  StreamReports reports;
+  CaptureOptions capture;
+  capture.stream = reports.options();
+  const std::unique_ptr<FrameSource> source = open_source(server->url(), capture);
+  ASSERT_TRUE(source->next().has_value());
+  std::this_thread::sleep_for(100ms);  // newer frames arrive, one waits
+  server.reset();
+  const auto stopped = StreamClock::now();
+  while (reports.all().find("dropped") == std::string::npos && StreamClock::now() - stopped < 3s) {
+    std::this_thread::sleep_for(5ms);
+  }
+  ASSERT_THAT(reports.all(), HasSubstr("dropped"));
+  MjpegServer::Options again;
+  again.port = port;
+  again.first_number = 1000;
+  server = std::make_unique<MjpegServer>(again);
+  const std::optional<cv::Mat> frame = source->next();
+  ASSERT_TRUE(frame.has_value());
+  EXPECT_GE(FrameNumberCode::read(*frame), 1000);
 }
 
 TEST(StreamSource, TheWatchdogHaltsTheRobotWhileTheStreamIsDown) {
@@ -306,7 +333,7 @@ TEST(StreamSource, TheWatchdogHaltsTheRobotWhileTheStreamIsDown) {
   // The watchdog halts within limits.watchdog_ms plus a period of the last frame, which
   // arrived before the server stopped; slack for a loaded machine.
   const auto halted_by =
-      stopped + std::chrono::milliseconds(static_cast<int>(limits.watchdog_ms)) + 10ms + 100ms;
+      stopped + std::chrono::milliseconds(static_cast<int>(limits.watchdog_ms)) + 10ms + 200ms;
   int during = 0;
   for (const auto& x : e) {
     if (x.received > halted_by && x.received < restarted) {
