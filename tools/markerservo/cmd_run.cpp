@@ -537,7 +537,10 @@ int run_run(const RunArgs& a) {
     if (stop_signal.signal() != 0) loop->stop();  // a signal came before the loop was there
     hand_dead_man(a, window, enable_code, *loop, device);
   }
-  const bool realtime = a.pace == "realtime" || (a.pace == "auto" && (loop.has_value() || window));
+  // A camera or a stream paces itself: its next() waits for the next frame, and a stream's
+  // rate is often a guess (FFmpeg says 25 for Motion JPEG over HTTP).
+  const bool realtime = a.pace == "realtime" ||
+                        (a.pace == "auto" && (loop.has_value() || window) && !setup.source->live());
   const double fps = setup.source->fps() > 0 ? setup.source->fps() : kDefaultFps;
   const RunWiring wiring{.a = a,
                          .config = config,
@@ -617,7 +620,8 @@ Action add_run(CLI::App& app) {
                   "BTN_SOUTH ... (evtest shows them)");
   sub->add_option("--pace", args->pace,
                   "realtime: frames at the source's rate; fast: as fast as possible; auto: "
-                  "realtime with a sink, else fast")
+                  "realtime with a sink or the window, but fast for a camera or a stream, "
+                  "which pace themselves")
       ->capture_default_str()
       ->check(CLI::IsMember({"auto", "realtime", "fast"}));
   sub->add_option("--tool-path", args->tool_csv, "with --sink sim: write the tool path CSV");
