@@ -87,6 +87,7 @@ markerservo_layer(core
   servo_controller.cpp
   safety/safety_filter.cpp
   safety/control_loop.cpp
+  safety/latency_stats.cpp
   safety/enabling_device.cpp
   kinematics/arm_kinematics.cpp
 )

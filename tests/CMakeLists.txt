@@ -119,6 +119,7 @@ markerservo_test(test_servo servo/test_interaction.cpp servo/test_control_law.cp
                             servo/test_twist_shaping.cpp servo/test_servo_controller.cpp
                  SLOW "ServoController.AStillBoardOverRenderedFramesCommandsNothing")
 markerservo_test(test_safety safety/test_safety_filter.cpp safety/test_control_loop.cpp
+                             safety/test_latency_stats.cpp
                              safety/test_enabling_device.cpp)
 target_link_libraries(test_safety PRIVATE PkgConfig::EVDEV)
 markerservo_test(test_robot robot/test_arm_kinematics.cpp robot/test_sim_arm.cpp)

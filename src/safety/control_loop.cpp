@@ -28,10 +28,15 @@ struct ControlLoop::Lane {
   std::mutex mutex;  // guards everything below
   std::condition_variable wake;
   std::optional<TwistCommand> pending;
+  // The capture time [s, loop clock] of the frame whose first command `pending` carries, or
+  // one it superseded from the same frame.
+  std::optional<double> pending_frame_s;
   bool closing = false;
   std::uint64_t slow = 0;
   double worst_s = 0;
   std::uint64_t superseded = 0;
+  LatencyStats to_sent;
+  std::uint64_t frames_superseded = 0;
   std::thread thread;
 };
 
@@ -100,7 +105,15 @@ void ControlLoop::submit(const std::optional<Vector6d>& twist, double frame_time
   const std::lock_guard lock(mutex_);
   if (stopping_) return;
   // The time is read under the lock, so a tick never sees a submission from its future.
-  filter_.submit(twist, frame_time_s, now_s());
+  const double now = now_s();
+  filter_.submit(twist, frame_time_s, now);
+  if (unused_frame_s_) ++frames_superseded_;
+  unused_frame_s_.reset();
+  // A frame time the filter calls invalid (not finite, after its submission) is not measured.
+  if (std::isfinite(frame_time_s) && frame_time_s <= now) {
+    unused_frame_s_ = frame_time_s;
+    unused_submit_s_ = now;
+  }
 }
 
 void ControlLoop::set_enabled(bool enabled) {
@@ -138,7 +151,38 @@ std::vector<SlowSends> ControlLoop::slow_sends() const {
   return slow;
 }
 
-void ControlLoop::send_to_all(const TwistCommand& command) {
+LoopLatency ControlLoop::latency() const {
+  LoopLatency r;
+  std::optional<LatencyStats> to_command;
+  std::optional<LatencyStats> submit_to_command;
+  {
+    // Copies under the lock, sorted outside it: the ticks must not wait for a sort.
+    const std::lock_guard lock(mutex_);
+    to_command = to_command_;
+    submit_to_command = submit_to_command_;
+    r.superseded = frames_superseded_ + (stopping_ && unused_frame_s_ ? 1 : 0);
+  }
+  r.to_command = to_command->summary();
+  r.submit_to_command = submit_to_command->summary();
+  for (const auto& lane : lanes_) {
+    std::optional<LatencyStats> to_sent;
+    std::uint64_t superseded = 0;
+    {
+      const std::lock_guard lock(lane->mutex);
+      to_sent = lane->to_sent;
+      superseded = lane->frames_superseded;
+    }
+    r.sinks.push_back({lane->sink.name(), to_sent->summary(), superseded});
+  }
+  return r;
+}
+
+double ControlLoop::recent_latency_ms() const {
+  const std::lock_guard lock(mutex_);
+  return to_command_.recent_median_ms();
+}
+
+void ControlLoop::send_to_all(const TwistCommand& command, std::optional<double> frame_s) {
   if (clock_ == LoopClock::simulated) {
     // On the caller's thread, every command: the simulated arm integrates each one.
     for (Sink& sink : sinks_) {
@@ -159,6 +203,11 @@ void ControlLoop::send_to_all(const TwistCommand& command) {
       // Latest wins: a velocity command that waited behind a newer one is stale.
       if (lane->pending) ++lane->superseded;
       lane->pending = command;
+      // A command without a frame of its own comes from the frame of the one it replaces.
+      if (frame_s) {
+        if (lane->pending_frame_s) ++lane->frames_superseded;
+        lane->pending_frame_s = frame_s;
+      }
     }
     lane->wake.notify_one();
   }
@@ -170,7 +219,9 @@ void ControlLoop::serve(Lane& lane) {
     lane.wake.wait(lock, [&] { return lane.pending.has_value() || lane.closing; });
     if (!lane.pending) return;  // closing, and the last command was delivered
     const TwistCommand command = *lane.pending;
+    const std::optional<double> frame_s = lane.pending_frame_s;
     lane.pending.reset();
+    lane.pending_frame_s.reset();
     lock.unlock();
     const auto start = Clock::now();
     try {
@@ -182,10 +233,12 @@ void ControlLoop::serve(Lane& lane) {
         sink_errors_.push_back(fmt::format("{}: {}", lane.sink.name(), e.what()));
       }
     }
-    const double took_s = std::chrono::duration<double>(Clock::now() - start).count();
+    const auto end = Clock::now();
+    const double took_s = std::chrono::duration<double>(end - start).count();
     lock.lock();
     if (took_s > kSlowSendFraction * period_s_) ++lane.slow;
     lane.worst_s = std::max(lane.worst_s, took_s);
+    if (frame_s) lane.to_sent.add(1000 * std::max(0.0, to_loop_time(end) - *frame_s));
   }
 }
 
@@ -196,10 +249,18 @@ void ControlLoop::run() {
   std::unique_lock lock(mutex_);
   while (!stopping_) {
     if (wake_.wait_until(lock, next, [this] { return stopping_; })) break;
-    const TwistCommand command = filter_.step(now_s());
+    const double tick_s = now_s();
+    const TwistCommand command = filter_.step(tick_s);
     last_ = command;
+    // The first command computed from the latest frame's twist: that frame's latency.
+    const std::optional<double> frame_s = unused_frame_s_;
+    if (frame_s) {
+      to_command_.add(1000 * (tick_s - *frame_s));
+      submit_to_command_.add(1000 * (tick_s - unused_submit_s_));
+      unused_frame_s_.reset();
+    }
     lock.unlock();
-    send_to_all(command);
+    send_to_all(command, frame_s);
     lock.lock();
     next += period;
     // Behind schedule (a busy machine): tick now, but do not burst to catch up.

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <mutex>
@@ -476,6 +477,98 @@ TEST(ControlLoop, CountsSendsLongerThanAQuarterOfThePeriod) {
   EXPECT_EQ(report[0].count, slow.entries().size());
   EXPECT_GE(report[0].worst_s, 0.03);
   EXPECT_EQ(report[0].superseded, 0u);  // 30 ms sends keep up with 100 ms ticks
+}
+
+// A sink whose send() takes 40 ms, fed a frame every 100 ms (so it is free when the frame's
+// command comes): its send-included latency holds the 40 ms, capture -> command does not.
+TEST(ControlLoop, LatencyToTheSentCommandIncludesTheSinksSend) {
+  SlowSink slow(40ms);
+  RecordingSink fast;
+  ControlLoop loop(LimitsSettings{}, {slow, fast}, 100.0);
+  loop.set_enabled(true);
+  constexpr int kFrames = 8;
+  for (int i = 0; i < kFrames; ++i) {
+    loop.submit(vx(0.05), ControlLoop::Clock::now());
+    std::this_thread::sleep_for(100ms);
+  }
+  loop.stop();
+  const LoopLatency l = loop.latency();
+  EXPECT_EQ(l.to_command.count + l.superseded, static_cast<std::uint64_t>(kFrames));
+  EXPECT_EQ(l.superseded, 0u);  // a frame every 100 ms, a tick every 10 ms
+  ASSERT_EQ(l.sinks.size(), 2u);
+  EXPECT_EQ(l.sinks[0].sink, "slow");
+  const LatencySummary& sent = l.sinks[0].to_sent;
+  std::printf(
+      "capture -> command: median %.1f ms, max %.1f ms; -> slow sink's send: median %.1f "
+      "ms, min %.1f ms\n",
+      l.to_command.median_ms, l.to_command.max_ms, sent.median_ms, sent.min_ms);
+  EXPECT_EQ(sent.count, static_cast<std::uint64_t>(kFrames));
+  EXPECT_GE(sent.min_ms, 40.0);  // every measured frame waited for a whole send
+  EXPECT_GE(sent.median_ms - l.to_command.median_ms, 40.0 - 1.0);
+  EXPECT_LT(l.to_command.median_ms, 40.0);  // at most a period plus the scheduler
+  EXPECT_GE(l.to_command.min_ms, 0.0);
+  // The fast sink's figure holds no 40 ms send: it runs on its own thread.
+  EXPECT_EQ(l.sinks[1].to_sent.count, static_cast<std::uint64_t>(kFrames));
+  EXPECT_LT(l.sinks[1].to_sent.median_ms, 40.0);
+  EXPECT_GE(l.sinks[1].to_sent.min_ms, l.to_command.min_ms);
+}
+
+// Frames 60 ms old when submitted (a buffering camera) are at least 60 ms late, all of it
+// before the submission; the watchdog (100 ms) still lets them move.
+TEST(ControlLoop, LatencyCountsTheAgeOfAFrameAtItsSubmission) {
+  RecordingSink sink;
+  ControlLoop loop(LimitsSettings{}, {sink}, 100.0);
+  loop.set_enabled(true);
+  for (int i = 0; i < 10; ++i) {
+    loop.submit(vx(0.05), ControlLoop::Clock::now() - 60ms);
+    std::this_thread::sleep_for(30ms);
+  }
+  loop.stop();
+  const LoopLatency l = loop.latency();
+  EXPECT_EQ(l.to_command.count, 10u);
+  EXPECT_GE(l.to_command.min_ms, 60.0);
+  EXPECT_LT(l.submit_to_command.median_ms, 60.0);
+  EXPECT_GE(l.to_command.median_ms, 60.0 + l.submit_to_command.min_ms);
+  EXPECT_GE(l.sinks[0].to_sent.min_ms, 60.0);
+  const std::vector<RecordingSink::Entry> got = sink.entries();
+  EXPECT_TRUE(std::any_of(got.begin(), got.end(), [](const auto& e) { return e.command.valid; }));
+}
+
+// At 1 Hz, five frames submitted between two ticks: the tick measures the last of them, the
+// four before it are counted as superseded; a frame submitted just before stop() is too.
+TEST(ControlLoop, FramesNoTickUsedAreCountedNotMeasured) {
+  RecordingSink sink;
+  ControlLoop loop(LimitsSettings{}, {sink}, 1.0);  // the first tick at once, then every 1 s
+  const auto deadline = ControlLoop::Clock::now() + 5s;
+  while (sink.entries().empty() && ControlLoop::Clock::now() < deadline) {
+    std::this_thread::sleep_for(1ms);
+  }
+  const std::uint64_t first = loop.last_command().sequence;
+  for (int i = 0; i < 5; ++i) loop.submit(vx(0.01), ControlLoop::Clock::now());
+  while (loop.last_command().sequence == first && ControlLoop::Clock::now() < deadline) {
+    std::this_thread::sleep_for(1ms);
+  }
+  LoopLatency l = loop.latency();
+  EXPECT_EQ(l.to_command.count, 1u);
+  EXPECT_EQ(l.superseded, 4u);
+  EXPECT_GT(l.to_command.median_ms, 100.0);  // it waited most of the second for its tick
+  loop.submit(vx(0.01), ControlLoop::Clock::now());
+  loop.stop();  // long before the next tick
+  l = loop.latency();
+  EXPECT_EQ(l.to_command.count, 1u);
+  EXPECT_EQ(l.superseded, 5u);
+  EXPECT_EQ(l.sinks[0].to_sent.count, 1u);
+}
+
+TEST(ControlLoop, OnTheScenesClockNothingIsMeasured) {
+  RecordingSink sink;
+  ControlLoop loop(LimitsSettings{}, {sink}, 100.0, ControlLoop::LoopClock::simulated);
+  for (int i = 0; i < 10; ++i) loop.submit(vx(0.01), i / 30.0);
+  loop.stop();
+  const LoopLatency l = loop.latency();
+  EXPECT_EQ(l.to_command.count, 0u);
+  EXPECT_TRUE(l.sinks.empty());
+  EXPECT_TRUE(std::isnan(loop.recent_latency_ms()));
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 
 #include "markerservo/core/pose.hpp"
 #include "markerservo/core/sink.hpp"
+#include "markerservo/safety/latency_stats.hpp"
 #include "markerservo/safety/limits_settings.hpp"
 #include "markerservo/safety/safety_filter.hpp"
 
@@ -24,6 +25,25 @@ struct SlowSends {
   std::uint64_t count = 0;       ///< send() calls longer than the fraction of the period
   double worst_s = 0;            ///< the longest send() [s]
   std::uint64_t superseded = 0;  ///< commands replaced by a newer one before the sink took them
+};
+
+/// One sink's latencies: from a frame's capture to the return of the send() that delivered
+/// the first command computed from that frame's twist (or a later one of the same frame, when
+/// the sink was busy and that one superseded it).
+struct SinkLatency {
+  std::string sink;              ///< the sink's name()
+  LatencySummary to_sent;        ///< capture -> this sink's send() returned [ms]
+  std::uint64_t superseded = 0;  ///< frames whose commands a newer frame's replaced in this sink
+};
+
+/// The latencies a ControlLoop measured (LoopClock::steady only; the scene's clock has none).
+/// Each submitted frame is measured at the first tick after its submission, whose command is
+/// the first computed from the frame's twist (moving or halted).
+struct LoopLatency {
+  LatencySummary to_command;         ///< capture -> the command out of the SafetyFilter [ms]
+  LatencySummary submit_to_command;  ///< submit() -> that command: the wait for the tick [ms]
+  std::uint64_t superseded = 0;      ///< frames no tick used: a newer one came first, or stop()
+  std::vector<SinkLatency> sinks;    ///< capture -> each sink's send() returned, sink order
 };
 
 /// The control loop: its own thread ticks at a fixed rate, runs the SafetyFilter on the
@@ -38,6 +58,11 @@ struct SlowSends {
 /// never delivered late). Every sink sees increasing sequence numbers and, after a halt, a
 /// zero command as soon as it is free. Sends longer than kSlowSendFraction of the period
 /// are counted (slow_sends()).
+///
+/// It measures, for every submitted frame, the time from the frame's capture to the first
+/// command computed from its twist and to each sink's send() of it returning (latency()).
+/// The measurement reads the clock the loop reads anyway and records in O(1); it changes
+/// neither what is sent nor when.
 ///
 /// The threads start in the constructor and end in stop() or the destructor. submit(),
 /// set_enabled() and the accessors may be called from any thread. The sinks must outlive
@@ -114,6 +139,14 @@ class ControlLoop {
   /// The sinks with slow send() calls so far, in the order of the sinks (none: empty).
   [[nodiscard]] std::vector<SlowSends> slow_sends() const;
 
+  /// The latencies measured so far (see LoopLatency); sorts copies of the samples, so it is
+  /// for the end of a run, not for every frame (recent_latency_ms() is).
+  [[nodiscard]] LoopLatency latency() const;
+
+  /// Median of the last LatencyStats::kRecent frames' capture -> command [ms]; NaN before
+  /// the first measured frame and with LoopClock::simulated.
+  [[nodiscard]] double recent_latency_ms() const;
+
   /// Ends the thread, sends a last zero command (valid false) to every sink, waits until
   /// each took it and calls their stop(). Idempotent; submit() afterwards has no effect.
   void stop();
@@ -122,7 +155,7 @@ class ControlLoop {
   struct Lane;  // one sink, its newest command and its thread
 
   void run();
-  void send_to_all(const TwistCommand& command);
+  void send_to_all(const TwistCommand& command, std::optional<double> frame_s = std::nullopt);
   void serve(Lane& lane);
   void run_simulated_until(double time_s);
 
@@ -140,6 +173,12 @@ class ControlLoop {
   TwistCommand last_;
   std::vector<std::string> sink_errors_;
   bool stopping_ = false;
+  // The latest frame no tick has used yet: its capture and submission times [s, loop clock].
+  std::optional<double> unused_frame_s_;
+  double unused_submit_s_ = 0;
+  LatencyStats to_command_;
+  LatencyStats submit_to_command_;
+  std::uint64_t frames_superseded_ = 0;
 
   std::mutex stop_mutex_;
   bool stopped_ = false;
