@@ -8,6 +8,7 @@
 
 #include <cctype>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
 #include <opencv2/highgui.hpp>
@@ -27,6 +28,19 @@ void outlined_text(cv::Mat& image, const std::string& text, cv::Point at, double
 
 }  // namespace
 
+std::pair<std::string, std::string> live_status_lines(const LiveStatus& status) {
+  std::string first =
+      fmt::format("{} | {} ({}) | {}/4 markers | {:.1f} fps | {:.1f} ms",
+                  status.armed ? "ARMED" : "not armed", status.enabled ? "ENABLED" : "disabled",
+                  status.enable_source, status.found, status.fps, status.latency_ms);
+  std::string second;
+  if (std::isfinite(status.command_latency_ms)) {
+    second = fmt::format("capture->command {:.1f} ms, median of the last second",
+                         status.command_latency_ms);
+  }
+  return {first, second};
+}
+
 cv::Mat compose_live_view(const cv::Mat& frame, const Detection& detection,
                           const std::optional<Detection>& armed, const Vector6d& twist,
                           const LimitsSettings& limits, const LiveStatus& status) {
@@ -35,11 +49,9 @@ cv::Mat compose_live_view(const cv::Mat& frame, const Detection& detection,
   draw_detection(image, detection);
   draw_twist_bars(image, twist, limits.linear_speed, limits.angular_speed,
                   "twist: " + status.law_status);
-  const std::string line =
-      fmt::format("{} | {} ({}) | {}/4 markers | {:.1f} fps | {:.1f} ms",
-                  status.armed ? "ARMED" : "not armed", status.enabled ? "ENABLED" : "disabled",
-                  status.enable_source, status.found, status.fps, status.latency_ms);
+  const auto [line, latency] = live_status_lines(status);
   outlined_text(image, line, {8, 42}, 0.5, {255, 255, 255});
+  if (!latency.empty()) outlined_text(image, latency, {8, 62}, 0.5, {255, 255, 255});
   // The dead-man indicator: a filled box that reads at a glance.
   const std::string label = status.enabled ? "ENABLED" : "disabled";
   int baseline = 0;

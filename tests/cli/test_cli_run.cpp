@@ -18,6 +18,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <optional>
+#include <regex>
 #include <span>
 #include <sstream>
 #include <string>
@@ -108,6 +109,25 @@ TEST(CliRun, SendsThroughTheSafetyLayerToAUdpReceiver) {
   }
   EXPECT_GT(max_vx, 0.03);
   EXPECT_FALSE(got.back().valid);  // the last command is the stop
+
+  // The latency lines: every one of the 80 frames measured or superseded, finite figures in
+  // order, and the send to the socket no earlier than the command.
+  std::smatch m;
+  const std::regex command_line(
+      R"(run: latency capture->command: median ([0-9.]+) ms, p95 ([0-9.]+) ms, max ([0-9.]+) )"
+      R"(ms over ([0-9]+) frames \(([0-9]+) superseded, waiting for the tick: median ([0-9.]+) ms\))");
+  ASSERT_TRUE(std::regex_search(r.output, m, command_line)) << r.output;
+  const double median = std::stod(m[1]), p95 = std::stod(m[2]), max = std::stod(m[3]);
+  EXPECT_EQ(std::stoi(m[4]) + std::stoi(m[5]), 80) << r.output;
+  EXPECT_GE(std::stoi(m[4]), 40) << r.output;
+  EXPECT_LE(median, p95);
+  EXPECT_LE(p95, max);
+  EXPECT_LT(max, 1000.0) << r.output;  // a frame that old would have been halted long before
+  EXPECT_LE(std::stod(m[6]), median);
+  const std::regex sent_line("run: latency capture->sent udp:127\\.0\\.0\\.1:" +
+                             std::to_string(port) + R"(: median ([0-9.]+) ms, p95 [0-9.]+ ms)");
+  ASSERT_TRUE(std::regex_search(r.output, m, sent_line)) << r.output;
+  EXPECT_GE(std::stod(m[1]), median);
 }
 
 // A video played in real time at 1000 fps: every frame is due 1 ms after the one before,
@@ -214,6 +234,9 @@ TEST(CliRun, EnableWithARealSinkSaysOnceThatNothingHoldsTheDeadMan) {
       "run --input synth:axes:clean --frames 10 --headless --pace fast --enable --sink sim");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_EQ(r.output.find(warning), std::string::npos) << "the simulator needs none: " << r.output;
+  EXPECT_NE(r.output.find("run: latency: not measured, the control loop runs in the scene's time"),
+            std::string::npos)
+      << r.output;
 }
 
 using markerservo::test::UdpReceiver;

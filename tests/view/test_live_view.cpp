@@ -1,6 +1,8 @@
 // The live view's and the calibration window's images (view/live_view.hpp).
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "markerservo/core/error.hpp"
 #include "markerservo/view/live_view.hpp"
 
@@ -51,6 +53,33 @@ TEST(LiveView, DrawsArmedRedCurrentGreenAndTheDeadManBox) {
   EXPECT_EQ(box_off, cv::Vec3b(90, 90, 90));
   EXPECT_EQ(box_on, cv::Vec3b(0, 170, 0));
   EXPECT_EQ(frame.at<cv::Vec3b>(10, 632), cv::Vec3b(128, 128, 128)) << "the frame is not drawn on";
+}
+
+TEST(LiveView, StatusNamesTheLatencyToTheCommandOnlyWhenMeasured) {
+  LiveStatus status;
+  status.found = 4;
+  status.fps = 29.96;
+  status.latency_ms = 2.14;
+  const auto [first, none] = live_status_lines(status);
+  EXPECT_EQ(first, "not armed | disabled (hold space) | 4/4 markers | 30.0 fps | 2.1 ms");
+  EXPECT_EQ(none, "");
+  status.command_latency_ms = 41.26;
+  EXPECT_EQ(live_status_lines(status).second,
+            "capture->command 41.3 ms, median of the last second");
+  // The second line is drawn: bright text pixels below the first line, none without it.
+  const cv::Mat frame(480, 640, CV_8UC3, cv::Scalar(128, 128, 128));
+  const Detection nothing;
+  const auto white_in_second_line = [&](const LiveStatus& s) {
+    const cv::Mat image =
+        compose_live_view(frame, nothing, std::nullopt, Vector6d::Zero(), LimitsSettings{}, s);
+    cv::Mat band;
+    cv::inRange(image(cv::Rect(8, 50, 300, 14)), cv::Scalar(180, 180, 180),
+                cv::Scalar(255, 255, 255), band);
+    return cv::countNonZero(band);
+  };
+  EXPECT_GT(white_in_second_line(status), 50);
+  status.command_latency_ms = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(white_in_second_line(status), 0);
 }
 
 TEST(CalibrationView, PutsTheMaskBesideTheFrame) {

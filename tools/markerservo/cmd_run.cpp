@@ -385,6 +385,7 @@ void RunFrames::show(int i, const cv::Mat& frame, const Detection& d, const Serv
   status.found = d.found();
   status.fps = shown_fps_;
   status.latency_ms = std::chrono::duration<double, std::milli>(now - w_.source.read_at()).count();
+  if (w_.loop) status.command_latency_ms = w_.loop->recent_latency_ms();
   status.law_status = status_name(out.status);
   // What the robot is sent: the safety layer's output with a sink, else the law's twist.
   const Vector6d shown =
@@ -458,6 +459,27 @@ void print_sinks(const RunSinks& r, const std::optional<ControlLoop>& loop) {
                "{:.1f} ms, {} commands superseded\n",
                s.sink, s.count, 100 * ControlLoop::kSlowSendFraction, 1000 * loop->period_s(),
                1000 * s.worst_s, s.superseded);
+  }
+}
+
+/// The control loop's latencies: capture to the command out of the safety layer, and to each
+/// sink's send() returning.
+void print_latency(const std::optional<ControlLoop>& loop, bool scene_clock) {
+  if (!loop) return;
+  if (scene_clock) {
+    fmt::print("run: latency: not measured, the control loop runs in the scene's time\n");
+    return;
+  }
+  const LoopLatency l = loop->latency();
+  std::string tick;
+  if (l.submit_to_command.count > 0) {
+    tick = fmt::format(", waiting for the tick: median {:.1f} ms", l.submit_to_command.median_ms);
+  }
+  fmt::print("run: latency capture->command: {} ({} superseded{})\n", latency_text(l.to_command),
+             l.superseded, tick);
+  for (const SinkLatency& s : l.sinks) {
+    fmt::print("run: latency capture->sent {}: {}{}\n", s.sink, latency_text(s.to_sent),
+               s.superseded > 0 ? fmt::format(" ({} superseded in the sink)", s.superseded) : "");
   }
 }
 
@@ -550,6 +572,7 @@ int run_run(const RunArgs& a) {
   warn_if_camera_lost(*source, a, run.frames);
   print_run_summary(a, config, run);
   print_sinks(sinks, loop);
+  print_latency(loop, scene_clock);
   if (sinks.sim != nullptr) report_sim_arm(*sinks.sim, a);
   if (stop_signal.signal() != 0) {
     fmt::print(stderr, "run: stopped by {}\n",

@@ -12,6 +12,13 @@
 #include "markerservo/view/live_view.hpp"
 
 namespace markerservo::cli {
+
+std::string latency_text(const LatencySummary& s) {
+  if (s.count == 0) return "no frame measured";
+  return fmt::format("median {:.1f} ms, p95 {:.1f} ms, max {:.1f} ms over {} frames{}", s.median_ms,
+                     s.p95_ms, s.max_ms, s.count,
+                     s.sampled ? " (median and p95 of a uniform sample of them)" : "");
+}
 namespace {
 
 /// Edit distance of two short words (insertions, deletions, substitutions).

@@ -14,8 +14,13 @@
 #include "markerservo/config/config.hpp"
 #include "markerservo/core/camera_calibration.hpp"
 #include "markerservo/core/error.hpp"
+#include "markerservo/safety/latency_stats.hpp"
 
 namespace markerservo::cli {
+
+/// "median 41.2 ms, p95 52.0 ms, max 77.3 ms over 1800 frames" (with ", a uniform sample of
+/// them" when the record held a sample), or "no frame measured".
+std::string latency_text(const LatencySummary& s);
 
 /// A flag and the value it was given (a path, a name), which the library's messages about
 /// that value begin with, bare or in quotes.

@@ -1,8 +1,10 @@
 #pragma once
 
+#include <limits>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include "markerservo/core/colour.hpp"
 #include "markerservo/core/pose.hpp"
@@ -19,14 +21,22 @@ struct LiveStatus {
   int found = 0;                             ///< markers found in this frame [0..4]
   double fps = 0;                            ///< frames shown per second, measured [1/s]
   double latency_ms = 0;                     ///< detection plus control law of this frame [ms]
-  std::string law_status;                    ///< the control law's outcome: "ok", "not armed", ...
+  /// Capture to the command out of the safety layer, the running median of the last second
+  /// of frames (ControlLoop::recent_latency_ms) [ms]; NaN: not measured (no control loop).
+  double command_latency_ms = std::numeric_limits<double>::quiet_NaN();
+  std::string law_status;  ///< the control law's outcome: "ok", "not armed", ...
 };
+
+/// The live view's status text: the first line ("ARMED | ENABLED (space) | 4/4 markers |
+/// 30.0 fps | 2.1 ms"), and a second one with the latency to the command when it is measured
+/// ("capture->command 41.2 ms, median of the last second"), else empty.
+[[nodiscard]] std::pair<std::string, std::string> live_status_lines(const LiveStatus& status);
 
 /// The image of `markerservo run`'s window (docs/running.md, "Live view"): a copy of `frame`
 /// (CV_8UC3) with the armed pose as red squares (draw_armed), the detection as green squares
 /// (draw_detection), the twist as bars scaled to `limits` (draw_twist_bars, robot axes [m/s,
-/// rad/s]), a status line at the top and an ENABLED (green) / disabled (grey) box in the top
-/// right corner.
+/// rad/s]), the status lines at the top (live_status_lines) and an ENABLED (green) / disabled
+/// (grey) box in the top right corner.
 [[nodiscard]] cv::Mat compose_live_view(const cv::Mat& frame, const Detection& detection,
                                         const std::optional<Detection>& armed,
                                         const Vector6d& twist, const LimitsSettings& limits,
