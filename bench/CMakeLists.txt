@@ -7,6 +7,7 @@
 add_library(markerservo_bench STATIC
   src/harness.cpp
   src/contenders.cpp
+  src/latency_bench.cpp
 )
 target_include_directories(markerservo_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(markerservo_bench

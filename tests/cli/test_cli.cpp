@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <opencv2/videoio.hpp>
 #include <string>
 #include <vector>
@@ -182,6 +183,44 @@ TEST(Cli, BenchOutputNamesNoIssue) {
   EXPECT_NE(r.output.find("targets (PRODUCT.md, wall-clock medians)"), std::string::npos)
       << r.output;
   EXPECT_EQ(r.output.find("issue"), std::string::npos) << r.output;
+}
+
+// A short latency run at both rates: a table row each, and in the JSON every frame measured
+// or superseded, with figures in order and the send no earlier than the command.
+TEST(Cli, BenchLatencyMeasuresBothRatesThroughTheLoopToItsSink) {
+  if (run("bench --help").code != 0) GTEST_SKIP() << "built without the benchmarks";
+  const fs::path dir = temp_dir("cli_bench_latency");
+  const fs::path json = dir / "latency.json";
+  const Result r =
+      run("bench --latency --seconds 1 --frames 6 --sizes 320x240 --json " + json.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("capture->command ms"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\n30 fps "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\n60 fps "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("its sink udp:127.0.0.1:"), std::string::npos) << r.output;
+  std::ifstream in(json);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  ASSERT_EQ(j["rates"].size(), 2u);
+  for (const auto& rate : j["rates"]) {
+    const double fps = rate["fps"];
+    EXPECT_EQ(rate["frames"].get<int>(), static_cast<int>(fps)) << rate.dump();
+    const auto& command = rate["capture_to_command"];
+    EXPECT_EQ(command["count"].get<int>() + rate["superseded"].get<int>(),
+              rate["frames"].get<int>());
+    const double median = command["median_ms"], p95 = command["p95_ms"], max = command["max_ms"];
+    EXPECT_GE(median, 0.0);
+    EXPECT_LE(median, p95);
+    EXPECT_LE(p95, max);
+    EXPECT_LT(max, 1000.0) << rate.dump();
+    EXPECT_GE(rate["capture_to_sent"]["median_ms"].get<double>(), median) << rate.dump();
+    EXPECT_GT(rate["received"].get<int>(), 0) << rate.dump();
+  }
+  const Result bad = run("bench --latency --rates 30,fast");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.output.find("--rates = \"30,fast\": \"fast\" must be a frame rate in (0, 1000]"),
+            std::string::npos)
+      << bad.output;
+  fs::remove_all(dir);
 }
 
 TEST(Cli, BoardWritesPngAndPdf) {

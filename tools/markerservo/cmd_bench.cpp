@@ -14,6 +14,7 @@
 #include "commands.hpp"
 #include "common.hpp"
 #include "markerservo/bench/harness.hpp"
+#include "markerservo/bench/latency_bench.hpp"
 #include "markerservo/core/error.hpp"
 
 namespace markerservo::cli {
@@ -28,7 +29,28 @@ struct BenchArgs {
   std::string scenario = "tour";
   std::string lighting = "afternoon";
   bool quick = false;
+  bool latency = false;
+  double seconds = 10;
+  std::string rates = "30,60";
 };
+
+std::vector<double> parse_rates(const std::string& text) {
+  std::vector<double> rates;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    double fps = 0;
+    char extra = 0;
+    if (std::sscanf(item.c_str(), "%lf%c", &fps, &extra) != 1 || !(fps > 0 && fps <= 1000)) {
+      throw Error(
+          fmt::format("--rates = \"{}\": \"{}\" must be a frame rate in (0, 1000] fps, e.g. 30,60",
+                      text, item));
+    }
+    rates.push_back(fps);
+  }
+  if (rates.empty()) throw Error(fmt::format("--rates = \"{}\": give at least one rate", text));
+  return rates;
+}
 
 std::vector<cv::Size> parse_sizes(const std::string& text) {
   std::vector<cv::Size> sizes;
@@ -194,6 +216,127 @@ void print_report(const bench::BenchReport& r, const std::vector<cv::Size>& size
   }
 }
 
+std::string stage_ms(const LatencySummary& s) {
+  return fmt::format("{:>8.2f}{:>8.2f}{:>8.2f}", s.median_ms, s.p95_ms, s.max_ms);
+}
+
+void print_latency_report(const bench::LatencyBenchReport& r) {
+  const bench::LatencyBenchOptions& o = r.options;
+  fmt::print("bench --latency on {}, OpenCV threads {}\n", r.cpu, r.opencv_threads);
+  fmt::print(
+      "bench: {} consecutive frames of scenario \"{}\" under {} light, {}x{}, rendered once and "
+      "played back and forth in real time for {:g} s per rate; each frame's capture time is "
+      "when it is due\n",
+      o.clip_frames, o.scenario, o.lighting, o.size.width, o.size.height, o.seconds);
+  fmt::print(
+      "bench: the fast detector with tracking, the configured control law, a ControlLoop at "
+      "{:g} Hz with the dead-man held, its sink {} (a loopback receiver)\n\n",
+      r.control_hz, r.sink);
+  fmt::print("{:<8}{:>8}{:>12}   {:<33}{:<24}\n", "rate", "frames", "superseded",
+             "capture->command ms", "capture->sent ms");
+  fmt::print("{:<28}   {:>8}{:>8}{:>8}         {:>8}{:>8}{:>8}\n", "", "median", "p95", "max",
+             "median", "p95", "max");
+  for (const bench::LatencyRateResult& x : r.rates) {
+    fmt::print("{:<8}{:>8}{:>12}   {}         {}\n", fmt::format("{:g} fps", x.fps), x.frames,
+               x.superseded, stage_ms(x.to_command), stage_ms(x.to_sent));
+  }
+  fmt::print("\nbreakdown, median / p95 / max [ms]:\n");
+  fmt::print("{:<8}{:<26}{:<26}{:<26}{:<26}{:<26}\n", "rate", "  frame wait", "  detection",
+             "  control law", "  wait for the tick", "  send (per command)");
+  for (const bench::LatencyRateResult& x : r.rates) {
+    fmt::print("{:<8}{}  {}  {}  {}  {}\n", fmt::format("{:g} fps", x.fps), stage_ms(x.frame_wait),
+               stage_ms(x.detection), stage_ms(x.control_law), stage_ms(x.tick_wait),
+               stage_ms(x.send));
+  }
+  fmt::print("\n");
+  for (const bench::LatencyRateResult& x : r.rates) {
+    fmt::print(
+        "bench: {:g} fps: armed in {} of {} frames, a command from {}; the receiver read {} "
+        "datagrams\n",
+        x.fps, x.armed_frames, x.frames, x.commands, x.received);
+  }
+}
+
+nlohmann::ordered_json summary_json(const LatencySummary& s) {
+  return {
+      {"median_ms", s.median_ms}, {"p95_ms", s.p95_ms}, {"max_ms", s.max_ms}, {"count", s.count}};
+}
+
+nlohmann::ordered_json to_json(const bench::LatencyBenchReport& r) {
+  nlohmann::ordered_json rates = nlohmann::ordered_json::array();
+  for (const bench::LatencyRateResult& x : r.rates) {
+    rates.push_back({{"fps", x.fps},
+                     {"frames", x.frames},
+                     {"superseded", x.superseded},
+                     {"capture_to_command", summary_json(x.to_command)},
+                     {"capture_to_sent", summary_json(x.to_sent)},
+                     {"frame_wait", summary_json(x.frame_wait)},
+                     {"detection", summary_json(x.detection)},
+                     {"control_law", summary_json(x.control_law)},
+                     {"tick_wait", summary_json(x.tick_wait)},
+                     {"send", summary_json(x.send)},
+                     {"armed_frames", x.armed_frames},
+                     {"commands", x.commands},
+                     {"received", x.received}});
+  }
+  const bench::LatencyBenchOptions& o = r.options;
+  return {{"cpu", r.cpu},
+          {"opencv_threads", r.opencv_threads},
+          {"sink", r.sink},
+          {"control_hz", r.control_hz},
+          {"width", o.size.width},
+          {"height", o.size.height},
+          {"scenario", o.scenario},
+          {"lighting", o.lighting},
+          {"clip_frames", o.clip_frames},
+          {"seconds", o.seconds},
+          {"rates", rates}};
+}
+
+/// `bench --latency`: the latency of the whole chain on a paced source.
+int run_latency(const BenchArgs& a, bool sizes_given, bool frames_given) {
+  const Config config = config_or_default(a.config);
+  bench::LatencyBenchOptions o;
+  o.rates_fps = parse_rates(a.rates);
+  o.seconds = a.seconds;
+  o.scenario = a.scenario;
+  o.lighting = a.lighting;
+  if (sizes_given) {
+    const std::vector<cv::Size> sizes = parse_sizes(a.sizes);
+    if (sizes.size() != 1) {
+      throw Error(fmt::format("--sizes = \"{}\": --latency runs one size, e.g. 640x480", a.sizes));
+    }
+    o.size = sizes.front();
+  }
+  if (frames_given) o.clip_frames = a.frames;
+  std::ofstream out;
+  if (!a.json.empty()) {
+    out.open(a.json);
+    if (!out) throw std::runtime_error(fmt::format("--json = {}: cannot write this file", a.json));
+  }
+  const bool tty = isatty(fileno(stderr)) != 0;
+  auto progress = [tty](const bench::LatencyBenchProgress& p) {
+    const std::string what = p.stage == "render"
+                                 ? fmt::format("bench: render {}/{}", p.done, p.total)
+                                 : fmt::format("bench: {:g} fps: {}/{} s", p.fps, p.done, p.total);
+    if (tty) {
+      fmt::print(stderr, "\r{:<60}", what);
+    } else if (p.done == p.total) {
+      fmt::print(stderr, "{}\n", what);
+    }
+  };
+  const bench::LatencyBenchReport report = bench::run_latency_bench(config, o, progress);
+  if (tty) fmt::print(stderr, "\r{:<60}\r", "");
+  print_latency_report(report);
+  if (!a.json.empty()) {
+    out << to_json(report).dump(2) << '\n';
+    out.close();
+    if (!out) throw std::runtime_error(fmt::format("--json = {}: cannot write this file", a.json));
+    fmt::print("\nbench: json   {}\n", a.json);
+  }
+  return 0;
+}
+
 int run_bench(const BenchArgs& a, bool frames_given, bool repeat_given) {
   const Config config = config_or_default(a.config);
   bench::BenchOptions o;
@@ -266,11 +409,23 @@ Action add_bench(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--lighting", args->lighting, "morning | afternoon | evening | clean")
       ->capture_default_str();
+  sub->add_flag("--latency", args->latency,
+                "instead: the latency from capture to the command leaving the safety layer and "
+                "to the sink's send() returning, on a paced synthetic source at each of --rates "
+                "(docs/benchmarks.md, \"Latency\")");
+  require_number(sub->add_option("--seconds", args->seconds, "with --latency: seconds per rate")
+                     ->capture_default_str(),
+                 0.0, 86400.0, true);
+  sub->add_option("--rates", args->rates, "with --latency: source frame rates [fps]")
+      ->capture_default_str();
   sub->add_flag("--quick", args->quick,
                 "a smoke run: 10 frames, 2 rounds (unless --frames or --repeat are given), "
                 "frames rendered with one ray per pixel");
-  return
-      [args, frames, repeat] { return run_bench(*args, frames->count() > 0, repeat->count() > 0); };
+  CLI::Option* sizes = sub->get_option("--sizes");
+  return [args, frames, repeat, sizes] {
+    if (args->latency) return run_latency(*args, sizes->count() > 0, frames->count() > 0);
+    return run_bench(*args, frames->count() > 0, repeat->count() > 0);
+  };
 }
 
 }  // namespace markerservo::cli
