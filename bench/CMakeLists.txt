@@ -3,7 +3,7 @@
 # markerservo_bench: the frame benchmark behind `markerservo bench` (the harness and the
 # contenders, including the peers OpenCV ArUco and AprilTag 3). A static library of its own,
 # not installed, so that neither the library markerservo nor its package config depends on
-# opencv_contrib or apriltag.
+# apriltag.
 add_library(markerservo_bench STATIC
   src/harness.cpp
   src/contenders.cpp
@@ -11,7 +11,7 @@ add_library(markerservo_bench STATIC
 target_include_directories(markerservo_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(markerservo_bench
   PUBLIC markerservo::markerservo
-  PRIVATE markerservo_warnings ${MARKERSERVO_ARUCO_LIBS} apriltag::apriltag fmt::fmt)
+  PRIVATE markerservo_warnings opencv_aruco apriltag::apriltag fmt::fmt)
 
 # Per-pixel colour classification on one 640x480 frame, one core (Google Benchmark).
 add_executable(bench_classify bench_classify.cpp)

@@ -1,5 +1,6 @@
-# Every dependency comes from Debian's packages; scripts/setup.sh names them.
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio highgui calib3d)
+# Every dependency comes from Debian's packages; scripts/setup.sh names them. aruco is
+# opencv_contrib's (libopencv-contrib-dev): the core's ChArUco calibration target.
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio highgui calib3d aruco)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(fmt REQUIRED)
@@ -46,10 +47,4 @@ if(MARKERSERVO_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   # The bench's peers, for bench/ only: not in the library's link interface or package config.
   find_package(apriltag 3 REQUIRED)
-  # ArUco is opencv_contrib's; found in a function so that OpenCV_LIBS keeps the library's list.
-  function(markerservo_find_aruco)
-    find_package(OpenCV 4 REQUIRED COMPONENTS aruco)
-    set(MARKERSERVO_ARUCO_LIBS ${OpenCV_LIBS} PARENT_SCOPE)
-  endfunction()
-  markerservo_find_aruco()
 endif()

@@ -61,6 +61,7 @@ markerservo_layer(core
   core/board.cpp
   core/camera.cpp
   core/camera_file.cpp
+  core/aruco_dictionary.cpp
   core/camera_calibration.cpp
   core/colour.cpp
   core/pose.cpp
@@ -93,7 +94,7 @@ markerservo_layer(core
 target_include_directories(markerservo_core PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(markerservo_core
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d
-  PRIVATE yaml-cpp fmt::fmt PkgConfig::EVDEV Threads::Threads)
+  PRIVATE opencv_aruco yaml-cpp fmt::fmt PkgConfig::EVDEV Threads::Threads)
 
 markerservo_layer(sinks
   sinks/melfa_packet.cpp

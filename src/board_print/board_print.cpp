@@ -314,16 +314,31 @@ double target_x_max_mm(const CalibrationTarget& t) {
 
 std::string target_note(const CalibrationTarget& t, const BoardPrintOptions& options) {
   const std::string name(enum_name(t.pattern));
-  const std::string what = t.pattern == TargetPattern::chessboard
-                               ? fmt::format("{} x {} inner corners, squares {} mm", t.columns,
-                                             t.rows, mm_text(t.spacing))
-                               : fmt::format("{} x {} dots {} mm across, {} mm apart", t.columns,
-                                             t.rows, mm_text(dot_diameter(t)), mm_text(t.spacing));
+  std::string what;
+  std::string flags;
+  switch (t.pattern) {
+    case TargetPattern::chessboard:
+      what = fmt::format("{} x {} inner corners, squares {} mm", t.columns, t.rows,
+                         mm_text(t.spacing));
+      break;
+    case TargetPattern::charuco:
+      what = fmt::format("{} x {} inner corners, squares {} mm, ArUco {} codes {} mm", t.columns,
+                         t.rows, mm_text(t.spacing), enum_name(t.dictionary),
+                         mm_text(t.spacing * t.marker_ratio));
+      flags = fmt::format(" --dictionary {} --marker-ratio {:g}", enum_name(t.dictionary),
+                          t.marker_ratio);
+      break;
+    case TargetPattern::circles:
+    case TargetPattern::asymmetric_circles:
+      what = fmt::format("{} x {} dots {} mm across, {} mm apart", t.columns, t.rows,
+                         mm_text(dot_diameter(t)), mm_text(t.spacing));
+      break;
+  }
   return fmt::format(
       "markerservo {}: {}; print at 100 % (no fit-to-page); the bar must measure {:g} mm; keep "
       "it flat (glue it on card); calibrate-camera --pattern {} --rows {} --columns {} "
-      "--square-mm {}",
-      name, what, options.scale_bar_mm, name, t.rows, t.columns, mm_text(t.spacing));
+      "--square-mm {}{}",
+      name, what, options.scale_bar_mm, name, t.rows, t.columns, mm_text(t.spacing), flags);
 }
 
 Sheet target_sheet(const CalibrationTarget& target, const BoardPrintOptions& options) {
@@ -337,14 +352,27 @@ Sheet target_sheet(const CalibrationTarget& target, const BoardPrintOptions& opt
     const double x0 = plate.x0 + margin;
     const double y0 = plate.y0 + margin;
     set_colour(cr, kInk);
-    if (target.pattern == TargetPattern::chessboard) {
+    if (target.pattern == TargetPattern::chessboard || target.pattern == TargetPattern::charuco) {
       cairo_set_antialias(cr, CAIRO_ANTIALIAS_NONE);
       // (columns + 1) x (rows + 1) squares; the inner corners are the points, as the renderer
       // (synth/calibration_views.cpp) colours them.
       for (int i = -1; i < target.columns; ++i) {
         for (int j = -1; j < target.rows; ++j) {
-          if ((i + j) % 2 != 0) continue;
+          if (!black_square(i, j)) continue;
           cairo_rectangle(cr, x0 + i * s, y0 + j * s, s, s);
+        }
+      }
+      // ChArUco: OpenCV's drawing of each code, cell by cell, in its white square.
+      for (const CharucoMarker& m : charuco_markers(target)) {
+        const int n = m.cells.rows;
+        const double cell = m.side * 1e3 / n;
+        const double left = x0 + m.centre.x * 1e3 - m.side * 1e3 / 2;
+        const double top = y0 + m.centre.y * 1e3 - m.side * 1e3 / 2;
+        for (int row = 0; row < n; ++row) {
+          for (int col = 0; col < n; ++col) {
+            if (m.cells.at<std::uint8_t>(row, col) != 0) continue;
+            cairo_rectangle(cr, left + col * cell, top + row * cell, cell, cell);
+          }
         }
       }
       cairo_fill(cr);

@@ -7,8 +7,10 @@
 #include <limits>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 
 #include "markerservo/core/error.hpp"
+#include "opencv_aruco.hpp"
 
 namespace markerservo {
 namespace {
@@ -116,6 +118,65 @@ std::vector<cv::Point2f> dark_dots(const cv::Mat& grey) {
   return centres;
 }
 
+/// OpenCV's board of the target: (columns + 1) x (rows + 1) squares.
+cv::Ptr<cv::aruco::CharucoBoard> charuco_board(const CalibrationTarget& t) {
+  return cv::aruco::CharucoBoard::create(t.columns + 1, t.rows + 1, static_cast<float>(t.spacing),
+                                         static_cast<float>(t.spacing * t.marker_ratio),
+                                         opencv_dictionary(t.dictionary));
+}
+
+std::optional<TargetImage> find_charuco(const cv::Mat& grey, const CalibrationTarget& target) {
+  try {
+    const cv::Ptr<cv::aruco::CharucoBoard> board = charuco_board(target);
+    std::vector<std::vector<cv::Point2f>> corners;
+    std::vector<int> marker_ids;
+    cv::aruco::detectMarkers(grey, board->dictionary, corners, marker_ids);
+    if (marker_ids.size() < 2) return std::nullopt;
+    // Codes of the dictionary that the board does not hold are another board's (or misreads).
+    const int codes = static_cast<int>(board->ids.size());
+    for (std::size_t k = marker_ids.size(); k-- > 0;) {
+      if (marker_ids[k] < codes) continue;
+      marker_ids.erase(marker_ids.begin() + static_cast<std::ptrdiff_t>(k));
+      corners.erase(corners.begin() + static_cast<std::ptrdiff_t>(k));
+    }
+    std::vector<cv::Point2f> points;
+    std::vector<int> ids;
+    // Each corner from the homography of the codes beside it, then refined (cornerSubPix).
+    cv::aruco::interpolateCornersCharuco(corners, marker_ids, grey, board, points, ids);
+    if (static_cast<int>(ids.size()) < min_charuco_points(target) ||
+        cv::aruco::testCharucoCornersCollinear(board, ids)) {
+      return std::nullopt;
+    }
+    // OpenCV 4.6 returns the corners half a pixel off, towards +x and +y (measured on rendered
+    // views; the codes' contour corners are the pixels' own). They are refined again here as the
+    // chessboard's are, in a window that stays clear of the codes: a code begins
+    // (1 - marker_ratio) / 2 of a square from each corner, the square's size in pixels read off
+    // the codes found.
+    double code_side = 0;
+    for (const std::vector<cv::Point2f>& c : corners) {
+      for (std::size_t k = 0; k < 4; ++k) code_side += cv::norm(c[k] - c[(k + 1) % 4]);
+    }
+    code_side /= 4.0 * static_cast<double>(corners.size());
+    const double gap = code_side / target.marker_ratio * (1 - target.marker_ratio) / 2;
+    const int half = std::clamp(static_cast<int>(gap * 0.9), 2, 11);
+    cv::cornerSubPix(grey, points, {half, half}, {-1, -1},
+                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-3));
+    // In the order of their numbers, as the other patterns give them.
+    std::vector<std::size_t> order(ids.size());
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+    std::sort(order.begin(), order.end(),
+              [&](std::size_t a, std::size_t b) { return ids[a] < ids[b]; });
+    TargetImage result;
+    for (const std::size_t k : order) {
+      result.points.push_back(points[k]);
+      result.ids.push_back(ids[k]);
+    }
+    return result;
+  } catch (const cv::Exception&) {
+    return std::nullopt;
+  }
+}
+
 }  // namespace
 
 void check_target(const CalibrationTarget& target) {
@@ -130,6 +191,49 @@ void check_target(const CalibrationTarget& target) {
   if (!(target.spacing >= 0.001 && target.spacing <= 1.0)) {
     throw Error(fmt::format("spacing = {:g}: must be a number in [0.001, 1] m", target.spacing));
   }
+  if (target.pattern != TargetPattern::charuco) return;
+  if (!(target.marker_ratio >= 0.3 && target.marker_ratio <= 0.9)) {
+    throw Error(
+        fmt::format("marker_ratio = {:g}: must be a number in [0.3, 0.9]", target.marker_ratio));
+  }
+  if (target.rows % 2 != 0) {
+    throw Error(fmt::format(
+        "rows = {}: must be even for a ChArUco target (an odd number of lines of squares down "
+        "it); OpenCV 4.6 lays out a board with an even number of them unlike its earlier "
+        "versions and other tools",
+        target.rows));
+  }
+  const int white = ((target.rows + 1) * (target.columns + 1)) / 2;
+  const int codes = dictionary_size(target.dictionary);
+  if (white > codes) {
+    throw Error(fmt::format(
+        "dictionary = {}: holds {} codes, fewer than the {} white squares of {} x {} squares",
+        enum_name(target.dictionary), codes, white, target.columns + 1, target.rows + 1));
+  }
+}
+
+std::vector<CharucoMarker> charuco_markers(const CalibrationTarget& target) {
+  std::vector<CharucoMarker> markers;
+  if (target.pattern != TargetPattern::charuco) return markers;
+  const double s = target.spacing;
+  // OpenCV's CharucoBoard: a code in each white square, numbered row by row from the top
+  // left; its frame has the first inner corner at (s, s), this one at (0, 0).
+  int id = 0;
+  for (long j = -1; j < target.rows; ++j) {
+    for (long i = -1; i < target.columns; ++i) {
+      if (black_square(i, j)) continue;
+      markers.push_back({id,
+                         {(static_cast<double>(i) + 0.5) * s, (static_cast<double>(j) + 0.5) * s},
+                         target.marker_ratio * s,
+                         marker_cells(target.dictionary, id)});
+      ++id;
+    }
+  }
+  return markers;
+}
+
+int min_charuco_points(const CalibrationTarget& target) {
+  return std::max(6, target.rows * target.columns / 4);
 }
 
 double dot_diameter(const CalibrationTarget& target) {
@@ -140,6 +244,8 @@ double dot_diameter(const CalibrationTarget& target) {
       return 0.6 * target.spacing;
     case TargetPattern::asymmetric_circles:
       return 0.7 * target.spacing;
+    case TargetPattern::charuco:
+      return 0.0;
   }
   return 0.0;
 }
@@ -160,10 +266,10 @@ std::vector<cv::Point3f> target_points(const CalibrationTarget& target) {
   return points;
 }
 
-std::optional<std::vector<cv::Point2f>> find_target(const cv::Mat& image,
-                                                    const CalibrationTarget& target) {
+std::optional<TargetImage> find_target(const cv::Mat& image, const CalibrationTarget& target) {
   const cv::Mat grey = to_grey(image);
   if (grey.empty() || grey.cols < kMinImageSide || grey.rows < kMinImageSide) return std::nullopt;
+  if (target.pattern == TargetPattern::charuco) return find_charuco(grey, target);
   std::vector<cv::Point2f> points;
   bool found = false;
   try {
@@ -180,6 +286,8 @@ std::optional<std::vector<cv::Point2f>> find_target(const cv::Mat& image,
               grey, points, {half, half}, {-1, -1},
               cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-3));
         }
+        break;
+      case TargetPattern::charuco:
         break;
       case TargetPattern::circles:
       case TargetPattern::asymmetric_circles: {
@@ -200,7 +308,10 @@ std::optional<std::vector<cv::Point2f>> find_target(const cv::Mat& image,
   if (!found || points.size() != static_cast<std::size_t>(target.rows * target.columns)) {
     return std::nullopt;
   }
-  return points;
+  TargetImage result{std::move(points), {}};
+  result.ids.resize(result.points.size());
+  for (std::size_t k = 0; k < result.ids.size(); ++k) result.ids[k] = static_cast<int>(k);
+  return result;
 }
 
 double edge_width_px(const cv::Mat& grey, const std::vector<cv::Point2f>& points) {
@@ -254,6 +365,26 @@ double view_shift_px(const std::vector<cv::Point2f>& a, const std::vector<cv::Po
   return std::min(same, reversed) / static_cast<double>(n);
 }
 
+double view_shift_px(const TargetImage& a, const TargetImage& b) {
+  if (a.ids == b.ids) return view_shift_px(a.points, b.points);
+  double sum = 0;
+  int shared = 0;
+  // Both id lists ascend: a merge finds the points both views show.
+  for (std::size_t i = 0, j = 0; i < a.ids.size() && j < b.ids.size();) {
+    if (a.ids[i] < b.ids[j]) {
+      ++i;
+    } else if (b.ids[j] < a.ids[i]) {
+      ++j;
+    } else {
+      sum += cv::norm(a.points[i] - b.points[j]);
+      ++shared;
+      ++i;
+      ++j;
+    }
+  }
+  return shared < 4 ? std::numeric_limits<double>::infinity() : sum / shared;
+}
+
 void check_calibration_options(const CameraCalibrationOptions& o) {
   const auto positive = [](const char* key, double v) {
     if (!(v > 0) || !std::isfinite(v)) {
@@ -277,26 +408,25 @@ CameraCalibrator::CameraCalibrator(const CalibrationTarget& target,
   check_calibration_options(options_);
 }
 
-const CalibrationView& CameraCalibrator::add_view(const cv::Mat& image) {
-  CalibrationView& v = views_.emplace_back();
-  v.index = static_cast<int>(views_.size()) - 1;
+CalibrationView CameraCalibrator::judge(const cv::Mat& image) const {
+  CalibrationView v;
+  v.index = static_cast<int>(views_.size());
+  v.size = image.size();
   if (!size_.empty() && !image.empty() && image.size() != size_) {
     v.status = ViewStatus::wrong_size;
     return v;
   }
-  std::optional<std::vector<cv::Point2f>> found = find_target(image, target_);
+  std::optional<TargetImage> found = find_target(image, target_);
   if (!found) {
     v.status = ViewStatus::not_found;
     return v;
   }
-  // The first view with the target sets the size: a stray small image before it does not.
-  if (size_.empty()) size_ = image.size();
-  v.points = std::move(*found);
-  v.edge_width_px = edge_width_px(to_grey(image), v.points);
+  v.found = std::move(*found);
+  v.edge_width_px = edge_width_px(to_grey(image), v.found.points);
   v.shift_px = 0;
   for (const CalibrationView& other : views_) {
     if (other.status != ViewStatus::taken) continue;
-    const double d = view_shift_px(v.points, other.points);
+    const double d = view_shift_px(v.found, other.found);
     if (v.nearest < 0 || d < v.shift_px) {
       v.shift_px = d;
       v.nearest = other.index;
@@ -310,6 +440,17 @@ const CalibrationView& CameraCalibrator::add_view(const cv::Mat& image) {
     v.status = ViewStatus::taken;
   }
   return v;
+}
+
+const CalibrationView& CameraCalibrator::record(CalibrationView view) {
+  view.index = static_cast<int>(views_.size());
+  // The first view with the target sets the size: a stray small image before it does not.
+  if (size_.empty() && !view.found.points.empty()) size_ = view.size;
+  return views_.emplace_back(std::move(view));
+}
+
+const CalibrationView& CameraCalibrator::add_view(const cv::Mat& image) {
+  return record(judge(image));
 }
 
 int CameraCalibrator::taken() const {
@@ -326,8 +467,9 @@ std::optional<CameraCalibration> CameraCalibrator::calibrate() const {
   CameraCalibration result;
   for (const CalibrationView& v : views_) {
     if (v.status != ViewStatus::taken) continue;
-    objects.push_back(object);
-    images.push_back(v.points);
+    std::vector<cv::Point3f>& o = objects.emplace_back();
+    for (const int id : v.found.ids) o.push_back(object[static_cast<std::size_t>(id)]);
+    images.push_back(v.found.points);
     result.view_indices.push_back(v.index);
   }
   cv::Mat K, D;
@@ -385,16 +527,19 @@ cv::Mat coverage_image(cv::Size size, const CalibrationTarget& target,
     const cv::Vec3b c = bgr.at<cv::Vec3b>(0, 0);
     const cv::Scalar colour(c[0], c[1], c[2]);
     ++taken;
-    const auto at = [&](int i, int j) {
-      const cv::Point2f p = v.points[static_cast<std::size_t>(i * target.columns + j)];
-      return cv::Point(cvRound(p.x * 16), cvRound(p.y * 16));
-    };
-    for (int i = 0; i < target.rows; ++i) {
-      for (int j = 0; j < target.columns; ++j) {
-        if (j + 1 < target.columns)
-          cv::line(image, at(i, j), at(i, j + 1), colour, 1, cv::LINE_AA, 4);
-        cv::circle(image, at(i, j), 3 * 16, colour, cv::FILLED, cv::LINE_AA, 4);
-      }
+    // Each point by its number, so that a view showing part of a ChArUco target draws it.
+    std::vector<std::optional<cv::Point>> at(
+        static_cast<std::size_t>(target.rows * target.columns));
+    for (std::size_t k = 0; k < v.found.ids.size(); ++k) {
+      const cv::Point2f p = v.found.points[k];
+      at[static_cast<std::size_t>(v.found.ids[k])] =
+          cv::Point(cvRound(p.x * 16), cvRound(p.y * 16));
+    }
+    for (std::size_t k = 0; k < at.size(); ++k) {
+      if (!at[k]) continue;
+      const bool row_goes_on = (k + 1) % static_cast<std::size_t>(target.columns) != 0;
+      if (row_goes_on && at[k + 1]) cv::line(image, *at[k], *at[k + 1], colour, 1, cv::LINE_AA, 4);
+      cv::circle(image, *at[k], 3 * 16, colour, cv::FILLED, cv::LINE_AA, 4);
     }
   }
   cv::putText(image, fmt::format("{} view{}", taken, taken == 1 ? "" : "s"), {8, 20},

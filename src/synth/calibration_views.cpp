@@ -48,18 +48,53 @@ cv::Point2d undistort(const CameraModel& c, double u, double v) {
   return {x, y};
 }
 
+/// What is printed on a target's sheet, for looking up a grey level.
+struct Print {
+  CalibrationTarget target;
+  std::vector<CharucoMarker> markers;  // ChArUco's codes
+  std::vector<int> square_marker;      // the code in each square, -1 for none; row by row
+};
+
+Print print_of(const CalibrationTarget& t) {
+  Print p{t, charuco_markers(t), {}};
+  if (p.markers.empty()) return p;
+  const int w = t.columns + 1;
+  p.square_marker.assign(static_cast<std::size_t>(w * (t.rows + 1)), -1);
+  for (std::size_t k = 0; k < p.markers.size(); ++k) {
+    const int i = static_cast<int>(std::floor(p.markers[k].centre.x / t.spacing)) + 1;
+    const int j = static_cast<int>(std::floor(p.markers[k].centre.y / t.spacing)) + 1;
+    p.square_marker[static_cast<std::size_t>(j * w + i)] = static_cast<int>(k);
+  }
+  return p;
+}
+
 /// The printed grey level at (x, y) on the target's plane [m]; negative off the sheet.
-double shade(const CalibrationTarget& t, double x, double y) {
+double shade(const Print& print, double x, double y) {
+  const CalibrationTarget& t = print.target;
   const double s = t.spacing;
   const double margin = 1.5 * s;  // as board_print prints it
   if (x < -margin || y < -margin || x > x_max(t) + margin || y > y_max(t) + margin) return -1;
   switch (t.pattern) {
-    case TargetPattern::chessboard: {
+    case TargetPattern::chessboard:
+    case TargetPattern::charuco: {
       // (columns + 1) x (rows + 1) squares; the inner corners are the points.
       if (x < -s || y < -s || x >= t.columns * s || y >= t.rows * s) return kPaper;
       const auto i = static_cast<long>(std::floor(x / s));
       const auto j = static_cast<long>(std::floor(y / s));
-      return (i + j) % 2 == 0 ? kInk : kPaper;
+      if (black_square(i, j)) return kInk;
+      if (print.markers.empty()) return kPaper;
+      const int k =
+          print.square_marker[static_cast<std::size_t>((j + 1) * (t.columns + 1) + i + 1)];
+      if (k < 0) return kPaper;
+      const CharucoMarker& m = print.markers[static_cast<std::size_t>(k)];
+      // The code's cells, row 0 towards -y.
+      const double a = (x - m.centre.x) / m.side + 0.5;
+      const double b = (y - m.centre.y) / m.side + 0.5;
+      if (a < 0 || b < 0 || a >= 1 || b >= 1) return kPaper;
+      const int n = m.cells.rows;
+      const int col = std::min(n - 1, static_cast<int>(a * n));
+      const int row = std::min(n - 1, static_cast<int>(b * n));
+      return m.cells.at<std::uint8_t>(row, col) == 0 ? kInk : kPaper;
     }
     case TargetPattern::circles: {
       const double j = std::round(x / s);
@@ -192,6 +227,7 @@ cv::Mat CalibrationViewRenderer::render(const Eigen::Isometry3d& T_camera_target
                                         std::uint64_t seed) const {
   const Eigen::Matrix3d Rt = T_camera_target.linear().transpose();
   const Eigen::Vector3d o = Rt * T_camera_target.translation();  // R^T t
+  const Print print = print_of(target_);
   const int s = options_.supersample;
   const int s2 = s * s;
   const auto stride = static_cast<std::size_t>(camera_.width + 1);
@@ -218,7 +254,7 @@ cv::Mat CalibrationViewRenderer::render(const Eigen::Isometry3d& T_camera_target
         // The ray meets the target's plane z = 0 at lambda, in front of the camera.
         if (std::abs(d.z()) > 1e-12) {
           const double lambda = o.z() / d.z();
-          if (lambda > 0) value = shade(target_, lambda * d.x() - o.x(), lambda * d.y() - o.y());
+          if (lambda > 0) value = shade(print, lambda * d.x() - o.x(), lambda * d.y() - o.y());
         }
         sum += value < 0 ? wall_v + 15.0 * (u - camera_.cx) / camera_.width : value;
       }

@@ -307,8 +307,11 @@ void expect_found_at_true_scale(const CalibrationTarget& target, double dpi) {
   const Eigen::Vector2d page = target_page_size_mm(target, {.dpi = dpi});
   EXPECT_EQ(image.cols, std::lround(page.x() / 25.4 * dpi));
   EXPECT_EQ(image.rows, std::lround(page.y() / 25.4 * dpi));
-  const std::optional<std::vector<cv::Point2f>> points = find_target(image, target);
-  ASSERT_TRUE(points.has_value()) << enum_name(target.pattern);
+  const std::optional<TargetImage> found = find_target(image, target);
+  ASSERT_TRUE(found.has_value()) << enum_name(target.pattern);
+  // Every point, in order: the sheet shows the whole target.
+  ASSERT_EQ(found->points.size(), static_cast<std::size_t>(target.rows * target.columns));
+  const std::vector<cv::Point2f>* points = &found->points;
   const double px_per_m = dpi / kMetresPerInch;
   const std::vector<cv::Point3f> object = target_points(target);
   // The first point to the last of its row and to the first of the last row.
@@ -332,6 +335,14 @@ TEST(TargetPng, TheDefaultChessboardIsFoundAtTrueScaleOnAnA4LandscapePage) {
 TEST(TargetPng, CircleGridsAreFoundAtTrueScale) {
   expect_found_at_true_scale({TargetPattern::circles, 5, 7, 0.02}, 100);
   expect_found_at_true_scale({TargetPattern::asymmetric_circles, 7, 4, 0.015}, 100);
+}
+
+TEST(TargetPng, TheCharucoBoardIsFoundAtTrueScaleWithItsCornersInOrder) {
+  // The default sheet: 10 x 7 squares of 18 mm with 12.6 mm codes of DICT_4X4_50.
+  expect_found_at_true_scale({TargetPattern::charuco, 6, 9, 0.018, 0.7, ArucoDictionary::d4x4_50},
+                             150);
+  expect_found_at_true_scale({TargetPattern::charuco, 4, 5, 0.03, 0.5, ArucoDictionary::d6x6_250},
+                             100);
 }
 
 TEST(TargetPdf, IsAPageOfTheTargetsSize) {

@@ -129,6 +129,34 @@ TEST(CliCalibrateCamera, BlurredViewsAreRejected) {
       << r.output;
 }
 
+TEST(CliCalibrateCamera, ACharucoBoardCalibratesTheCamera) {
+  const fs::path dir = test_dir("cli_calibrate_camera");
+  const std::string board = " --pattern charuco --rows 4 --columns 6 --square-mm 30";
+  const fs::path views = render_views(dir, "charuco", 6, board);
+  const auto r = run_cli("calibrate-camera --input " + views.string() + board +
+                         " --coverage \"\" --output " + (dir / "charuco.yaml").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("a ChArUco board of 6 x 4 inner corners, 30 mm squares, 4x4_50 codes "
+                          "of 21 mm"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("6 views: 6 taken"), std::string::npos) << r.output;
+  const markerservo::CameraModel c = markerservo::load_config(dir / "charuco.yaml").camera;
+  EXPECT_NEAR(c.fx, 600, 6.0);
+  EXPECT_NEAR(c.fy, 606, 6.06);
+  EXPECT_NEAR(c.distortion[0], -0.2, 0.03);
+  // A board OpenCV 4.6 lays out unlike other tools, and an unknown dictionary, are refused.
+  auto bad = run_cli("calibrate-camera --input " + views.string() +
+                     " --pattern charuco --rows 5 --columns 6");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.output.find("--rows = 5: must be even for a ChArUco target"), std::string::npos)
+      << bad.output;
+  bad =
+      run_cli("calibrate-camera --input " + views.string() + " --pattern charuco --dictionary 9x9");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.output.find("9x9"), std::string::npos) << bad.output;
+}
+
 TEST(CliCalibrateCamera, BadInputsNameWhatWasWrong) {
   const fs::path dir = test_dir("cli_calibrate_camera");
   auto r = run_cli("calibrate-camera --input " + (dir / "missing").string());

@@ -2,6 +2,7 @@
 // and the views it refuses: not found, blurred, duplicate, too few.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -85,6 +86,81 @@ TEST(CameraCalibration, KnownIntrinsicsFromAnAsymmetricCircleGrid) {
 }
 
 const CalibrationTarget kChessboard{TargetPattern::chessboard, 6, 9, 0.025};
+
+// 7 x 5 squares of 30 mm with 21 mm codes of OpenCV's DICT_4X4_50: cells of 3.5 mm, about
+// 5 px in the rendered views.
+const CalibrationTarget kCharuco{TargetPattern::charuco, 4, 6, 0.03, 0.7, ArucoDictionary::d4x4_50};
+
+TEST(CameraCalibration, KnownIntrinsicsFromACharucoBoard) {
+  const Recovered r = calibrate_rendered(kCharuco, 12);
+  EXPECT_EQ(r.taken, 12);
+  expect_known_intrinsics(r.result.camera);
+  EXPECT_LT(r.result.rms_px, 0.3);
+}
+
+/// The image of each of the target's points at T, through the true camera.
+std::vector<cv::Point2f> projected_points(const CalibrationTarget& target,
+                                          const Eigen::Isometry3d& T) {
+  std::vector<cv::Point2f> uv;
+  for (const cv::Point3f& p : target_points(target)) {
+    const Eigen::Vector2d q = true_camera().project(T * Eigen::Vector3d(p.x, p.y, p.z));
+    uv.emplace_back(static_cast<float>(q.x()), static_cast<float>(q.y()));
+  }
+  return uv;
+}
+
+TEST(CameraCalibration, APartlySeenCharucoBoardGivesTheCornersInView) {
+  const CameraModel truth = true_camera();
+  const CalibrationViewRenderer renderer(truth, kCharuco, {.supersample = 2});
+  Eigen::Isometry3d T = calibration_poses(truth, kCharuco, 1, 3)[0];
+  // The first pose (the frame's centre, tilted), pushed right until about a third of the
+  // board leaves the frame.
+  T.translation().x() += 0.18;
+  const std::vector<cv::Point2f> truth_uv = projected_points(kCharuco, T);
+  const std::optional<TargetImage> found = find_target(renderer.render(T, 4), kCharuco);
+  ASSERT_TRUE(found.has_value());
+  const auto inside = static_cast<std::size_t>(
+      std::count_if(truth_uv.begin(), truth_uv.end(), [&](const cv::Point2f& p) {
+        return p.x > 8 && p.x < static_cast<float>(truth.width - 8) && p.y > 8 &&
+               p.y < static_cast<float>(truth.height - 8);
+      }));
+  ASSERT_LT(inside, truth_uv.size());  // the view really shows only part of it
+  // Each corner needs two whole codes beside it: the column of corners at the frame's edge
+  // may lack them.
+  EXPECT_GE(found->points.size(), inside - static_cast<std::size_t>(kCharuco.rows));
+  EXPECT_LE(found->points.size(), inside);
+  ASSERT_EQ(found->ids.size(), found->points.size());
+  EXPECT_TRUE(std::is_sorted(found->ids.begin(), found->ids.end()));
+  for (std::size_t k = 0; k < found->ids.size(); ++k) {
+    // Each corner is the one its number says, within a quarter of a pixel (OpenCV's own
+    // refinement leaves them half a pixel off).
+    const cv::Point2f e = found->points[k] - truth_uv[static_cast<std::size_t>(found->ids[k])];
+    EXPECT_LT(std::hypot(e.x, e.y), 0.3)
+        << "corner " << found->ids[k] << ": " << e.x << ", " << e.y;
+  }
+  // The calibrator takes it, and a view of the board's other part, which shares only a few
+  // corners with it, moved far, is new.
+  CameraCalibrator calibrator(kCharuco);
+  EXPECT_EQ(calibrator.add_view(renderer.render(T, 5)).status, ViewStatus::taken);
+  T.translation().x() -= 0.36;
+  const CalibrationView& other = calibrator.add_view(renderer.render(T, 6));
+  EXPECT_EQ(other.status, ViewStatus::taken) << enum_name(other.status);
+}
+
+TEST(CameraCalibration, TooLittleOfACharucoBoardIsNotFound) {
+  const CameraModel truth = true_camera();
+  const CalibrationViewRenderer renderer(truth, kCharuco, {.supersample = 2});
+  Eigen::Isometry3d T = calibration_poses(truth, kCharuco, 1, 3)[0];
+  T.translation().x() += 0.28;  // one column of corners left in view
+  EXPECT_FALSE(find_target(renderer.render(T, 4), kCharuco).has_value());
+  // Another board's codes (a dictionary of other bits) are not this board's.
+  CalibrationTarget other = kCharuco;
+  other.dictionary = ArucoDictionary::d5x5_50;
+  EXPECT_FALSE(find_target(CalibrationViewRenderer(truth, other, {.supersample = 2})
+                               .render(calibration_poses(truth, other, 1, 3)[0]),
+                           kCharuco)
+                   .has_value());
+}
 
 TEST(CameraCalibration, ABlurredViewIsRejected) {
   const CameraModel truth = true_camera();
@@ -186,6 +262,21 @@ TEST(CameraCalibration, BadTargetsAndOptionsNameTheKey) {
               check_target({TargetPattern::chessboard, 6, 9, 0});
             }),
             "spacing = 0: must be a number in [0.001, 1] m");
+  EXPECT_EQ(test::error_of([] {
+              check_target({TargetPattern::charuco, 5, 6, 0.03});
+            }),
+            "rows = 5: must be even for a ChArUco target (an odd number of lines of squares down "
+            "it); OpenCV 4.6 lays out a board with an even number of them unlike its earlier "
+            "versions and other tools");
+  EXPECT_EQ(test::error_of([] {
+              check_target({TargetPattern::charuco, 4, 6, 0.03, 0.95});
+            }),
+            "marker_ratio = 0.95: must be a number in [0.3, 0.9]");
+  EXPECT_EQ(test::error_of([] {
+              check_target({TargetPattern::charuco, 10, 12, 0.02, 0.7, ArucoDictionary::d4x4_50});
+            }),
+            "dictionary = 4x4_50: holds 50 codes, fewer than the 71 white squares of 13 x 11 "
+            "squares");
   CameraCalibrationOptions o;
   o.max_rms_px = 0;
   EXPECT_EQ(test::error_of([&] { check_calibration_options(o); }),

@@ -28,7 +28,8 @@ std::string paper_name(double width_mm, double height_mm) {
   return " (larger than A4)";
 }
 
-/// `board --pattern chessboard|circles|asymmetric_circles`: the camera calibration's target.
+/// `board --pattern chessboard|circles|asymmetric_circles|charuco`: the camera calibration's
+/// target.
 int run_target(const BoardArgs& args) {
   const CalibrationTarget target = target_of(args.target);
   for_keys({{"--dpi", "dpi"}, {"--scale-bar-mm", "scale_bar_mm"}}, [&] {
@@ -42,9 +43,13 @@ int run_target(const BoardArgs& args) {
   fmt::print(
       "print at 100 % (no fit-to-page), check that the scale bar measures {:g} mm, keep it "
       "flat; then: markerservo calibrate-camera --pattern {} --rows {} --columns {} "
-      "--square-mm {:g} ...\n",
+      "--square-mm {:g}{} ...\n",
       args.print.scale_bar_mm, args.target.pattern, target.rows, target.columns,
-      args.target.square_mm);
+      args.target.square_mm,
+      target.pattern == TargetPattern::charuco
+          ? fmt::format(" --dictionary {} --marker-ratio {:g}", args.target.dictionary,
+                        target.marker_ratio)
+          : std::string());
   return 0;
 }
 
@@ -91,8 +96,9 @@ Action add_board(CLI::App& app) {
   for (const std::string& name : enum_name_list<TargetPattern>()) patterns.push_back(name);
   sub->add_option("--pattern", args->target.pattern,
                   "markers: the marker board of the config; or a camera calibration target "
-                  "(markerservo calibrate-camera): chessboard, circles, asymmetric_circles, sized "
-                  "by --rows, --columns and --square-mm")
+                  "(markerservo calibrate-camera): chessboard, circles, asymmetric_circles, "
+                  "charuco, sized by --rows, --columns and --square-mm (charuco: also "
+                  "--dictionary and --marker-ratio)")
       ->capture_default_str()
       ->check(CLI::IsMember(patterns));
   add_target_size_options(sub, args->target);

@@ -44,13 +44,16 @@ std::string view_line(const CalibrationView& v, const CalibrateCameraArgs& a,
                       const std::vector<int>& frames, cv::Size size) {
   switch (v.status) {
     case ViewStatus::taken:
-      return fmt::format("taken ({} points, edges {:.1f} px wide{})", v.points.size(),
+      return fmt::format("taken ({} points, edges {:.1f} px wide{})", v.found.points.size(),
                          v.edge_width_px,
                          v.nearest < 0 ? std::string()
                                        : fmt::format(", {:.0f} px from frame {}", v.shift_px,
                                                      frames[static_cast<std::size_t>(v.nearest)]));
     case ViewStatus::not_found:
-      return "skipped: the whole target is not found";
+      return a.target.pattern == "charuco"
+                 ? fmt::format("skipped: fewer than {} of the target's corners are found",
+                               min_charuco_points(target_of(a.target)))
+                 : "skipped: the whole target is not found";
     case ViewStatus::blurred:
       return fmt::format("rejected: blurred (edges {:.1f} px wide, above --max-edge-px {:g})",
                          v.edge_width_px, a.options.max_edge_width_px);
@@ -169,7 +172,8 @@ Action add_calibrate_camera(CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
       "calibrate-camera",
       "Calibrate the camera's intrinsics (fx, fy, cx, cy) and distortion from views of a "
-      "printed chessboard or circle grid (`markerservo board --pattern ...` prints one): views "
+      "printed chessboard, circle grid or ChArUco board (`markerservo board --pattern ...` prints "
+      "one): views "
       "without the whole target, blurred views and duplicates are left out; the result is "
       "written into the config file's camera section.");
   sub->add_option("--config", args->config, "configuration file to start from (default: built-in)")

@@ -147,6 +147,16 @@ void add_target_size_options(CLI::App* sub, TargetArgs& args) {
                                  "grid: the distance between its rows), 1..1000")
                      ->capture_default_str(),
                  1.0, 1000.0);
+  sub->add_option("--dictionary", args.dictionary,
+                  fmt::format("charuco: the ArUco codes in its white squares (OpenCV's DICT_ "
+                              "names without DICT_): {}",
+                              enum_names_text<ArucoDictionary>(" | ")))
+      ->capture_default_str()
+      ->check(CLI::IsMember(enum_name_list<ArucoDictionary>()));
+  require_number(sub->add_option("--marker-ratio", args.marker_ratio,
+                                 "charuco: a code's side over the square's, 0.3..0.9")
+                     ->capture_default_str(),
+                 0.3, 0.9);
 }
 
 void add_target_options(CLI::App* sub, TargetArgs& args) {
@@ -163,8 +173,18 @@ CalibrationTarget target_of(const TargetArgs& args) {
     throw Error(fmt::format("--pattern = {}: must be one of {}", args.pattern,
                             enum_names_text<TargetPattern>()));
   }
-  CalibrationTarget t{*pattern, args.rows, args.columns, args.square_mm / 1000};
-  for_keys({{"--rows", "rows"}, {"--columns", "columns"}, {"--square-mm", "spacing"}},
+  const std::optional<ArucoDictionary> dictionary = parse_enum<ArucoDictionary>(args.dictionary);
+  if (!dictionary) {
+    throw Error(fmt::format("--dictionary = {}: must be one of {}", args.dictionary,
+                            enum_names_text<ArucoDictionary>()));
+  }
+  CalibrationTarget t{*pattern,          args.rows,  args.columns, args.square_mm / 1000,
+                      args.marker_ratio, *dictionary};
+  for_keys({{"--rows", "rows"},
+            {"--columns", "columns"},
+            {"--square-mm", "spacing"},
+            {"--marker-ratio", "marker_ratio"},
+            {"--dictionary", "dictionary"}},
            [&] { check_target(t); });
   return t;
 }
@@ -180,6 +200,10 @@ std::string describe_target(const CalibrationTarget& t) {
     case TargetPattern::asymmetric_circles:
       return fmt::format("asymmetric grid of {} x {} dots, rows {:g} mm apart", t.columns, t.rows,
                          mm);
+    case TargetPattern::charuco:
+      return fmt::format(
+          "ChArUco board of {} x {} inner corners, {:g} mm squares, {} codes of {:g} mm", t.columns,
+          t.rows, mm, enum_name(t.dictionary), mm * t.marker_ratio);
   }
   return "target";
 }

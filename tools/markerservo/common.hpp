@@ -100,10 +100,12 @@ struct TargetArgs {
   std::string pattern = "chessboard";  ///< --pattern
   int rows = 6;                        ///< --rows: points down the target
   int columns = 9;                     ///< --columns: points along a row
-  double square_mm = 18;  ///< --square-mm: square side or dot pitch [mm]; 9 x 6 fits A4
+  double square_mm = 18;              ///< --square-mm: square side or dot pitch [mm]; 9 x 6 fits A4
+  std::string dictionary = "4x4_50";  ///< --dictionary: ChArUco's codes
+  double marker_ratio = 0.7;          ///< --marker-ratio: ChArUco's code side over the square's
 };
 
-/// Registers --rows, --columns and --square-mm on `sub`.
+/// Registers --rows, --columns, --square-mm, --dictionary and --marker-ratio on `sub`.
 void add_target_size_options(CLI::App* sub, TargetArgs& args);
 
 /// Registers --pattern (chessboard, circles, asymmetric_circles) and the size options.
