@@ -507,6 +507,15 @@ bool CameraCalibrator::accepted(const CameraCalibration& result) const {
   return std::isfinite(result.rms_px) && result.rms_px <= options_.max_rms_px;
 }
 
+cv::Scalar coverage_colour(int n) {
+  // Hues a golden angle apart: neighbouring views never share a colour.
+  cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar((n * 137 / 2) % 180, 200, 255));
+  cv::Mat bgr;
+  cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
+  const cv::Vec3b c = bgr.at<cv::Vec3b>(0, 0);
+  return {static_cast<double>(c[0]), static_cast<double>(c[1]), static_cast<double>(c[2])};
+}
+
 cv::Mat coverage_image(cv::Size size, const CalibrationTarget& target,
                        const std::vector<CalibrationView>& views) {
   cv::Mat image(size, CV_8UC3, cv::Scalar(24, 24, 24));
@@ -520,13 +529,7 @@ cv::Mat coverage_image(cv::Size size, const CalibrationTarget& target,
   int taken = 0;
   for (const CalibrationView& v : views) {
     if (v.status != ViewStatus::taken) continue;
-    // Hues a golden angle apart: neighbouring views never share a colour.
-    cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar((taken * 137 / 2) % 180, 200, 255));
-    cv::Mat bgr;
-    cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
-    const cv::Vec3b c = bgr.at<cv::Vec3b>(0, 0);
-    const cv::Scalar colour(c[0], c[1], c[2]);
-    ++taken;
+    const cv::Scalar colour = coverage_colour(taken++);
     // Each point by its number, so that a view showing part of a ChArUco target draws it.
     std::vector<std::optional<cv::Point>> at(
         static_cast<std::size_t>(target.rows * target.columns));

@@ -74,6 +74,48 @@ cv::Mat compose_calibration_view(const cv::Mat& frame, const cv::Mat& mask,
   return image;
 }
 
+const char* camera_calibration_keys_help() {
+  return "space: take this view  a: automatic on/off  q/Enter: calibrate  Esc: abandon";
+}
+
+cv::Mat compose_camera_calibration_view(const cv::Mat& frame, const CalibrationTarget& target,
+                                        const CalibrationView& view,
+                                        const std::vector<CalibrationView>& views,
+                                        const TargetViewStatus& status) {
+  cv::Mat image = frame.clone();
+  int n = 0;
+  for (const CalibrationView& v : views) {
+    if (v.status != ViewStatus::taken) continue;
+    const cv::Scalar colour = coverage_colour(n++);
+    for (const cv::Point2f& p : v.found.points) {
+      cv::circle(image, cv::Point(cvRound(p.x * 16), cvRound(p.y * 16)), 2 * 16, colour, cv::FILLED,
+                 cv::LINE_AA, 4);
+    }
+  }
+  const bool takeable = view.status == ViewStatus::taken;
+  const cv::Scalar colour = takeable ? cv::Scalar(0, 220, 0) : cv::Scalar(0, 140, 255);
+  const TargetImage& found = view.found;
+  for (std::size_t k = 0; k < found.points.size(); ++k) {
+    const cv::Point at(cvRound(found.points[k].x * 16), cvRound(found.points[k].y * 16));
+    // Joined to the next point of its row when the view shows that one too.
+    const bool row_goes_on = (found.ids[k] + 1) % target.columns != 0;
+    if (k + 1 < found.points.size() && row_goes_on && found.ids[k + 1] == found.ids[k] + 1) {
+      const cv::Point next(cvRound(found.points[k + 1].x * 16),
+                           cvRound(found.points[k + 1].y * 16));
+      cv::line(image, at, next, colour, 1, cv::LINE_AA, 4);
+    }
+    cv::circle(image, at, 4 * 16, colour, 2, cv::LINE_AA, 4);
+  }
+  outlined_text(image,
+                fmt::format("{} views taken (at least {}) | automatic {}", status.taken,
+                            status.needed, status.automatic ? "on" : "off"),
+                {8, 22}, 0.5, {255, 255, 255});
+  outlined_text(image, "this frame: " + status.verdict, {8, 44}, 0.5,
+                takeable ? cv::Scalar(120, 255, 120) : cv::Scalar(255, 255, 255));
+  outlined_text(image, camera_calibration_keys_help(), {8, image.rows - 10}, 0.45, {255, 255, 255});
+  return image;
+}
+
 bool display_available() {
   const char* x = std::getenv("DISPLAY");
   const char* w = std::getenv("WAYLAND_DISPLAY");

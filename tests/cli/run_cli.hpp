@@ -2,9 +2,11 @@
 // Runs the real markerservo program for the CLI tests.
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -32,6 +34,19 @@ inline CliResult run_shell(const std::string& command) {
 /// Runs `markerservo ARGS` through the shell; exit code and everything it printed.
 inline CliResult run_cli(const std::string& args) {
   return run_shell(std::string(MARKERSERVO_CLI) + " " + args + " 2>&1");
+}
+
+/// Whether xvfb-run (Debian's xvfb and xauth) is there to run a window under.
+inline bool have_xvfb() { return std::system("command -v xvfb-run >/dev/null 2>&1") == 0; }
+
+/// Runs `markerservo ARGS` under a fresh virtual X server; -a picks a free display number
+/// from `offset` + one of this process's own on, so that tests started at the same moment
+/// (ctest -j) stay off each other's display.
+inline CliResult run_in_xvfb(const std::string& args, int offset = 0) {
+  const int first_display = 100 + static_cast<int>((::getpid() + offset) % 5000);
+  return run_shell("xvfb-run -a -n " + std::to_string(first_display) +
+                   " -s '-screen 0 1600x900x24' " + std::string(MARKERSERVO_CLI) + " " + args +
+                   " 2>&1");
 }
 
 /// 300 frames of `synth --scenario axes --lighting clean` (30 fps, 640x480), rendered once per

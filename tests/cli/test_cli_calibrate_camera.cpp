@@ -17,8 +17,10 @@
 namespace {
 
 namespace fs = std::filesystem;
+using markerservo::test::have_xvfb;
 using markerservo::test::read_text;
 using markerservo::test::run_cli;
+using markerservo::test::run_in_xvfb;
 using markerservo::test::test_dir;
 
 /// The camera the views are rendered with: k1 = -0.2, not the config's 60 degree guess.
@@ -155,6 +157,54 @@ TEST(CliCalibrateCamera, ACharucoBoardCalibratesTheCamera) {
       run_cli("calibrate-camera --input " + views.string() + " --pattern charuco --dictionary 9x9");
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.output.find("9x9"), std::string::npos) << bad.output;
+}
+
+TEST(CliCalibrateCamera, TheWindowTakesViewsOnSpaceOrAutomaticallyAndRefusesADuplicate) {
+  if (!have_xvfb()) GTEST_SKIP() << "xvfb-run is not installed (Debian packages xvfb, xauth)";
+  const fs::path dir = test_dir("cli_calibrate_camera");
+  const fs::path views = render_views(dir, "window", 5);
+  // Frame 3 is frame 2 again (names sort view_002.png, view_002_again.png, view_003.png).
+  fs::copy_file(views / "view_002.png", views / "view_002_again.png",
+                fs::copy_options::overwrite_existing);
+  const fs::path shot = dir / "window.png";
+  const fs::path out = dir / "window.yaml";
+  fs::remove(out);
+  // Automatic off at once; space takes frames 1 and 2 and is refused on the duplicate; a
+  // turns automatic on again, which takes frames 4 and 5; q ends.
+  const auto r = run_in_xvfb("calibrate-camera --input " + views.string() +
+                             " --window --keys 'a@0,space@1,space@2,space@3,a@4,q@5' "
+                             "--screenshot " +
+                             shot.string() + "@3 --coverage \"\" --output " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* line : {"frame 0: automatic taking off", "frame 1: taken", "frame 2: taken",
+                           "frame 3: not taken: as frame 2 (moved 0 px)",
+                           "frame 4: automatic taking on", "frame 4: taken", "frame 5: taken",
+                           "frame 5: taking ended, 4 views taken", "4 views: 4 taken"}) {
+    EXPECT_NE(r.output.find(line), std::string::npos) << line << "\n" << r.output;
+  }
+  EXPECT_EQ(r.output.find("frame 0: taken"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("reprojection RMS"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(out)) << r.output;
+  // The screenshot of frame 3: the frame's size, the duplicate's corners in orange, the two
+  // taken views' points as coloured dots.
+  const cv::Mat image = cv::imread(shot.string());
+  ASSERT_FALSE(image.empty()) << r.output;
+  EXPECT_EQ(image.size(), cv::Size(640, 480));
+  cv::Mat orange;
+  cv::inRange(image, cv::Scalar(0, 120, 230), cv::Scalar(40, 160, 255), orange);
+  EXPECT_GT(cv::countNonZero(orange), 54 * 10) << "the 54 corners' circles";
+
+  // Esc abandons: nothing written, no calibration.
+  fs::remove(out);
+  const auto esc =
+      run_in_xvfb("calibrate-camera --input " + views.string() +
+                      " --window --keys 'esc@2' --coverage \"\" --output " + out.string(),
+                  1000);
+  EXPECT_EQ(esc.code, 0) << esc.output;
+  EXPECT_NE(esc.output.find("frame 2: abandoned (Esc), nothing written"), std::string::npos)
+      << esc.output;
+  EXPECT_EQ(esc.output.find("reprojection RMS"), std::string::npos) << esc.output;
+  EXPECT_FALSE(fs::exists(out));
 }
 
 TEST(CliCalibrateCamera, BadInputsNameWhatWasWrong) {

@@ -185,17 +185,14 @@ TEST(CliRunSummary, OutputsWrittenAtTheEndAreCheckedBeforeTheFirstFrame) {
   }
 }
 
-bool have_xvfb() { return std::system("command -v xvfb-run >/dev/null 2>&1") == 0; }
-
 // With --no-auto-arm only the window's key a arms: a run quit before it says so, not that no
 // frame showed the four markers (its screenshot shows 4/4).
 TEST(CliRunSummary, NeverArmedWithoutKeyASaysWhy) {
-  if (!have_xvfb()) GTEST_SKIP() << "xvfb-run is not installed (Debian packages xvfb, xauth)";
-  const int first_display = 100 + static_cast<int>((::getpid() + 2500) % 5000);
-  const auto r = markerservo::test::run_shell(
-      "xvfb-run -a -n " + std::to_string(first_display) + " -s '-screen 0 1600x900x24' " +
-      std::string(MARKERSERVO_CLI) +
-      " run --input synth:axes:clean --frames 60 --sink sim --no-auto-arm --keys 'q@30' 2>&1");
+  if (!markerservo::test::have_xvfb()) {
+    GTEST_SKIP() << "xvfb-run is not installed (Debian packages xvfb, xauth)";
+  }
+  const auto r = markerservo::test::run_in_xvfb(
+      "run --input synth:axes:clean --frames 60 --sink sim --no-auto-arm --keys 'q@30'", 2500);
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("never armed: --no-auto-arm left arming to the window's key a, and it "
                           "did not arm"),

@@ -28,22 +28,10 @@
 namespace {
 
 namespace fs = std::filesystem;
+using markerservo::test::have_xvfb;
 using markerservo::test::run_cli;
+using markerservo::test::run_in_xvfb;
 using markerservo::test::temp_dir;
-
-bool have_xvfb() { return std::system("command -v xvfb-run >/dev/null 2>&1") == 0; }
-
-/// Runs the program under a fresh virtual X server; -a picks a free display number.
-markerservo::test::CliResult run_in_xvfb(const std::string& args) {
-  // run_cli prefixes the program; xvfb-run must come first, so build the line by hand. -a
-  // searches a free display from -n on; starting at a number of this process's own keeps two
-  // tests that start at the same moment (ctest -j) off each other's display.
-  const int first_display = 100 + static_cast<int>(::getpid() % 5000);
-  const std::string command = "xvfb-run -a -n " + std::to_string(first_display) +
-                              " -s '-screen 0 1600x900x24' " + std::string(MARKERSERVO_CLI) + " " +
-                              args + " 2>&1";
-  return markerservo::test::run_shell(command);
-}
 
 /// One rendered frame of the default board (synth axes, clean light) and its truth: the
 /// red marker A's centre [px].

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <fstream>
 #include <limits>
+#include <opencv2/highgui.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
@@ -14,6 +15,8 @@
 #include "markerservo/core/camera_calibration.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/synth/synth_source.hpp"
+#include "markerservo/view/live_view.hpp"
+#include "view_hooks.hpp"
 
 namespace markerservo::cli {
 namespace {
@@ -29,7 +32,12 @@ struct CalibrateCameraArgs {
   bool write = false;
   std::string output;
   CaptureOptions capture;
+  bool window = false;
+  std::string keys;
+  std::string screenshot;
 };
+
+constexpr const char* kWindow = "markerservo calibrate-camera";
 
 std::string read_config_text(const std::string& path) {
   std::ifstream in(path);
@@ -68,6 +76,102 @@ std::string view_line(const CalibrationView& v, const CalibrateCameraArgs& a,
   return "?";
 }
 
+/// Gives every --every'th frame to the calibrator, reporting each.
+void collect(const CalibrateCameraArgs& a, FrameSource& source, CameraCalibrator& calibrator,
+             std::vector<int>& frames) {
+  for (int frame = 0; a.frames == 0 || frame < a.frames; ++frame) {
+    std::optional<cv::Mat> image = source.next();
+    if (!image) break;
+    if (frame % a.every != 0) continue;
+    frames.push_back(frame);
+    const CalibrationView& v = calibrator.add_view(*image);
+    fmt::print("calibrate-camera: frame {}: {}\n", frame,
+               view_line(v, a, frames, calibrator.image_size()));
+  }
+}
+
+/// What the window's status line says of a view not (yet) taken.
+std::string verdict(const CalibrationView& v, const CalibrateCameraArgs& a,
+                    const std::vector<int>& frames) {
+  switch (v.status) {
+    case ViewStatus::taken:
+      return "new: space takes it";
+    case ViewStatus::not_found:
+      return a.target.pattern == "charuco" ? "too few corners" : "no whole target";
+    case ViewStatus::blurred:
+      return fmt::format("blurred (edges {:.1f} px wide)", v.edge_width_px);
+    case ViewStatus::duplicate:
+      return fmt::format("as frame {} (moved {:.0f} px): move the target",
+                         frames[static_cast<std::size_t>(v.nearest)], v.shift_px);
+    case ViewStatus::wrong_size:
+      return "another frame size";
+  }
+  return "?";
+}
+
+/// The live window: each frame with its verdict and the views taken so far; a view is taken
+/// with space, or as soon as it is new and sharp while automatic taking is on (a toggles it);
+/// q or Enter ends the taking, Esc abandons. False when abandoned.
+bool collect_in_window(const CalibrateCameraArgs& a, FrameSource& source,
+                       CameraCalibrator& calibrator, std::vector<int>& frames) {
+  const KeyScript keys = a.keys.empty() ? KeyScript{} : parse_key_script(a.keys);
+  std::optional<ScreenshotSpec> screenshot;
+  if (!a.screenshot.empty()) screenshot = parse_screenshot_spec(a.screenshot);
+  try {
+    open_window_or_throw(kWindow);
+  } catch (const Error& e) {
+    throw Error(fmt::format("--window: {}", e.what()));
+  }
+  fmt::print("calibrate-camera: window (keys: {})\n", camera_calibration_keys_help());
+  bool automatic = true;
+  for (int frame = 0; a.frames == 0 || frame < a.frames; ++frame) {
+    std::optional<cv::Mat> image = source.next();
+    if (!image) break;
+    CalibrationView v = calibrator.judge(*image);
+    int key = cv::waitKey(1);
+    if (const auto it = keys.find(frame); it != keys.end()) key = it->second;
+    key = key < 0 ? -1 : key & 0xff;
+    if (key == 'a') {
+      automatic = !automatic;
+      fmt::print("calibrate-camera: frame {}: automatic taking {}\n", frame,
+                 automatic ? "on" : "off");
+    }
+    std::string said = verdict(v, a, frames);
+    if (v.status == ViewStatus::taken && (automatic || key == ' ')) {
+      frames.push_back(frame);
+      const CalibrationView& taken = calibrator.record(std::move(v));
+      fmt::print("calibrate-camera: frame {}: {}\n", frame,
+                 view_line(taken, a, frames, calibrator.image_size()));
+      v = taken;
+      said = "taken";
+    } else if (key == ' ') {
+      fmt::print("calibrate-camera: frame {}: not taken: {}\n", frame, said);
+    }
+    const cv::Mat shown =
+        compose_camera_calibration_view(*image, calibrator.target(), v, calibrator.views(),
+                                        {calibrator.taken(), a.options.min_views, automatic, said});
+    cv::imshow(kWindow, shown);
+    if (screenshot && screenshot->frame == frame) {
+      if (!cv::imwrite(screenshot->file, shown)) {
+        throw Error(fmt::format("--screenshot = {}: cannot write this image", a.screenshot));
+      }
+      fmt::print("calibrate-camera: screenshot of frame {}: {}\n", frame, screenshot->file);
+    }
+    if (key == 27) {
+      cv::destroyAllWindows();
+      fmt::print("calibrate-camera: frame {}: abandoned (Esc), nothing written\n", frame);
+      return false;
+    }
+    if (key == 'q' || key == 13 || key == 10 || window_closed(kWindow)) {
+      fmt::print("calibrate-camera: frame {}: taking ended, {} views taken\n", frame,
+                 calibrator.taken());
+      break;
+    }
+  }
+  cv::destroyAllWindows();
+  return true;
+}
+
 void write_text(const std::string& option, const std::string& path, const std::string& text) {
   std::ofstream out(path);
   out << text;
@@ -93,15 +197,10 @@ int run_calibrate_camera(const CalibrateCameraArgs& a) {
       for_flag("--input", a.input, [&] { return open_input(a.input, config, a.capture); });
   fmt::print("calibrate-camera: {}; a {}\n", source->description(), describe_target(target));
   std::vector<int> frames;  // the frame number of each view given
-  int frame = 0;
-  for (; a.frames == 0 || frame < a.frames; ++frame) {
-    std::optional<cv::Mat> image = source->next();
-    if (!image) break;
-    if (frame % a.every != 0) continue;
-    frames.push_back(frame);
-    const CalibrationView& v = calibrator.add_view(*image);
-    fmt::print("calibrate-camera: frame {}: {}\n", frame,
-               view_line(v, a, frames, calibrator.image_size()));
+  if (a.window) {
+    if (!collect_in_window(a, *source, calibrator, frames)) return 0;
+  } else {
+    collect(a, *source, calibrator, frames);
   }
   if (source->skipped() > 0) {
     fmt::print("calibrate-camera: {} frames could not be decoded and were skipped\n",
@@ -180,7 +279,7 @@ Action add_calibrate_camera(CLI::App& app) {
       ->type_name("PATH");
   sub->add_option("--input", args->input,
                   "the views: a folder of images, a pattern like views/view_%03d.png, a video, "
-                  "or a camera (0, /dev/video0) read without a window")
+                  "or a camera (0, /dev/video0; with --window to see and take the views)")
       ->required();
   add_target_options(sub, args->target);
   require_number(sub->add_option("--max-rms-px", args->options.max_rms_px,
@@ -208,6 +307,13 @@ Action add_calibrate_camera(CLI::App& app) {
       ->capture_default_str();
   sub->add_flag("--write", args->write, "write the camera into the --config file");
   sub->add_option("--output", args->output, "write the config with the new camera to this file");
+  sub->add_flag("--window", args->window,
+                "show each frame with its verdict and the views taken so far; take views with "
+                "space or automatically (a toggles), q/Enter to calibrate, Esc to abandon");
+  sub->add_option("--keys", args->keys,
+                  "--window test hook: key presses injected at frame numbers, \"a@0,space@5,q@9\"");
+  sub->add_option("--screenshot", args->screenshot,
+                  "--window: write the window's image at a frame, FILE@N");
   require_integer(sub->add_option("--width", args->capture.width, "camera input: frame width [px]"),
                   1);
   require_integer(

@@ -210,6 +210,9 @@ class CameraCalibrator {
   cv::Size size_;
 };
 
+/// The colour (BGR) of the n-th taken view in coverage_image, from 0.
+[[nodiscard]] cv::Scalar coverage_colour(int n);
+
 /// A picture of where in the image the taken views' points were: on a dark `size` image,
 /// each view's points as dots joined along the target's rows, one colour per view, so that
 /// empty regions (corners the target never reached) show. BGR 8-bit.

@@ -3,7 +3,9 @@
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
+#include "markerservo/core/camera_calibration.hpp"
 #include "markerservo/core/colour.hpp"
 #include "markerservo/core/pose.hpp"
 #include "markerservo/markers/detection.hpp"
@@ -41,6 +43,28 @@ struct LiveStatus {
 [[nodiscard]] cv::Mat compose_calibration_view(const cv::Mat& frame, const cv::Mat& mask,
                                                const std::string& colour, const HsvRange& range,
                                                const cv::Rect& roi = {});
+
+/// The keys of `markerservo calibrate-camera --window`, drawn at its foot.
+[[nodiscard]] const char* camera_calibration_keys_help();
+
+/// What the status line of `calibrate-camera --window` says.
+struct TargetViewStatus {
+  int taken = 0;          ///< views taken so far
+  int needed = 3;         ///< views the calibration needs at least
+  bool automatic = true;  ///< a view is taken as soon as it is new and sharp
+  std::string verdict;    ///< what this frame is: "new: space takes it", "blurred ..."
+};
+
+/// The image of `markerservo calibrate-camera --window`: a copy of `frame` (CV_8UC3) with
+/// the points of every taken view of `views` as small dots, one colour per view as in
+/// coverage_image (where the target has been), this frame's points of `view` as circles
+/// joined along the target's rows, green when the view can be taken and orange when it is
+/// blurred or a duplicate, a status line at the top and the keys at the foot.
+[[nodiscard]] cv::Mat compose_camera_calibration_view(const cv::Mat& frame,
+                                                      const CalibrationTarget& target,
+                                                      const CalibrationView& view,
+                                                      const std::vector<CalibrationView>& views,
+                                                      const TargetViewStatus& status);
 
 /// True when the process can hope to open a window: DISPLAY or WAYLAND_DISPLAY is set.
 [[nodiscard]] bool display_available();
