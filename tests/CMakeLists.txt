@@ -22,8 +22,11 @@ target_link_libraries(markerservo_test_support INTERFACE GTest::gtest)
 # them, of the program's tests that are slow when the rest are not) and FIXTURES.
 # Slow tests start first (COST): a fresh build has no timings yet, and the last minutes of a
 # parallel run should not leave a core idle behind one of them.
+# SETUP (a gtest pattern) with FIXTURE: those tests are the CTest fixture FIXTURE's setup,
+# run once before the program's tests of the pattern USERS, which require it (each test is
+# a process of its own: work they share, done once, is left in a file by the setup).
 function(markerservo_test name)
-  cmake_parse_arguments(PARSE_ARGV 1 arg "" "SLOW" "LABELS;FIXTURES")
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "SLOW;SETUP;USERS;FIXTURE" "LABELS;FIXTURES")
   add_executable(${name} ${arg_UNPARSED_ARGUMENTS})
   markerservo_unity(${name})
   # One precompiled header for every test program: test_core's, the first.
@@ -57,7 +60,14 @@ function(markerservo_test name)
   list(APPEND slow_labels slow)
   list(REMOVE_DUPLICATES slow_labels)
   set(slow ${properties} LABELS ${slow_labels} COST 100)
-  if(arg_SLOW)
+  if(arg_SETUP)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${arg_SETUP}"
+                         PROPERTIES ${slow} FIXTURES_SETUP ${arg_FIXTURE})
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${arg_USERS}"
+                         PROPERTIES ${slow} FIXTURES_REQUIRED ${arg_FIXTURE})
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${arg_SETUP}:${arg_USERS}"
+                         PROPERTIES ${slow})
+  elseif(arg_SLOW)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${arg_SLOW}" PROPERTIES ${fast})
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "${arg_SLOW}" PROPERTIES ${slow})
   elseif("slow" IN_LIST arg_LABELS)
@@ -148,7 +158,12 @@ if(MARKERSERVO_DDS)
     MARKERSERVO_DDS_LISTENER="$<TARGET_FILE:dds_twist_listener>")
   add_dependencies(test_dds_sink dds_twist_listener)
 endif()
+# The MELFA speed cases share the twists of one rendered stretch of footage: the fixture
+# melfa_twists renders it once and leaves them in footage/melfa_twists.txt.
 markerservo_test(test_melfa sinks/test_melfa_packet.cpp sinks/test_melfa_sink.cpp
                             sinks/test_melfa_speed.cpp
-                            robot/test_melfa_sim.cpp LABELS slow)
+                            robot/test_melfa_sim.cpp LABELS slow
+                 SETUP "MelfaSpeedFootage.*" USERS "StandIn/MelfaSpeed.*" FIXTURE melfa_twists)
+target_compile_definitions(test_melfa PRIVATE
+  MARKERSERVO_MELFA_TWISTS="${CMAKE_CURRENT_BINARY_DIR}/footage/melfa_twists.txt")
 add_dependencies(test_melfa markerservo_cli)

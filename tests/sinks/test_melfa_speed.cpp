@@ -7,6 +7,11 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <optional>
+#include <string>
 #include <thread>
 #include <tuple>
 
@@ -35,30 +40,98 @@ Config test_config(bool saturated) {
   return c;
 }
 
+using Twists = std::vector<std::optional<Vector6d>>;
+
 /// The robot-axis twist of each frame of the stretch (nullopt: not seen), from rendered
 /// frames through the fast detector and the configured law; armed on frame 0.
-const std::vector<std::optional<Vector6d>>& footage_twists(bool saturated) {
-  static std::array<std::vector<std::optional<Vector6d>>, 2> cache;
-  auto& twists = cache[saturated ? 1 : 0];
-  if (twists.empty()) {
-    const Config config = test_config(saturated);
-    const Scenario scenario("axes", 1);
-    // Four rays a pixel instead of sixteen: the footage only has to move the board, and each
-    // case renders it anew in its own process.
-    RenderOptions options;
-    options.supersample = 2;
-    const SceneRenderer renderer(config.camera, config.board, lighting_preset("afternoon"), options,
-                                 1);
-    ServoController controller(config);
-    controller.update(renderer.render({scenario.at(0.0)}, 0));
-    EXPECT_TRUE(controller.arm());
-    for (int i = kFirst; i <= kLast; ++i) {
-      const ServoOutput o = controller.update(renderer.render({scenario.at(i / kFps)}, i));
-      twists.push_back(o.valid() ? std::optional<Vector6d>(controller.to_robot(o.twist))
-                                 : std::nullopt);
-    }
+Twists render_twists(bool saturated) {
+  const Config config = test_config(saturated);
+  const Scenario scenario("axes", 1);
+  // Four rays a pixel instead of sixteen: the footage only has to move the board.
+  RenderOptions options;
+  options.supersample = 2;
+  const SceneRenderer renderer(config.camera, config.board, lighting_preset("afternoon"), options,
+                               1);
+  ServoController controller(config);
+  controller.update(renderer.render({scenario.at(0.0)}, 0));
+  EXPECT_TRUE(controller.arm());
+  Twists twists;
+  for (int i = kFirst; i <= kLast; ++i) {
+    const ServoOutput o = controller.update(renderer.render({scenario.at(i / kFps)}, i));
+    twists.push_back(o.valid() ? std::optional<Vector6d>(controller.to_robot(o.twist))
+                               : std::nullopt);
   }
   return twists;
+}
+
+// Each case is a process of its own under ctest: the fixture melfa_twists (the test
+// MelfaSpeedFootage.*) renders the stretch once and leaves the twists in this file, stamped
+// with this program's build, so that a file of another build is never read.
+const std::filesystem::path kTwistFile = MARKERSERVO_MELFA_TWISTS;
+
+std::string build_stamp() {
+  std::error_code ec;
+  const auto t = std::filesystem::last_write_time("/proc/self/exe", ec);
+  return ec ? std::string("unknown") : std::to_string(t.time_since_epoch().count());
+}
+
+void write_twists(const std::array<Twists, 2>& twists) {
+  const std::filesystem::path tmp = kTwistFile.string() + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << build_stamp() << "\n" << std::setprecision(17);
+    for (int saturated = 0; saturated < 2; ++saturated) {
+      for (const auto& t : twists[static_cast<std::size_t>(saturated)]) {
+        out << saturated << ' ' << (t ? 1 : 0);
+        for (int k = 0; k < 6; ++k) out << ' ' << (t ? (*t)[k] : 0.0);
+        out << "\n";
+      }
+    }
+  }
+  std::filesystem::rename(tmp, kTwistFile);
+}
+
+/// The file's twists, or nullopt when it is missing, of another build or incomplete.
+std::optional<std::array<Twists, 2>> read_twists() {
+  std::ifstream in(kTwistFile);
+  std::string stamp;
+  if (!std::getline(in, stamp) || stamp != build_stamp()) return std::nullopt;
+  std::array<Twists, 2> twists;
+  int saturated = 0, valid = 0;
+  while (in >> saturated >> valid) {
+    Vector6d t;
+    for (int k = 0; k < 6; ++k) in >> t[k];
+    if (!in || saturated < 0 || saturated > 1) return std::nullopt;
+    twists[static_cast<std::size_t>(saturated)].push_back(valid != 0 ? std::optional(t)
+                                                                     : std::nullopt);
+  }
+  const auto frames = static_cast<std::size_t>(kLast - kFirst + 1);
+  if (twists[0].size() != frames || twists[1].size() != frames) return std::nullopt;
+  return twists;
+}
+
+const Twists& footage_twists(bool saturated) {
+  static const std::array<Twists, 2> cache = [] {
+    if (std::optional<std::array<Twists, 2>> t = read_twists()) return *t;
+    return std::array<Twists, 2>{render_twists(false), render_twists(true)};
+  }();
+  return cache[saturated ? 1 : 0];
+}
+
+TEST(MelfaSpeedFootage, TheStretchIsRenderedOnceForEveryCase) {
+  const std::array<Twists, 2> twists{render_twists(false), render_twists(true)};
+  ASSERT_NO_THROW(write_twists(twists));
+  // What the cases will read is what was rendered.
+  const std::optional<std::array<Twists, 2>> back = read_twists();
+  ASSERT_TRUE(back.has_value());
+  for (std::size_t s = 0; s < 2; ++s) {
+    for (std::size_t i = 0; i < twists[s].size(); ++i) {
+      ASSERT_EQ((*back)[s][i].has_value(), twists[s][i].has_value()) << i;
+      if (twists[s][i]) {
+        EXPECT_EQ(*(*back)[s][i], *twists[s][i]) << i;
+      }
+    }
+  }
 }
 
 mxt::Pose home_pose_mxt() {
