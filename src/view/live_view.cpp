@@ -8,6 +8,7 @@
 
 #include <cctype>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
 #include <opencv2/highgui.hpp>
@@ -27,6 +28,19 @@ void outlined_text(cv::Mat& image, const std::string& text, cv::Point at, double
 
 }  // namespace
 
+std::pair<std::string, std::string> live_status_lines(const LiveStatus& status) {
+  std::string first =
+      fmt::format("{} | {} ({}) | {}/4 markers | {:.1f} fps | {:.1f} ms",
+                  status.armed ? "ARMED" : "not armed", status.enabled ? "ENABLED" : "disabled",
+                  status.enable_source, status.found, status.fps, status.latency_ms);
+  std::string second;
+  if (std::isfinite(status.command_latency_ms)) {
+    second = fmt::format("capture->command {:.1f} ms, median of the last second",
+                         status.command_latency_ms);
+  }
+  return {first, second};
+}
+
 cv::Mat compose_live_view(const cv::Mat& frame, const Detection& detection,
                           const std::optional<Detection>& armed, const Vector6d& twist,
                           const LimitsSettings& limits, const LiveStatus& status) {
@@ -35,11 +49,9 @@ cv::Mat compose_live_view(const cv::Mat& frame, const Detection& detection,
   draw_detection(image, detection);
   draw_twist_bars(image, twist, limits.linear_speed, limits.angular_speed,
                   "twist: " + status.law_status);
-  const std::string line =
-      fmt::format("{} | {} ({}) | {}/4 markers | {:.1f} fps | {:.1f} ms",
-                  status.armed ? "ARMED" : "not armed", status.enabled ? "ENABLED" : "disabled",
-                  status.enable_source, status.found, status.fps, status.latency_ms);
+  const auto [line, latency] = live_status_lines(status);
   outlined_text(image, line, {8, 42}, 0.5, {255, 255, 255});
+  if (!latency.empty()) outlined_text(image, latency, {8, 62}, 0.5, {255, 255, 255});
   // The dead-man indicator: a filled box that reads at a glance.
   const std::string label = status.enabled ? "ENABLED" : "disabled";
   int baseline = 0;
@@ -71,6 +83,48 @@ cv::Mat compose_calibration_view(const cv::Mat& frame, const cv::Mat& mask,
                   range.wraps() ? " (wraps)" : "", range.s_lo, range.s_hi, range.v_lo, range.v_hi);
   outlined_text(image, line, {8, 22}, 0.6, {255, 255, 255});
   outlined_text(image, calibration_keys_help(), {8, image.rows - 10}, 0.5, {255, 255, 255});
+  return image;
+}
+
+const char* camera_calibration_keys_help() {
+  return "space: take this view  a: automatic on/off  q/Enter: calibrate  Esc: abandon";
+}
+
+cv::Mat compose_camera_calibration_view(const cv::Mat& frame, const CalibrationTarget& target,
+                                        const CalibrationView& view,
+                                        const std::vector<CalibrationView>& views,
+                                        const TargetViewStatus& status) {
+  cv::Mat image = frame.clone();
+  int n = 0;
+  for (const CalibrationView& v : views) {
+    if (v.status != ViewStatus::taken) continue;
+    const cv::Scalar colour = coverage_colour(n++);
+    for (const cv::Point2f& p : v.found.points) {
+      cv::circle(image, cv::Point(cvRound(p.x * 16), cvRound(p.y * 16)), 2 * 16, colour, cv::FILLED,
+                 cv::LINE_AA, 4);
+    }
+  }
+  const bool takeable = view.status == ViewStatus::taken;
+  const cv::Scalar colour = takeable ? cv::Scalar(0, 220, 0) : cv::Scalar(0, 140, 255);
+  const TargetImage& found = view.found;
+  for (std::size_t k = 0; k < found.points.size(); ++k) {
+    const cv::Point at(cvRound(found.points[k].x * 16), cvRound(found.points[k].y * 16));
+    // Joined to the next point of its row when the view shows that one too.
+    const bool row_goes_on = (found.ids[k] + 1) % target.columns != 0;
+    if (k + 1 < found.points.size() && row_goes_on && found.ids[k + 1] == found.ids[k] + 1) {
+      const cv::Point next(cvRound(found.points[k + 1].x * 16),
+                           cvRound(found.points[k + 1].y * 16));
+      cv::line(image, at, next, colour, 1, cv::LINE_AA, 4);
+    }
+    cv::circle(image, at, 4 * 16, colour, 2, cv::LINE_AA, 4);
+  }
+  outlined_text(image,
+                fmt::format("{} views taken (at least {}) | automatic {}", status.taken,
+                            status.needed, status.automatic ? "on" : "off"),
+                {8, 22}, 0.5, {255, 255, 255});
+  outlined_text(image, "this frame: " + status.verdict, {8, 44}, 0.5,
+                takeable ? cv::Scalar(120, 255, 120) : cv::Scalar(255, 255, 255));
+  outlined_text(image, camera_calibration_keys_help(), {8, image.rows - 10}, 0.45, {255, 255, 255});
   return image;
 }
 

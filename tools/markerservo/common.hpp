@@ -15,11 +15,16 @@
 #include "markerservo/config/config.hpp"
 #include "markerservo/core/camera_calibration.hpp"
 #include "markerservo/core/error.hpp"
+#include "markerservo/safety/latency_stats.hpp"
 #include "markerservo/source/frame_source.hpp"
 #include "markerservo/source/stream_source.hpp"
 #include "markerservo/synth/synth_source.hpp"
 
 namespace markerservo::cli {
+
+/// "median 41.2 ms, p95 52.0 ms, max 77.3 ms over 1800 frames" (with ", a uniform sample of
+/// them" when the record held a sample), or "no frame measured".
+std::string latency_text(const LatencySummary& s);
 
 /// A flag and the value it was given (a path, a name), which the library's messages about
 /// that value begin with, bare or in quotes.
@@ -110,10 +115,12 @@ struct TargetArgs {
   std::string pattern = "chessboard";  ///< --pattern
   int rows = 6;                        ///< --rows: points down the target
   int columns = 9;                     ///< --columns: points along a row
-  double square_mm = 18;  ///< --square-mm: square side or dot pitch [mm]; 9 x 6 fits A4
+  double square_mm = 18;              ///< --square-mm: square side or dot pitch [mm]; 9 x 6 fits A4
+  std::string dictionary = "4x4_50";  ///< --dictionary: ChArUco's codes
+  double marker_ratio = 0.7;          ///< --marker-ratio: ChArUco's code side over the square's
 };
 
-/// Registers --rows, --columns and --square-mm on `sub`.
+/// Registers --rows, --columns, --square-mm, --dictionary and --marker-ratio on `sub`.
 void add_target_size_options(CLI::App* sub, TargetArgs& args);
 
 /// Registers --pattern (chessboard, circles, asymmetric_circles) and the size options.

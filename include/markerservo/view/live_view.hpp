@@ -1,9 +1,13 @@
 #pragma once
 
+#include <limits>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
+#include "markerservo/core/camera_calibration.hpp"
 #include "markerservo/core/colour.hpp"
 #include "markerservo/core/pose.hpp"
 #include "markerservo/markers/detection.hpp"
@@ -19,14 +23,22 @@ struct LiveStatus {
   int found = 0;                             ///< markers found in this frame [0..4]
   double fps = 0;                            ///< frames shown per second, measured [1/s]
   double latency_ms = 0;                     ///< detection plus control law of this frame [ms]
-  std::string law_status;                    ///< the control law's outcome: "ok", "not armed", ...
+  /// Capture to the command out of the safety layer, the running median of the last second
+  /// of frames (ControlLoop::recent_latency_ms) [ms]; NaN: not measured (no control loop).
+  double command_latency_ms = std::numeric_limits<double>::quiet_NaN();
+  std::string law_status;  ///< the control law's outcome: "ok", "not armed", ...
 };
+
+/// The live view's status text: the first line ("ARMED | ENABLED (space) | 4/4 markers |
+/// 30.0 fps | 2.1 ms"), and a second one with the latency to the command when it is measured
+/// ("capture->command 41.2 ms, median of the last second"), else empty.
+[[nodiscard]] std::pair<std::string, std::string> live_status_lines(const LiveStatus& status);
 
 /// The image of `markerservo run`'s window (docs/running.md, "Live view"): a copy of `frame`
 /// (CV_8UC3) with the armed pose as red squares (draw_armed), the detection as green squares
 /// (draw_detection), the twist as bars scaled to `limits` (draw_twist_bars, robot axes [m/s,
-/// rad/s]), a status line at the top and an ENABLED (green) / disabled (grey) box in the top
-/// right corner.
+/// rad/s]), the status lines at the top (live_status_lines) and an ENABLED (green) / disabled
+/// (grey) box in the top right corner.
 [[nodiscard]] cv::Mat compose_live_view(const cv::Mat& frame, const Detection& detection,
                                         const std::optional<Detection>& armed,
                                         const Vector6d& twist, const LimitsSettings& limits,
@@ -41,6 +53,28 @@ struct LiveStatus {
 [[nodiscard]] cv::Mat compose_calibration_view(const cv::Mat& frame, const cv::Mat& mask,
                                                const std::string& colour, const HsvRange& range,
                                                const cv::Rect& roi = {});
+
+/// The keys of `markerservo calibrate-camera --window`, drawn at its foot.
+[[nodiscard]] const char* camera_calibration_keys_help();
+
+/// What the status line of `calibrate-camera --window` says.
+struct TargetViewStatus {
+  int taken = 0;          ///< views taken so far
+  int needed = 3;         ///< views the calibration needs at least
+  bool automatic = true;  ///< a view is taken as soon as it is new and sharp
+  std::string verdict;    ///< what this frame is: "new: space takes it", "blurred ..."
+};
+
+/// The image of `markerservo calibrate-camera --window`: a copy of `frame` (CV_8UC3) with
+/// the points of every taken view of `views` as small dots, one colour per view as in
+/// coverage_image (where the target has been), this frame's points of `view` as circles
+/// joined along the target's rows, green when the view can be taken and orange when it is
+/// blurred or a duplicate, a status line at the top and the keys at the foot.
+[[nodiscard]] cv::Mat compose_camera_calibration_view(const cv::Mat& frame,
+                                                      const CalibrationTarget& target,
+                                                      const CalibrationView& view,
+                                                      const std::vector<CalibrationView>& views,
+                                                      const TargetViewStatus& status);
 
 /// True when the process can hope to open a window: DISPLAY or WAYLAND_DISPLAY is set.
 [[nodiscard]] bool display_available();
