@@ -194,7 +194,7 @@ int run_calibrate_camera(const CalibrateCameraArgs& a) {
   if (!a.coverage.empty()) check_writable_file("--coverage", a.coverage);
 
   std::unique_ptr<FrameSource> source =
-      for_flag("--input", a.input, [&] { return open_input(a.input, config, a.capture); });
+      open_input_for("calibrate-camera", a.input, config, a.capture);
   fmt::print("calibrate-camera: {}; a {}\n", source->description(), describe_target(target));
   std::vector<int> frames;  // the frame number of each view given
   if (a.window) {

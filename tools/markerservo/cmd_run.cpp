@@ -23,6 +23,7 @@
 #include "markerservo/servo_controller.hpp"
 #include "markerservo/sinks/melfa_sink.hpp"
 #include "markerservo/sinks/spnav_server.hpp"
+#include "markerservo/source/stream_source.hpp"
 #include "markerservo/view/live_view.hpp"
 #include "sink_factory.hpp"
 #include "stop_signal.hpp"
@@ -77,7 +78,13 @@ class StoppableSource final : public FrameSource {
     return inner_->capture_time();
   }
   bool live() const override { return inner_->live(); }
-  void stop() { stopped_.store(true); }
+  void interrupt() override { stop(); }
+  /// Ends the sequence: the next next() returns nullopt, and so does one that waits for a
+  /// stream to come back. From any thread.
+  void stop() {
+    stopped_.store(true);
+    inner_->interrupt();
+  }
   [[nodiscard]] bool stopped() const { return stopped_.load(); }
   [[nodiscard]] std::chrono::steady_clock::time_point read_at() const { return read_at_; }
 
@@ -408,10 +415,18 @@ void RunFrames::show(int i, const cv::Mat& frame, const Detection& d, const Serv
   }
 }
 
-/// Says on stderr when a live camera stopped delivering frames before the run's end.
+/// Says on stderr when a live camera or stream stopped delivering frames before the run's end.
 void warn_if_camera_lost(const StoppableSource& source, const RunArgs& a, int frames) {
-  if (source.live() && !source.stopped() &&
-      (a.detector.frames == 0 || frames < a.detector.frames)) {
+  if (!source.live() || source.stopped() ||
+      (a.detector.frames > 0 && frames >= a.detector.frames)) {
+    return;
+  }
+  if (is_stream_spec(a.detector.input)) {
+    fmt::print(stderr,
+               "run: the stream was down longer than --max-outage {:g} s after {} frames: the "
+               "sinks were halted\n",
+               a.detector.capture.stream.max_outage_s, frames);
+  } else {
     fmt::print(stderr,
                "run: the camera delivered no frame after {} (unplugged?): the sinks were "
                "halted\n",
@@ -544,7 +559,10 @@ int run_run(const RunArgs& a) {
     if (stop_signal.signal() != 0) loop->stop();  // a signal came before the loop was there
     hand_dead_man(a, window, enable_code, *loop, device);
   }
-  const bool realtime = a.pace == "realtime" || (a.pace == "auto" && (loop.has_value() || window));
+  // A camera or a stream paces itself: its next() waits for the next frame, and a stream's
+  // rate is often a guess (FFmpeg says 25 for Motion JPEG over HTTP).
+  const bool realtime = a.pace == "realtime" ||
+                        (a.pace == "auto" && (loop.has_value() || window) && !setup.source->live());
   const double fps = setup.source->fps() > 0 ? setup.source->fps() : kDefaultFps;
   const RunWiring wiring{.a = a,
                          .config = config,
@@ -625,7 +643,8 @@ Action add_run(CLI::App& app) {
                   "BTN_SOUTH ... (evtest shows them)");
   sub->add_option("--pace", args->pace,
                   "realtime: frames at the source's rate; fast: as fast as possible; auto: "
-                  "realtime with a sink, else fast")
+                  "realtime with a sink or the window, but fast for a camera or a stream, "
+                  "which pace themselves")
       ->capture_default_str()
       ->check(CLI::IsMember({"auto", "realtime", "fast"}));
   sub->add_option("--tool-path", args->tool_csv, "with --sink sim: write the tool path CSV");
