@@ -445,8 +445,13 @@ void print_run_summary(const RunArgs& a, const Config& config, const RunFrames& 
     fmt::print("never armed: no frame{} showed all four markers\n",
                a.arm_frame > 0 ? fmt::format(" from --arm-frame {} on", a.arm_frame) : "");
   } else {
-    fmt::print("armed at frame {}; a command in {} frames ({:.1f} %)\n", f.armed_at, f.valid,
-               f.frames ? 100.0 * f.valid / f.frames : 0.0);
+    fmt::print("armed at frame {}{}; a command in {} frames ({:.1f} %)\n", f.armed_at,
+               config.servo.arm_frames > 1
+                   ? fmt::format(" (its pose averaged over {} frames with the whole board, "
+                                 "servo.arm_frames: no command meanwhile)",
+                                 config.servo.arm_frames)
+                   : std::string(),
+               f.valid, f.frames ? 100.0 * f.valid / f.frames : 0.0);
     fmt::print("run: no command: {} not armed, {} with fewer than three markers, {} singular\n",
                f.statuses[static_cast<std::size_t>(LawStatus::not_armed)],
                f.statuses[static_cast<std::size_t>(LawStatus::too_few_markers)],
