@@ -77,6 +77,14 @@ std::vector<cv::Size> parse_sizes(const std::string& text) {
 
 std::string size_text(int w, int h) { return fmt::format("{}x{}", w, h); }
 
+/// Writes the report into `out`, the --json file opened at the start, and closes it.
+void write_json(std::ofstream& out, const std::string& path, const nlohmann::ordered_json& j) {
+  out << j.dump(2) << '\n';
+  out.close();
+  if (!out) throw std::runtime_error(fmt::format("--json = {}: cannot write this file", path));
+  fmt::print("\nbench: json   {}\n", path);
+}
+
 nlohmann::ordered_json to_json(const bench::BenchReport& r) {
   nlohmann::ordered_json entries = nlohmann::ordered_json::array();
   const int frames = r.frame_set.frames;
@@ -328,12 +336,7 @@ int run_latency(const BenchArgs& a, bool sizes_given, bool frames_given) {
   const bench::LatencyBenchReport report = bench::run_latency_bench(config, o, progress);
   if (tty) fmt::print(stderr, "\r{:<60}\r", "");
   print_latency_report(report);
-  if (!a.json.empty()) {
-    out << to_json(report).dump(2) << '\n';
-    out.close();
-    if (!out) throw std::runtime_error(fmt::format("--json = {}: cannot write this file", a.json));
-    fmt::print("\nbench: json   {}\n", a.json);
-  }
+  if (!a.json.empty()) write_json(out, a.json, to_json(report));
   return 0;
 }
 
@@ -371,12 +374,7 @@ int run_bench(const BenchArgs& a, bool frames_given, bool repeat_given) {
   if (tty) fmt::print(stderr, "\r{:<60}\r", "");
 
   print_report(report, o.sizes);
-  if (!a.json.empty()) {
-    out << to_json(report).dump(2) << '\n';
-    out.close();
-    if (!out) throw std::runtime_error(fmt::format("--json = {}: cannot write this file", a.json));
-    fmt::print("\nbench: json   {}\n", a.json);
-  }
+  if (!a.json.empty()) write_json(out, a.json, to_json(report));
   return 0;
 }
 
