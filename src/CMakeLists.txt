@@ -79,6 +79,7 @@ markerservo_layer(core
   blobs/contour_blobs.cpp
   blobs/run_blobs.cpp
   markers/marker_finder.cpp
+  markers/aruco_detector.cpp
   identity/board_match.cpp
   features/point_features.cpp
   servo/interaction.cpp

@@ -17,6 +17,7 @@
 #include "markerservo/classify/hsv_threshold.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/identity/board_match.hpp"
+#include "markerservo/markers/aruco_detector.hpp"
 #include "markerservo/markers/marker_finder.hpp"
 
 namespace markerservo {
@@ -495,9 +496,13 @@ class FastDetector final : public Detector {
 
 std::unique_ptr<Detector> make_detector(const BoardModel& board, const CameraModel& /*camera*/,
                                         const DetectorOptions& options) {
+  if (options.kind != "fast" && options.kind != "reference") {
+    throw Error(fmt::format("\"{}\": unknown detector; must be fast or reference", options.kind));
+  }
+  // A tag board has one detector: the kinds are the colour detectors'.
+  if (board.kind == BoardKind::aruco) return make_aruco_detector(board, options);
   if (options.kind == "fast") return std::make_unique<FastDetector>(board, options);
-  if (options.kind == "reference") return std::make_unique<ReferenceDetector>(board);
-  throw Error(fmt::format("\"{}\": unknown detector; must be fast or reference", options.kind));
+  return std::make_unique<ReferenceDetector>(board);
 }
 
 }  // namespace markerservo

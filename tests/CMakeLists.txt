@@ -81,7 +81,7 @@ markerservo_test(test_core core/test_camera.cpp core/test_pose.cpp core/test_col
                            core/test_enum_names.cpp core/test_camera_file.cpp
                            core/test_camera_calibration.cpp)
 markerservo_test(test_config config/test_config.cpp config/test_config_melfa.cpp
-                            config/test_config_edit.cpp)
+                            config/test_config_edit.cpp config/test_config_aruco.cpp)
 markerservo_test(test_board_print board_print/test_board_print.cpp)
 target_link_libraries(test_board_print PRIVATE PNG::PNG)
 markerservo_test(test_synth synth/test_renderer.cpp synth/test_scenario.cpp synth/test_truth.cpp
@@ -118,7 +118,7 @@ add_test(NAME package.install_and_consume
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/check_install.sh ${PROJECT_BINARY_DIR}
                  ${PROJECT_SOURCE_DIR} ${MARKERSERVO_SANITIZE})
 set_tests_properties(package.install_and_consume PROPERTIES LABELS "package;slow" COST 100 TIMEOUT 300)
-markerservo_test(test_detect detect/test_detector.cpp LABELS slow)
+markerservo_test(test_detect detect/test_detector.cpp detect/test_aruco_detector.cpp LABELS slow)
 markerservo_test(test_classify classify/test_hsv.cpp classify/test_auto_range.cpp
                               classify/test_colour_lut.cpp classify/test_colour_adapter.cpp
                  SLOW "ColourAdapter.KeepsTheBlueMarkerWhenTheLightTurnsWarm")

@@ -295,6 +295,10 @@ void draw_markers(cairo_t* cr, const BoardModel& board, const Box& plate) {
 }
 
 Sheet board_sheet(const BoardModel& board, const BoardPrintOptions& options) {
+  if (board.kind == BoardKind::aruco) {
+    throw Error(
+        "board.kind = aruco: printing tag boards is not supported yet (colour boards only)");
+  }
   return {board.width * 1e3,
           board.height * 1e3,
           board.plate,

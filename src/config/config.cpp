@@ -287,13 +287,40 @@ CameraControls read_camera_controls(const Section& s) {
   return c;
 }
 
-BoardModel read_board(const Section& s, std::vector<Colour> colours) {
-  BoardModel b;
-  b.colours = std::move(colours);
-  b.name = s.text("name", "default");
-  b.width = s.number("width", 0.21, 0.0, 2.0, true);
-  b.height = s.number("height", 0.148, 0.0, 2.0, true);
-  if (s.has("plate")) b.plate = read_rgb(s.raw("plate"), s.key("plate"));
+/// An aruco board's tags: each marker's id, one of the dictionary's and each once. The tag's
+/// side is board.outer_size; inner_size is its code inside the one-cell black border.
+void read_aruco_markers(const Section& s, BoardModel& b) {
+  for (const char* k : {"inner_size", "filter_size"}) {
+    if (s.has(k)) {
+      fail(s.key(k), s.raw(k), "not used by an aruco board (board.outer_size is the tag's side)");
+    }
+  }
+  b.dictionary = s.choice("dictionary", b.dictionary);
+  b.outer_size = s.number("outer_size", 0.04, 0.0, 1.0, true);
+  const int cells = marker_cells(b.dictionary, 0).rows;
+  b.inner_size = b.outer_size * (cells - 2) / cells;
+  b.filter_size = 0;
+  const int codes = dictionary_size(b.dictionary);
+  const Section markers = s.section("markers", {"A", "B", "C", "D"});
+  for (std::size_t i = 0; i < 4; ++i) {
+    const std::string name(1, kMarkerNames[i]);
+    const Section m(markers.required(name), markers.key(name), {"position", "id"});
+    static_cast<void>(m.required("id"));
+    MarkerSpec& spec = b.markers[i];
+    spec.name = kMarkerNames[i];
+    spec.id = m.integer("id", -1, 0, codes - 1);
+    for (std::size_t j = 0; j < i; ++j) {
+      if (b.markers[j].id == spec.id) {
+        fail(m.key("id"), m.raw("id"),
+             fmt::format("board.markers.{}.id is the same; each tag needs its own id",
+                         kMarkerNames[j]));
+      }
+    }
+  }
+}
+
+/// A colour board's squares: sizes, and each marker's colours.
+void read_colour_markers(const Section& s, BoardModel& b) {
   b.inner_size = s.number("inner_size", 0.02, 0.0, 1.0, true);
   b.outer_size = s.number("outer_size", 0.04, 0.0, 1.0, true);
   b.filter_size = s.number("filter_size", 0.0, 0.0, 1.0);
@@ -315,11 +342,6 @@ BoardModel read_board(const Section& s, std::vector<Colour> colours) {
                     {"position", "inner", "outer", "filter"});
     MarkerSpec& spec = b.markers[i];
     spec.name = kMarkerNames[i];
-    const YAML::Node p = m.required("position");
-    const std::string rule = "must be a pair [x, y] of numbers in [-1, 1] (metres)";
-    if (!p.IsSequence() || p.size() != 2) fail(m.key("position"), p, rule);
-    spec.position = {Section::to_number(p[0], m.key("position") + "[0]", -1, 1, false),
-                     Section::to_number(p[1], m.key("position") + "[1]", -1, 1, false)};
     auto colour_name = [&](const std::string& k) {
       const YAML::Node n = m.required(k);
       if (!n.IsScalar() || std::find(names.begin(), names.end(), n.Scalar()) == names.end()) {
@@ -340,10 +362,27 @@ BoardModel read_board(const Section& s, std::vector<Colour> colours) {
     } else if (b.filter_size > 0) {
       throw Error(fmt::format("{}: missing; required when board.filter_size > 0", m.key("filter")));
     }
+  }
+}
+
+/// Each marker's place on the plate, apart from the others (either kind of board).
+void check_marker_places(const Section& s, BoardModel& b) {
+  const Section markers = s.section("markers", {"A", "B", "C", "D"});
+  for (std::size_t i = 0; i < 4; ++i) {
+    const std::string id(1, kMarkerNames[i]);
+    const YAML::Node node = markers.raw(id);
+    const std::string key = markers.key(id) + ".position";
+    if (!node["position"].IsDefined()) throw Error(key + ": missing; this key is required");
+    const YAML::Node p = node["position"];
+    MarkerSpec& spec = b.markers[i];
+    const std::string rule = "must be a pair [x, y] of numbers in [-1, 1] (metres)";
+    if (!p.IsSequence() || p.size() != 2) fail(key, p, rule);
+    spec.position = {Section::to_number(p[0], key + "[0]", -1, 1, false),
+                     Section::to_number(p[1], key + "[1]", -1, 1, false)};
     const double half = 0.5 * b.marker_extent();
     if (std::abs(spec.position.x()) + half > 0.5 * b.width + 1e-9 ||
         std::abs(spec.position.y()) + half > 0.5 * b.height + 1e-9) {
-      fail(m.key("position"), p, "the marker must lie on the plate (board.width x board.height)");
+      fail(key, p, "the marker must lie on the plate (board.width x board.height)");
     }
   }
   // Markers must not overlap, or the board cannot be printed.
@@ -358,6 +397,25 @@ BoardModel read_board(const Section& s, std::vector<Colour> colours) {
       }
     }
   }
+}
+
+BoardModel read_board(const Section& s, std::vector<Colour> colours) {
+  BoardModel b;
+  b.colours = std::move(colours);
+  b.kind = s.choice("kind", b.kind);
+  b.name = s.text("name", "default");
+  b.width = s.number("width", 0.21, 0.0, 2.0, true);
+  b.height = s.number("height", 0.148, 0.0, 2.0, true);
+  if (s.has("plate")) b.plate = read_rgb(s.raw("plate"), s.key("plate"));
+  if (b.kind == BoardKind::aruco) {
+    read_aruco_markers(s, b);
+  } else {
+    if (s.has("dictionary")) {
+      fail(s.key("dictionary"), s.raw("dictionary"), "needs board.kind = aruco");
+    }
+    read_colour_markers(s, b);
+  }
+  check_marker_places(s, b);
   return b;
 }
 
@@ -568,14 +626,17 @@ Config parse_config(const std::string& yaml_text, const std::string& origin,
                      "white_balance_k", "autofocus", "focus"});
   c.camera = read_camera(camera, base_dir);
   c.capture = read_camera_controls(camera);
-  if (top.has("colours") != top.has("board")) {
+  const Section board = sub("board", {"kind", "dictionary", "name", "width", "height", "plate",
+                                      "inner_size", "outer_size", "filter_size", "markers"});
+  // A colour board names colours; an aruco board's tags are ink on the plate.
+  const bool tags = board.choice("kind", BoardKind::colour) == BoardKind::aruco;
+  if (top.has("colours") != top.has("board") && !(tags && top.has("board"))) {
     throw Error(fmt::format("{}: give `colours` and `board` together (the board names colours)",
                             top.has("board") ? "colours" : "board"));
   }
   if (top.has("board")) {
-    c.board = read_board(sub("board", {"name", "width", "height", "plate", "inner_size",
-                                       "outer_size", "filter_size", "markers"}),
-                         read_colours(top.raw("colours")));
+    c.board = read_board(
+        board, top.has("colours") ? read_colours(top.raw("colours")) : std::vector<Colour>{});
   } else {
     c.board = default_config().board;
   }
@@ -638,7 +699,7 @@ std::string to_yaml(const Config& c) {
   if (cc.focus) e << YAML::Key << "focus" << YAML::Value << *cc.focus;
   e << YAML::EndMap;
 
-  e << YAML::Key << "colours" << YAML::Value << YAML::BeginMap;
+  if (!c.board.colours.empty()) e << YAML::Key << "colours" << YAML::Value << YAML::BeginMap;
   for (const Colour& col : c.board.colours) {
     e << YAML::Key << col.name << YAML::Value << YAML::Flow << YAML::BeginMap;
     e << YAML::Key << "print" << YAML::Value << to_hex(col.print);
@@ -650,24 +711,33 @@ std::string to_yaml(const Config& c) {
       << std::vector<int>{col.hsv.v_lo, col.hsv.v_hi};
     e << YAML::EndMap;
   }
-  e << YAML::EndMap;
+  if (!c.board.colours.empty()) e << YAML::EndMap;
 
   const BoardModel& b = c.board;
+  const bool tags = b.kind == BoardKind::aruco;
   e << YAML::Key << "board" << YAML::Value << YAML::BeginMap;
+  if (tags) {
+    e << YAML::Key << "kind" << YAML::Value << std::string(enum_name(b.kind));
+    e << YAML::Key << "dictionary" << YAML::Value << std::string(enum_name(b.dictionary));
+  }
   e << YAML::Key << "name" << YAML::Value << b.name;
   e << YAML::Key << "width" << YAML::Value << b.width;
   e << YAML::Key << "height" << YAML::Value << b.height;
   e << YAML::Key << "plate" << YAML::Value << to_hex(b.plate);
-  e << YAML::Key << "inner_size" << YAML::Value << b.inner_size;
+  if (!tags) e << YAML::Key << "inner_size" << YAML::Value << b.inner_size;
   e << YAML::Key << "outer_size" << YAML::Value << b.outer_size;
-  e << YAML::Key << "filter_size" << YAML::Value << b.filter_size;
+  if (!tags) e << YAML::Key << "filter_size" << YAML::Value << b.filter_size;
   e << YAML::Key << "markers" << YAML::Value << YAML::BeginMap;
   for (const MarkerSpec& m : b.markers) {
     e << YAML::Key << std::string(1, m.name) << YAML::Value << YAML::Flow << YAML::BeginMap;
     e << YAML::Key << "position" << YAML::Value << YAML::Flow
       << std::vector<double>{m.position.x(), m.position.y()};
-    e << YAML::Key << "inner" << YAML::Value << m.inner;
-    e << YAML::Key << "outer" << YAML::Value << m.outer;
+    if (tags) {
+      e << YAML::Key << "id" << YAML::Value << m.id;
+    } else {
+      e << YAML::Key << "inner" << YAML::Value << m.inner;
+      e << YAML::Key << "outer" << YAML::Value << m.outer;
+    }
     if (m.filter) e << YAML::Key << "filter" << YAML::Value << *m.filter;
     e << YAML::EndMap;
   }

@@ -23,6 +23,9 @@ constexpr int kHandBack = 3;
 constexpr int kMixed = -1;
 constexpr int kMarkerBase = 4;
 
+// The printed black of an aruco board's codes (a laser printer's black, not a perfect one).
+constexpr Rgb kTagInk{25, 25, 25};
+
 /// Linear [0, 1] to sRGB 8 bit through a table fine enough for 8-bit output.
 class SrgbEncoder {
  public:
@@ -113,13 +116,39 @@ struct BoardLayout {
         half_inner(static_cast<float>(0.5 * board.inner_size)),
         half_outer(static_cast<float>(0.5 * board.outer_size)),
         half_filter(static_cast<float>(0.5 * board.filter_size)),
+        tags(board.kind == BoardKind::aruco),
         draw_hand(hand) {
-    for (std::size_t k = 0; k < 4; ++k) centres[k] = board.markers[k].position.cast<float>();
+    for (std::size_t k = 0; k < 4; ++k) {
+      centres[k] = board.markers[k].position.cast<float>();
+      if (tags) {
+        const cv::Mat c = marker_cells(board.dictionary, board.markers[k].id);
+        cells_across = c.rows;
+        ink[k].assign(c.datastart, c.dataend);
+      }
+    }
+    cell = cells_across > 0 ? 2 * half_outer / static_cast<float>(cells_across) : 0;
   }
-  float hw, hh;                               // half the board's width and height
-  float half_inner, half_outer, half_filter;  // half the squares' sides
-  std::array<Eigen::Vector2f, 4> centres;     // the markers' centres
+  float hw, hh;                                  // half the board's width and height
+  float half_inner, half_outer, half_filter;     // half the squares' sides
+  std::array<Eigen::Vector2f, 4> centres;        // the markers' centres
+  bool tags;                                     // an aruco board: each outer square is a code
+  int cells_across = 0;                          // a code's cells along a side, border included
+  float cell = 0;                                // a cell's side [m]
+  std::array<std::vector<std::uint8_t>, 4> ink;  // each code's cells, row by row, 0 for ink
   bool draw_hand;
+
+  /// An aruco board's marker k at board point q, inside its square: its region id, the
+  /// inner one (ink) or the outer one (paper). Row 0 of the code lies towards the board's
+  /// -y, column 0 towards -x: the code as printed, upright.
+  [[nodiscard]] int tag_region(int k, const Eigen::Vector2f& q) const {
+    const Eigen::Vector2f d = q - centres[static_cast<std::size_t>(k)];
+    const int last = cells_across - 1;
+    const int col = std::clamp(static_cast<int>(std::floor((d.x() + half_outer) / cell)), 0, last);
+    const int row = std::clamp(static_cast<int>(std::floor((d.y() + half_outer) / cell)), 0, last);
+    const bool paper =
+        ink[static_cast<std::size_t>(k)][static_cast<std::size_t>(row * cells_across + col)] != 0;
+    return kMarkerBase + 3 * k + (paper ? 1 : 0);
+  }
 };
 
 /// The instant of the shutter at `state`, lit by `lighting`.
@@ -235,6 +264,10 @@ int region(const Exposure& e, const BoardLayout& b, const Eigen::Vector2f& q, fl
     for (int k = 0; k < 4; ++k) {
       const float m = std::max(std::abs(q.x() - b.centres[static_cast<std::size_t>(k)].x()),
                                std::abs(q.y() - b.centres[static_cast<std::size_t>(k)].y()));
+      if (b.tags) {
+        if (m <= b.half_outer) return b.tag_region(k, q);
+        continue;
+      }
       if (m <= b.half_inner) return kMarkerBase + 3 * k;
       if (m <= b.half_outer) return kMarkerBase + 3 * k + 1;
       if (m <= b.half_filter) return kMarkerBase + 3 * k + 2;
@@ -469,6 +502,12 @@ SceneRenderer::SceneRenderer(const CameraModel& camera, const BoardModel& board,
   albedo_[kHandBack] = 0.85f * skin;
   for (std::size_t k = 0; k < 4; ++k) {
     const MarkerSpec& m = board_.markers[k];
+    if (board_.kind == BoardKind::aruco) {
+      // A tag's code: black ink, and the plate's white between.
+      albedo_[kMarkerBase + 3 * k] = linear_bgr(kTagInk);
+      albedo_[kMarkerBase + 3 * k + 1] = albedo_[kPlate];
+      continue;
+    }
     albedo_[kMarkerBase + 3 * k] = linear_bgr(board_.colour(m.inner).print);
     albedo_[kMarkerBase + 3 * k + 1] = linear_bgr(board_.colour(m.outer).print);
     if (m.filter) albedo_[kMarkerBase + 3 * k + 2] = linear_bgr(board_.colour(*m.filter).print);

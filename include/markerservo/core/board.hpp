@@ -6,13 +6,24 @@
 #include <string>
 #include <vector>
 
+#include "markerservo/core/aruco_dictionary.hpp"
 #include "markerservo/core/colour.hpp"
+#include "markerservo/core/enum_names.hpp"
 
 namespace markerservo {
 
 /// The four marker names, in the board's order: A top-left, B top-right, C bottom-right,
 /// D bottom-left, as the camera sees the upright board.
 inline constexpr std::array<char, 4> kMarkerNames{'A', 'B', 'C', 'D'};
+
+/// What the board's markers are: colour squares (an inner square in an outer one) or ArUco
+/// tags, each a code of the board's dictionary, told apart by its id.
+enum class BoardKind { colour, aruco };
+
+constexpr std::array<EnumName<BoardKind>, 2> enum_names(BoardKind) {
+  return {{{BoardKind::colour, "colour"}, {BoardKind::aruco, "aruco"}}};
+}
+static_assert(enum_names_valid<BoardKind>());
 
 /// One square marker on the board: an inner square of one colour centred in an outer
 /// square of another, optionally inside a third "filter" square shared by all markers.
@@ -22,6 +33,7 @@ struct MarkerSpec {
   std::string inner;                  ///< colour name of the inner square
   std::string outer;                  ///< colour name of the outer square
   std::optional<std::string> filter;  ///< colour name of the optional third, outermost square
+  int id = -1;  ///< aruco boards: the tag's id in BoardModel::dictionary; -1 on colour boards
   bool operator==(const MarkerSpec&) const = default;
 };
 
@@ -29,14 +41,17 @@ struct MarkerSpec {
 /// D, z = x cross y (away from the camera for a board facing it); metres.
 struct BoardModel {
   std::string name = "default";
-  double width = 0.21;                ///< plate width along x [m]
-  double height = 0.148;              ///< plate height along y [m]
-  Rgb plate{245, 245, 240};           ///< printed colour of the plate
-  double inner_size = 0.02;           ///< side of each inner square [m]
-  double outer_size = 0.04;           ///< side of each outer square [m]
-  double filter_size = 0.0;           ///< side of the filter squares [m]; 0 when markers have none
+  BoardKind kind = BoardKind::colour;  ///< colour: inner/outer/filter squares; aruco: tags
+  ArucoDictionary dictionary = ArucoDictionary::d4x4_50;  ///< aruco boards: the tags' codes
+  double width = 0.21;                                    ///< plate width along x [m]
+  double height = 0.148;                                  ///< plate height along y [m]
+  Rgb plate{245, 245, 240};                               ///< printed colour of the plate
+  double inner_size = 0.02;  ///< side of each inner square [m]; aruco: of the code inside the
+                             ///< tag's black border (derived, not configured)
+  double outer_size = 0.04;  ///< side of each outer square [m]; aruco: of the tag, border included
+  double filter_size = 0.0;  ///< side of the filter squares [m]; 0 when markers have none
   std::array<MarkerSpec, 4> markers;  ///< A, B, C, D in that order
-  std::vector<Colour> colours;        ///< every colour the markers name
+  std::vector<Colour> colours;        ///< every colour the markers name (aruco: may be empty)
   bool operator==(const BoardModel&) const = default;
 
   /// The colour named `name`. Precondition: it is one of `colours` (validated on load).
