@@ -136,6 +136,9 @@ class ArucoDetector final : public Detector {
     parameters_->cornerRefinementWinSize = kCornerWindow;
     parameters_->cornerRefinementMaxIterations = 100;
     parameters_->cornerRefinementMinAccuracy = 1e-3;
+    // The code is read from the tag warped to this many pixels per cell: OpenCV's 4 misread
+    // one tag in fifteen of a board at 0.8 m (4.7 px per cell) in clean synthetic frames.
+    parameters_->perspectiveRemovePixelPerCell = 8;
     for (std::size_t k = 0; k < 4; ++k) ids_[k] = board.markers[k].id;
   }
 
