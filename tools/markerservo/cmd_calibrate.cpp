@@ -311,6 +311,9 @@ int run_calibrate(const CalibrateArgs& a) {
   const std::string text =
       a.config.empty() ? std::string(default_config_text()) : read_text(a.config);
   const Config config = parse_config(text, a.config.empty() ? "built-in default config" : a.config);
+  if (config.board.colours.empty()) {
+    throw Error("board.kind = aruco: a tag board has no colours to calibrate");
+  }
   return a.headless ? run_headless(a, config, text) : run_window(a, config, text);
 }
 
