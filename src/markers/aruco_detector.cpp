@@ -1,6 +1,8 @@
 // The detector of ArUco tag boards: OpenCV's detectMarkers, the four ids of the board.
 #include "markerservo/markers/aruco_detector.hpp"
 
+#include <fmt/format.h>
+
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -8,6 +10,7 @@
 #include <optional>
 
 #include "../core/opencv_aruco.hpp"
+#include "markerservo/core/error.hpp"
 
 namespace markerservo {
 namespace {
@@ -243,6 +246,21 @@ class ArucoDetector final : public Detector {
 
 std::unique_ptr<Detector> make_aruco_detector(const BoardModel& board,
                                               const DetectorOptions& options) {
+  // The configuration checks the ids; a board built in code gets the same answer.
+  const int codes = dictionary_size(board.dictionary);
+  for (std::size_t k = 0; k < 4; ++k) {
+    const int id = board.markers[k].id;
+    if (id < 0 || id >= codes) {
+      throw Error(fmt::format("board.markers.{}.id = {}: must be an integer in [0, {}]",
+                              kMarkerNames[k], id, codes - 1));
+    }
+    for (std::size_t j = 0; j < k; ++j) {
+      if (board.markers[j].id == id) {
+        throw Error(fmt::format("board.markers.{}.id = {}: board.markers.{}.id is the same",
+                                kMarkerNames[k], id, kMarkerNames[j]));
+      }
+    }
+  }
   return std::make_unique<ArucoDetector>(board, options);
 }
 

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "markerservo/config/config.hpp"
+#include "markerservo/core/error.hpp"
 #include "markerservo/detector.hpp"
 #include "markerservo/synth/footage.hpp"
 #include "markerservo/synth/renderer.hpp"
@@ -130,6 +131,16 @@ TEST(ArucoDetector, ACoveredTagIsNotFoundAndTheOthersAre) {
     }
     ASSERT_EQ(detector->detect(clear).found(), 4);
   }
+}
+
+TEST(ArucoDetector, ABoardBuiltInCodeWithABadIdIsAnError) {
+  const Config c = aruco_config();
+  BoardModel b = c.board;
+  b.markers[2].id = 50;
+  EXPECT_THROW(static_cast<void>(make_detector(b, c.camera)), Error);
+  b.markers[2].id = 0;
+  EXPECT_THROW(static_cast<void>(make_detector(b, c.camera)), Error);
+  EXPECT_THROW(static_cast<void>(make_detector(c.board, c.camera, {"slow"})), Error);
 }
 
 // The axes scenario (the board moved along x and y at 0.8 m, tags of 28 px, 4.7 px per
