@@ -43,23 +43,31 @@ Config test_config(bool saturated) {
 using Twists = std::vector<std::optional<Vector6d>>;
 
 /// The robot-axis twist of each frame of the stretch (nullopt: not seen), from rendered
-/// frames through the fast detector and the configured law; armed on frame 0.
-Twists render_twists(bool saturated) {
-  const Config config = test_config(saturated);
+/// frames through the fast detector and the configured law, with the default gains [0] and
+/// with the linear gain doubled [1]; armed on frame 0. Each frame is rendered once, for both.
+std::array<Twists, 2> render_twists() {
+  const Config config = test_config(false);
   const Scenario scenario("axes", 1);
   // Four rays a pixel instead of sixteen: the footage only has to move the board.
   RenderOptions options;
   options.supersample = 2;
   const SceneRenderer renderer(config.camera, config.board, lighting_preset("afternoon"), options,
                                1);
-  ServoController controller(config);
-  controller.update(renderer.render({scenario.at(0.0)}, 0));
-  EXPECT_TRUE(controller.arm());
-  Twists twists;
+  std::array<ServoController, 2> controllers{ServoController(test_config(false)),
+                                             ServoController(test_config(true))};
+  const cv::Mat first = renderer.render({scenario.at(0.0)}, 0);
+  for (ServoController& c : controllers) {
+    c.update(first);
+    EXPECT_TRUE(c.arm());
+  }
+  std::array<Twists, 2> twists;
   for (int i = kFirst; i <= kLast; ++i) {
-    const ServoOutput o = controller.update(renderer.render({scenario.at(i / kFps)}, i));
-    twists.push_back(o.valid() ? std::optional<Vector6d>(controller.to_robot(o.twist))
-                               : std::nullopt);
+    const cv::Mat frame = renderer.render({scenario.at(i / kFps)}, i);
+    for (std::size_t k = 0; k < 2; ++k) {
+      const ServoOutput o = controllers[k].update(frame);
+      twists[k].push_back(o.valid() ? std::optional<Vector6d>(controllers[k].to_robot(o.twist))
+                                    : std::nullopt);
+    }
   }
   return twists;
 }
@@ -113,13 +121,13 @@ std::optional<std::array<Twists, 2>> read_twists() {
 const Twists& footage_twists(bool saturated) {
   static const std::array<Twists, 2> cache = [] {
     if (std::optional<std::array<Twists, 2>> t = read_twists()) return *t;
-    return std::array<Twists, 2>{render_twists(false), render_twists(true)};
+    return render_twists();
   }();
   return cache[saturated ? 1 : 0];
 }
 
 TEST(MelfaSpeedFootage, TheStretchIsRenderedOnceForEveryCase) {
-  const std::array<Twists, 2> twists{render_twists(false), render_twists(true)};
+  const std::array<Twists, 2> twists = render_twists();
   ASSERT_NO_THROW(write_twists(twists));
   // What the cases will read is what was rendered.
   const std::optional<std::array<Twists, 2>> back = read_twists();
