@@ -6,6 +6,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
 
@@ -131,7 +132,8 @@ cv::Mat srgb_to_linear_table() {
 class ArucoDetector final : public Detector {
  public:
   ArucoDetector(const BoardModel& board, const DetectorOptions& options)
-      : dictionary_(opencv_dictionary(board.dictionary)),
+      : board_(board),
+        dictionary_(opencv_dictionary(board.dictionary)),
         parameters_(cv::aruco::DetectorParameters::create()),
         tracking_(options.tracking),
         cells_(marker_cells(board.dictionary, 0).rows) {
@@ -158,18 +160,22 @@ class ArucoDetector final : public Detector {
     if (tracking_ && last_.found() > 0) {
       const cv::Rect window = window_around_last(grey.size());
       if (window.area() > 0) {
-        det = search(grey(window), window.tl());
+        det = search(grey(window), window.tl(), &corners_);
         det.tracked = det.found() == 4;
       }
     }
     if (det.found() < 4) {
-      const Detection whole = search(grey, {0, 0});
+      Corners whole_corners;
+      const Detection whole = search(grey, {0, 0}, &whole_corners);
       // Keep what the window found of a tag the whole frame missed (a tiny one).
       for (std::size_t k = 0; k < 4; ++k) {
-        if (whole.markers[k].status == MarkerStatus::found) det.markers[k] = whole.markers[k];
+        if (whole.markers[k].status != MarkerStatus::found) continue;
+        det.markers[k] = whole.markers[k];
+        corners_[k] = whole_corners[k];
       }
       det.tracked = false;
     }
+    if (det.found() == 3) predict_missing(det);
     last_ = det;
     return det;
   }
@@ -177,8 +183,47 @@ class ArucoDetector final : public Detector {
   void reset() override { last_ = Detection{}; }
 
  private:
-  /// The tags in `image`, whose pixel (0, 0) is the frame's `offset`.
-  Detection search(const cv::Mat& image, const cv::Point& offset) const {
+  /// Each tag's four corners in the frame [px], in OpenCV's order: clockwise from the code's
+  /// top-left (towards the board's -x and -y).
+  using Corners = std::array<std::vector<cv::Point2f>, 4>;
+
+  /// The tag that was not found, from the other three: the homography of their twelve
+  /// corners from the board's plane, applied to its centre. Predicted, never found: the
+  /// control laws measure only what was found.
+  void predict_missing(Detection& det) const {
+    std::vector<cv::Point2f> plane, image;
+    const double h = 0.5 * board_.outer_size;
+    for (std::size_t k = 0; k < 4; ++k) {
+      if (det.markers[k].status != MarkerStatus::found || corners_[k].size() != 4) continue;
+      const Eigen::Vector2d c = board_.markers[k].position;
+      for (const Eigen::Vector2d& d : {Eigen::Vector2d(-h, -h), Eigen::Vector2d(h, -h),
+                                       Eigen::Vector2d(h, h), Eigen::Vector2d(-h, h)}) {
+        plane.emplace_back(static_cast<float>(c.x() + d.x()), static_cast<float>(c.y() + d.y()));
+      }
+      image.insert(image.end(), corners_[k].begin(), corners_[k].end());
+    }
+    if (plane.size() != 12) return;
+    cv::Mat H;
+    try {
+      H = cv::findHomography(plane, image, 0);
+    } catch (const cv::Exception&) {
+      return;
+    }
+    if (H.empty()) return;
+    for (std::size_t k = 0; k < 4; ++k) {
+      if (det.markers[k].status == MarkerStatus::found) continue;
+      const Eigen::Vector2d c = board_.markers[k].position;
+      std::vector<cv::Point2d> at;
+      cv::perspectiveTransform(std::vector<cv::Point2d>{{c.x(), c.y()}}, at, H);
+      const Eigen::Vector2d uv(at[0].x, at[0].y);
+      if (!uv.allFinite()) continue;
+      det.markers[k] = {MarkerStatus::predicted, uv, 0.0};
+    }
+  }
+
+  /// The tags in `image`, whose pixel (0, 0) is the frame's `offset`; their corners into
+  /// `corners_out` (in the frame's pixels).
+  Detection search(const cv::Mat& image, const cv::Point& offset, Corners* corners_out) const {
     std::vector<std::vector<cv::Point2f>> corners, rejected;
     std::vector<int> ids;
     cv::aruco::detectMarkers(image, dictionary_, corners, ids, parameters_, rejected);
@@ -195,6 +240,8 @@ class ArucoDetector final : public Detector {
       if (!centre) continue;
       det.markers[k] = {MarkerStatus::found, *centre + Eigen::Vector2d(offset.x, offset.y),
                         std::sqrt(quad_area(corners[i]))};
+      (*corners_out)[k] = corners[i];
+      for (cv::Point2f& p : (*corners_out)[k]) p += cv::Point2f(offset);
     }
     // A board's id seen twice: which one is the board's is unknown, so neither is taken.
     for (std::size_t k = 0; k < 4; ++k) {
@@ -232,12 +279,14 @@ class ArucoDetector final : public Detector {
   // the tag's black border into the code, whose edges would pull the corner.
   static constexpr int kCornerWindow = 3;
 
+  BoardModel board_;
   cv::Ptr<cv::aruco::Dictionary> dictionary_;
   cv::Ptr<cv::aruco::DetectorParameters> parameters_;
   bool tracking_;
   int cells_;  // a code's cells along a side, border included
   std::array<int, 4> ids_{};
   Detection last_;
+  Corners corners_;                                // the corners of this frame's tags, where found
   cv::Mat linear_table_ = srgb_to_linear_table();  // 8-bit sRGB to linear [0, 1], CV_32F
   cv::Mat linear_;                                 // the frame's grey in linear light
 };

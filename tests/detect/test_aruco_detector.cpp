@@ -105,7 +105,9 @@ TEST(ArucoDetector, TagsOfOtherIdsOrAnotherDictionaryAreNotTheBoard) {
   }
 }
 
-TEST(ArucoDetector, ACoveredTagIsNotFoundAndTheOthersAre) {
+// A covered tag is predicted from the other three (the homography of their corners), near
+// its true place, and never reported found.
+TEST(ArucoDetector, ACoveredTagIsPredictedFromTheOtherThree) {
   const Config c = aruco_config();
   const SceneRenderer r = tag_renderer(c, c.board);
   const SceneState s = tag_pose(kTagTurns[1]);
@@ -123,7 +125,10 @@ TEST(ArucoDetector, ACoveredTagIsNotFoundAndTheOthersAre) {
     for (int pass = 0; pass < 2; ++pass) {
       const Detection d = detector->detect(frame);
       EXPECT_EQ(d.found(), 3) << kMarkerNames[covered];
-      EXPECT_EQ(d.markers[covered].status, MarkerStatus::missing) << kMarkerNames[covered];
+      EXPECT_EQ(d.markers[covered].status, MarkerStatus::predicted) << kMarkerNames[covered];
+      EXPECT_LT((d.markers[covered].uv - truth.markers[covered].uv).norm(), 0.5)
+          << kMarkerNames[covered];
+      EXPECT_EQ(d.markers[covered].size_px, 0.0);
       for (std::size_t k = 0; k < 4; ++k) {
         if (k == covered) continue;
         EXPECT_LT((d.markers[k].uv - truth.markers[k].uv).norm(), 0.1) << kMarkerNames[k];
