@@ -153,11 +153,17 @@ std::string print_note(const BoardModel& board, const BoardPrintOptions& options
   const auto& m = board.markers;
   const std::string filter =
       board.filter_size > 0 ? fmt::format(", filter {} mm", mm_text(board.filter_size)) : "";
+  const std::string squares =
+      board.kind == BoardKind::aruco
+          ? fmt::format("ArUco {} tags {}, {}, {}, {}, {} mm", enum_name(board.dictionary), m[0].id,
+                        m[1].id, m[2].id, m[3].id, mm_text(board.outer_size))
+          : fmt::format("inner {} mm, outer {} mm{}", mm_text(board.inner_size),
+                        mm_text(board.outer_size), filter);
   return fmt::format(
       "markerservo board '{}': print at 100 % (no fit-to-page); the bar must measure {:g} mm; "
-      "inner {} mm, outer {} mm{}, marker spacing {} x {} mm",
-      board.name, options.scale_bar_mm, mm_text(board.inner_size), mm_text(board.outer_size),
-      filter, mm_text(std::abs(m[1].position.x() - m[0].position.x())),
+      "{}, marker spacing {} x {} mm",
+      board.name, options.scale_bar_mm, squares,
+      mm_text(std::abs(m[1].position.x() - m[0].position.x())),
       mm_text(std::abs(m[3].position.y() - m[0].position.y())));
 }
 
@@ -273,6 +279,22 @@ void draw_page(cairo_t* cr, const Sheet& sheet, const BoardPrintOptions& options
 }
 
 // The markers and their names on the plate.
+/// Adds the ink cells of an ArUco code (marker_cells: 0 for ink) to the path, as a square of
+/// `side` [mm] centred on (cx, cy), row 0 at the top; the caller fills it.
+void add_code_cells(cairo_t* cr, const cv::Mat& cells, double cx, double cy, double side) {
+  const int n = cells.rows;
+  const double cell = side / n;
+  const double left = cx - side / 2;
+  const double top = cy - side / 2;
+  for (int row = 0; row < n; ++row) {
+    for (int col = 0; col < n; ++col) {
+      if (cells.at<std::uint8_t>(row, col) == 0) {
+        cairo_rectangle(cr, left + col * cell, top + row * cell, cell, cell);
+      }
+    }
+  }
+}
+
 void draw_markers(cairo_t* cr, const BoardModel& board, const Box& plate) {
   const double plate_cx = (plate.x0 + plate.x1) / 2;
   const double plate_cy = (plate.y0 + plate.y1) / 2;
@@ -281,6 +303,13 @@ void draw_markers(cairo_t* cr, const BoardModel& board, const Box& plate) {
   for (const MarkerSpec& m : board.markers) {
     const double cx = plate_cx + m.position.x() * 1e3;
     const double cy = plate_cy + m.position.y() * 1e3;
+    if (board.kind == BoardKind::aruco) {
+      // The tag as OpenCV draws its code, row 0 towards the board's -y, as synth renders it.
+      set_colour(cr, kInk);
+      add_code_cells(cr, marker_cells(board.dictionary, m.id), cx, cy, board.outer_size * 1e3);
+      cairo_fill(cr);
+      continue;
+    }
     if (board.filter_size > 0 && m.filter) {
       fill_square(cr, cx, cy, board.filter_size * 1e3, board.colour(*m.filter).print);
     }
@@ -295,10 +324,6 @@ void draw_markers(cairo_t* cr, const BoardModel& board, const Box& plate) {
 }
 
 Sheet board_sheet(const BoardModel& board, const BoardPrintOptions& options) {
-  if (board.kind == BoardKind::aruco) {
-    throw Error(
-        "board.kind = aruco: printing tag boards is not supported yet (colour boards only)");
-  }
   return {board.width * 1e3,
           board.height * 1e3,
           board.plate,
@@ -368,16 +393,7 @@ Sheet target_sheet(const CalibrationTarget& target, const BoardPrintOptions& opt
       }
       // ChArUco: OpenCV's drawing of each code, cell by cell, in its white square.
       for (const CharucoMarker& m : charuco_markers(target)) {
-        const int n = m.cells.rows;
-        const double cell = m.side * 1e3 / n;
-        const double left = x0 + m.centre.x * 1e3 - m.side * 1e3 / 2;
-        const double top = y0 + m.centre.y * 1e3 - m.side * 1e3 / 2;
-        for (int row = 0; row < n; ++row) {
-          for (int col = 0; col < n; ++col) {
-            if (m.cells.at<std::uint8_t>(row, col) != 0) continue;
-            cairo_rectangle(cr, left + col * cell, top + row * cell, cell, cell);
-          }
-        }
+        add_code_cells(cr, m.cells, x0 + m.centre.x * 1e3, y0 + m.centre.y * 1e3, m.side * 1e3);
       }
       cairo_fill(cr);
       cairo_set_antialias(cr, CAIRO_ANTIALIAS_DEFAULT);

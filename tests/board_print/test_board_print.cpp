@@ -17,6 +17,7 @@
 #include "markerservo/board_print/board_print.hpp"
 #include "markerservo/config/config.hpp"
 #include "markerservo/core/error.hpp"
+#include "markerservo/detector.hpp"
 #include "support/temp_dir.hpp"
 
 namespace markerservo {
@@ -179,6 +180,27 @@ void expect_names_beside_squares(const BoardModel& board, const cv::Mat& image, 
     const cv::Mat grey = colour_mask(image(around), {64, 64, 64}, 8);
     EXPECT_GT(cv::countNonZero(grey), 20) << "no name beside marker " << m.name;
   }
+}
+
+// An ArUco board prints its tags as OpenCV draws them: the tag detector finds all four in
+// the PNG, a board's spacing apart at its resolution.
+TEST(BoardPng, AnArucoBoardsTagsAreFoundAtTrueScale) {
+  const double dpi = 150;
+  const double px_per_m = dpi / kMetresPerInch;
+  const Config c = load_config(std::string(MARKERSERVO_SOURCE_DIR) + "/config/aruco-board.yaml");
+  ASSERT_EQ(c.board.kind, BoardKind::aruco);
+  const fs::path path = test::test_dir("board_print") / "aruco_board.png";
+  write_board_png(c.board, path, {.dpi = dpi});
+  const cv::Mat image = cv::imread(path.string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(image.empty());
+  const Detection d = make_detector(c.board, c.camera)->detect(image);
+  ASSERT_EQ(d.found(), 4);
+  const auto& m = c.board.markers;
+  EXPECT_NEAR((d.markers[1].uv - d.markers[0].uv).norm(),
+              (m[1].position - m[0].position).norm() * px_per_m, 1.0);
+  EXPECT_NEAR((d.markers[3].uv - d.markers[0].uv).norm(),
+              (m[3].position - m[0].position).norm() * px_per_m, 1.0);
+  EXPECT_NEAR(d.markers[0].size_px, c.board.outer_size * px_per_m, 1.5);
 }
 
 TEST(BoardPng, NamesArePrintedBesideTheMarkersNotOverThem) {
