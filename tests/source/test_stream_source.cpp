@@ -54,6 +54,12 @@ class StreamReports {
     };
     return o;
   }
+  /// Opens `spec` with options() reporting here.
+  [[nodiscard]] std::unique_ptr<FrameSource> open(const std::string& spec) {
+    CaptureOptions capture;
+    capture.stream = options();
+    return open_source(spec, capture);
+  }
   [[nodiscard]] std::string all() const {
     const std::lock_guard lock(mutex_);
     std::string text;
@@ -174,9 +180,7 @@ TEST(StreamSpec, ReconnectionWaitsDoubleUpToTheirCap) {
 TEST(StreamSource, MjpegFramesArriveInOrderNoneTwiceAndFresh) {
   MjpegServer server({});
   StreamReports reports;
-  CaptureOptions capture;
-  capture.stream = reports.options();
-  const std::unique_ptr<FrameSource> source = open_source(server.url(), capture);
+  const std::unique_ptr<FrameSource> source = reports.open(server.url());
   EXPECT_TRUE(source->live());
   EXPECT_FALSE(source->frame_count().has_value());
   EXPECT_EQ(source->size(), cv::Size(160, 120));
@@ -199,10 +203,8 @@ TEST(StreamSource, MjpegFramesArriveInOrderNoneTwiceAndFresh) {
 
 TEST(StreamSource, ASlowConsumerGetsTheNewestFrameNotABacklog) {
   MjpegServer server({});  // 50 frames a second
-  CaptureOptions capture;
   StreamReports reports;
-  capture.stream = reports.options();
-  const std::unique_ptr<FrameSource> source = open_source(server.url(), capture);
+  const std::unique_ptr<FrameSource> source = reports.open(server.url());
   int last = -1;
   for (int i = 0; i < 8; ++i) {
     std::this_thread::sleep_for(100ms);  // a consumer at 10 frames a second
@@ -222,9 +224,7 @@ TEST(StreamSource, AServerThatStopsIsReconnectedAndOnlyNewFramesComeAfterIt) {
   auto server = std::make_unique<MjpegServer>(MjpegServer::Options{});
   const int port = server->port();
   StreamReports reports;
-  CaptureOptions capture;
-  capture.stream = reports.options();
-  const std::unique_ptr<FrameSource> source = open_source(server->url(), capture);
+  const std::unique_ptr<FrameSource> source = reports.open(server->url());
   StreamConsumer consumer(*source);
   ASSERT_TRUE(consumer.wait_until([](const auto& f) { return f.size() >= 10; }, 3000ms));
   const auto stopped = StreamClock::now();
@@ -275,9 +275,7 @@ TEST(StreamSource, AFrameFromBeforeADropIsNeverHandedOutAfterIt) {
   auto server = std::make_unique<MjpegServer>(MjpegServer::Options{});
   const int port = server->port();
   StreamReports reports;
-  CaptureOptions capture;
-  capture.stream = reports.options();
-  const std::unique_ptr<FrameSource> source = open_source(server->url(), capture);
+  const std::unique_ptr<FrameSource> source = reports.open(server->url());
   ASSERT_TRUE(source->next().has_value());
   std::this_thread::sleep_for(100ms);  // newer frames arrive, one waits
   server.reset();
@@ -299,9 +297,7 @@ TEST(StreamSource, TheWatchdogHaltsTheRobotWhileTheStreamIsDown) {
   auto server = std::make_unique<MjpegServer>(MjpegServer::Options{});
   const int port = server->port();
   StreamReports reports;
-  CaptureOptions capture;
-  capture.stream = reports.options();
-  const std::unique_ptr<FrameSource> source = open_source(server->url(), capture);
+  const std::unique_ptr<FrameSource> source = reports.open(server->url());
   test::RecordingSink sink;
   const LimitsSettings limits;
   ControlLoop loop(limits, {sink}, 100.0);
@@ -488,11 +484,9 @@ TEST(StreamSource, BadOptionsAreErrorsNamingThem) {
 
 TEST(StreamSource, AGstreamerPipelineGetsItsAppsinkAndIsRestartedWhenItEnds) {
   StreamReports reports;
-  CaptureOptions capture;
-  capture.stream = reports.options();
-  const std::unique_ptr<FrameSource> source = open_source(
-      "gst:videotestsrc is-live=true num-buffers=6 ! video/x-raw,width=96,height=64,framerate=50/1",
-      capture);
+  const std::unique_ptr<FrameSource> source = reports.open(
+      "gst:videotestsrc is-live=true num-buffers=6 ! "
+      "video/x-raw,width=96,height=64,framerate=50/1");
   EXPECT_TRUE(source->live());
   EXPECT_EQ(source->size(), cv::Size(96, 64));
   EXPECT_THAT(source->description(), HasSubstr("GStreamer"));
