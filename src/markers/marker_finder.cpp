@@ -82,6 +82,7 @@ class SquareProbe {
               const Eigen::Matrix2d& L, const Eigen::Vector2d& motion = Eigen::Vector2d::Zero(),
               bool paired = false, bool all_round = true)
       : bgr_(bgr), lut_(lut), centre_(centre), L_(L), paired_(paired), all_round_(all_round) {
+    for (std::size_t d = 0; d < mapped_.size(); ++d) mapped_[d] = L_ * ring_directions()[d];
     // The shape's axes, in closed form for a symmetric 2 x 2 matrix.
     const Eigen::Matrix2d S = L * L.transpose();
     const double half_gap =
@@ -110,11 +111,13 @@ class SquareProbe {
 
   /// The pixel at unit-square coordinates `q`, or nullptr outside the image.
   [[nodiscard]] const cv::Vec3b* at(const Eigen::Vector2d& q) const {
-    const Eigen::Vector2d p = centre_ + L_ * q;
-    const int u = static_cast<int>(std::lround(p.x()));
-    const int v = static_cast<int>(std::lround(p.y()));
-    if (u < 0 || v < 0 || u >= bgr_.cols || v >= bgr_.rows) return nullptr;
-    return &bgr_.at<cv::Vec3b>(v, u);
+    return pixel(centre_ + L_ * q);
+  }
+
+  /// The pixel at `radius` (unit-square units) along the ring's direction d, or nullptr
+  /// outside the image.
+  [[nodiscard]] const cv::Vec3b* at(std::size_t d, double radius) const {
+    return pixel(centre_ + radius * mapped_[d]);
   }
 
   /// Fraction of the ring's directions whose sample at `radius` (unit-square units) is of
@@ -130,9 +133,9 @@ class SquareProbe {
   template <class Visit>
   void visit(double r_lo, double r_hi, Visit visit) const {
     const int n = samples_between(r_lo, r_hi);
-    for (const Eigen::Vector2d& dir : ring_directions()) {
+    for (std::size_t d = 0; d < kRingSamples; ++d) {
       for (int i = 0; i < n; ++i) {
-        const cv::Vec3b* px = at(radius(r_lo, r_hi, i, n) * dir);
+        const cv::Vec3b* px = at(d, radius(r_lo, r_hi, i, n));
         if (px != nullptr) visit(*px);
       }
     }
@@ -146,12 +149,12 @@ class SquareProbe {
     const int n = samples_between(r_lo, r_hi);
     std::array<double, kRingSamples> radii{};
     std::size_t found = 0;
-    for (const Eigen::Vector2d& dir : ring_directions()) {
+    for (std::size_t d = 0; d < kRingSamples; ++d) {
       float least = std::numeric_limits<float>::max();
       double at_least = -1;
       for (int i = 0; i < n; ++i) {
         const double r = radius(r_lo, r_hi, i, n);
-        const cv::Vec3b* px = at(r * dir);
+        const cv::Vec3b* px = at(d, r);
         if (px == nullptr) continue;
         const float x = value(*px);
         if (x >= 0 && x < least) {
@@ -190,9 +193,8 @@ class SquareProbe {
     std::array<Eigen::Vector3f, kDirs> first{};
     for (std::size_t d = 0; d < kDirs; ++d) {
       if (stretched_ && along_[d] && !all_round) continue;
-      const Eigen::Vector2d& dir = ring_directions()[d];
       for (int i = 0; i < n; ++i) {
-        const cv::Vec3b* px = at(radius(r_lo, r_hi, i, n) * dir);
+        const cv::Vec3b* px = at(d, radius(r_lo, r_hi, i, n));
         if (px == nullptr) continue;
         seen[d] = true;
         if (!accept(*px)) continue;
@@ -230,6 +232,17 @@ class SquareProbe {
   }
 
  private:
+  /// The pixel nearest image point p, or nullptr outside the image.
+  [[nodiscard]] const cv::Vec3b* pixel(const Eigen::Vector2d& p) const {
+    // Rounded half away from zero, as std::lround does, without its library call: from
+    // -0.5 up, x + 0.5 is positive and truncation rounds it down; below, or NaN, is outside.
+    if (!(p.x() > -0.5 && p.y() > -0.5)) return nullptr;
+    const auto u = static_cast<int>(std::min(p.x() + 0.5, static_cast<double>(bgr_.cols)));
+    const auto v = static_cast<int>(std::min(p.y() + 0.5, static_cast<double>(bgr_.rows)));
+    if (u >= bgr_.cols || v >= bgr_.rows) return nullptr;
+    return &bgr_.at<cv::Vec3b>(v, u);
+  }
+
   [[nodiscard]] int samples_between(double r_lo, double r_hi) const {
     const double reach = std::sqrt(std::abs(L_.determinant())) * (r_hi - r_lo);
     return std::clamp(static_cast<int>(std::ceil(reach / 0.5)) + 1, 1, 16);
@@ -246,6 +259,7 @@ class SquareProbe {
   bool paired_ = false;
   bool all_round_ = true;
   std::array<bool, kRingSamples> along_{};  // directions along a stretched shape's major axis
+  std::array<Eigen::Vector2d, kRingSamples> mapped_;  // L_ times each ring direction
   Eigen::Vector2d major_{1, 0};
 };
 
@@ -760,6 +774,8 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   double first_look =
       first_ring_look(first, lut_, kind.outer, ring_r, small || blurred, relaxed, outer_colour);
   if (!(first_look > 0)) return false;
+  // Only a relaxed look scans the ring again below: any other blob is judged now.
+  if (!relaxed && first_look < kMinRing) return false;
   // The ring's mean colour, before a thin ring's darkest sample stands in for it: what the
   // plate beyond must differ from.
   const Eigen::Vector3f ring_colour = outer_colour;
