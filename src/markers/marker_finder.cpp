@@ -13,6 +13,16 @@ namespace {
 
 constexpr int kRingSamples = 16;
 
+// A small blob whose darkest band lies inside this fraction of the band radius holds its
+// ring: the blob is the whole marker (MarkerFinder::refine).
+constexpr double kSwallowedRing = 0.8;
+
+// Such a ring, seen by its light: its pixels between these radii [unit-square units] that
+// have less than this fraction of the inner square's luminance.
+constexpr double kDarkRingFrom = 0.55;
+constexpr double kDarkRingTo = 0.95;
+constexpr float kDarkRingLuma = 0.5f;
+
 // A square moving by this fraction of its side per frame may be blurred along the motion;
 // its shape is then stretched along it when its variance that way exceeds the other way's
 // by this factor (twice as far is stretched whatever the motion).
@@ -281,7 +291,9 @@ MarkerFinder::MarkerFinder(const BoardModel& board, const ColourLut& lut)
               colour_contrast(linear_bgr(board.colour(m.inner).print),
                               linear_bgr(board.colour(m.outer).print)),
               colour_contrast(linear_bgr(board.plate), linear_bgr(board.colour(m.outer).print)) >=
-                  kMinContrast};
+                  kMinContrast,
+              luminance(linear_bgr(board.colour(m.outer).print)) <
+                  kDarkRingLuma * luminance(linear_bgr(board.colour(m.inner).print))};
     bool merged = false;
     for (Kind& existing : kinds_) {
       if (existing.inner == kind.inner && existing.outer == kind.outer &&
@@ -748,6 +760,27 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
                           const Eigen::Vector2d& motion, MarkerCandidate& c) const {
   const std::optional<Eigen::Matrix2d> L = unit_square_map(blob);
   if (!L) return false;
+  bool ringed = false;
+  if (refine_at(bgr, blob, *L, kind, motion, c, ringed, false)) return true;
+  // A far square's ring is a pixel or two wide, and the camera's coarser colour (4:2:0
+  // chroma) spreads the inner colour over it: its blob is the whole marker, and every ring
+  // the tests look at lies on the plate beyond. Its darkest band says where the ring is: the
+  // square is tried again at the size that puts its ring there.
+  if (!ringed || !(blob.area < kSmallBlobArea) || !kind.dark_outer) return false;
+  const SquareProbe probe(bgr, lut_, blob.centroid, *L);
+  const std::optional<double> darkest = probe.least_radius(
+      kDarkestFrom, kDarkestTo, [](const cv::Vec3b& px) { return luminance(linear_colour(px)); });
+  const double ring_r = band_radius(1.0, outer_ratio_);
+  if (!darkest || !(*darkest < kSwallowedRing * ring_r)) return false;
+  const double scale = *darkest / ring_r;
+  Blob core = blob;
+  core.area *= scale * scale;
+  return refine_at(bgr, core, scale * *L, kind, motion, c, ringed, true);
+}
+
+bool MarkerFinder::refine_at(const cv::Mat& bgr, const Blob& blob, const Eigen::Matrix2d& L,
+                             const Kind& kind, const Eigen::Vector2d& motion, MarkerCandidate& c,
+                             bool& ringed, bool dark_ring) const {
   const double ring_r = band_radius(1.0, outer_ratio_);
   // The ring: most of a circle between the inner square and the outer one (in the square's
   // own affine frame, whatever its rotation) must be of the outer colour, and so for the
@@ -761,19 +794,31 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   // in a dark room would be.
   const bool paired = blob.area < kSmallBlobArea;
   const bool tilt_tests = kind.plate_unlike_outer;
-  const SquareProbe first(bgr, lut_, blob.centroid, *L, motion, paired, tilt_tests);
+  const SquareProbe first(bgr, lut_, blob.centroid, L, motion, paired, tilt_tests);
   // A blob short across a strong tilt has a ring as thin as a small one's there.
   const bool small =
-      blob.area < kSmallBlobArea || (tilt_tests && minor_side(*L) < std::sqrt(kSmallBlobArea));
+      blob.area < kSmallBlobArea || (tilt_tests && minor_side(L) < std::sqrt(kSmallBlobArea));
   const bool relaxed = small && blob.area >= kMinScannedArea;
   // A square that tracking saw move fast may be blurred: the blur widens its blob over the
   // inner part of the ring, whose first look then tries smaller radii too, and leaves its
   // ring a band of mixes of the two colours, darkest across the motion.
   const bool blurred = motion.norm() >= kMotionBlurFraction * std::sqrt(blob.area);
   Eigen::Vector3f outer_colour = Eigen::Vector3f::Zero();
-  double first_look =
-      first_ring_look(first, lut_, kind.outer, ring_r, small || blurred, relaxed, outer_colour);
+  double first_look = 0;
+  if (dark_ring) {
+    // The ring's colour is the inner one's, its light is not: it is dark where the print is.
+    const std::optional<Eigen::Vector3f> inner = mean_inner_colour(first, lut_, kind.inner);
+    if (!inner) return false;
+    const float dark = kDarkRingLuma * luminance(*inner);
+    first_look = first.scan(
+        kDarkRingFrom, kDarkRingTo,
+        [&](const cv::Vec3b& px) { return luminance(linear_colour(px)) < dark; }, &outer_colour);
+  } else {
+    first_look =
+        first_ring_look(first, lut_, kind.outer, ring_r, small || blurred, relaxed, outer_colour);
+  }
   if (!(first_look > 0)) return false;
+  ringed = true;
   // Only a relaxed look scans the ring again below: any other blob is judged now.
   if (!relaxed && first_look < kMinRing) return false;
   // The ring's mean colour, before a thin ring's darkest sample stands in for it: what the
@@ -818,7 +863,7 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
     if (!(plate > 0)) return false;
   }
   const std::optional<MeasuredSquare> m =
-      measure_square(bgr, first, *line, blob.centroid, *L, ring_r);
+      measure_square(bgr, first, *line, blob.centroid, L, ring_r);
   if (!m) return false;
   const SquareProbe measured(bgr, lut_, m->centre, m->L, motion, paired, tilt_tests);
   if (plate_test && plate < kMinPlate && plate_around(measured) < kMinPlate) return false;

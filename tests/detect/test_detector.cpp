@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "markerservo/config/config.hpp"
@@ -31,7 +32,7 @@ struct Score {
 /// scores it against the truth.
 Score run_scenario(const Config& c, const std::string& kind, bool tracking,
                    const std::string& scenario_name, const std::string& lighting_name, int frames,
-                   std::uint64_t seed = 1, int first_frame = 0, int every = 1) {
+                   std::uint64_t seed = 1, int first_frame = 0, int every = 1, bool jpeg = false) {
   const Scenario scenario(scenario_name, seed);
   const Lighting lighting = lighting_preset(lighting_name);
   const SceneRenderer renderer(c.camera, c.board, lighting, {}, seed);
@@ -43,7 +44,12 @@ Score run_scenario(const Config& c, const std::string& kind, bool tracking,
     double blur = 0;
     const auto shutter =
         shutter_states(scenario, c.camera, c.board, t, lighting.exposure_time, blur);
-    const cv::Mat frame = renderer.render(shutter, static_cast<std::uint64_t>(i));
+    cv::Mat frame = renderer.render(shutter, static_cast<std::uint64_t>(i));
+    if (jpeg) {
+      std::vector<std::uint8_t> bytes;
+      cv::imencode(".jpg", frame, bytes, {cv::IMWRITE_JPEG_QUALITY, lighting.jpeg_quality});
+      frame = cv::imdecode(bytes, cv::IMREAD_COLOR);
+    }
     const FrameTruth truth = compute_truth(c.camera, c.board, scenario.at(t), armed, i, t, blur);
     const Detection d = detector->detect(frame);
     bool ok = true;
@@ -225,6 +231,22 @@ TEST(FastDetector, FindsTheBoardAt2p5mInAClutteredRoom) {
     const bool evening = std::string(preset) == "evening";  // noisier: fewer, looser
     EXPECT_EQ(s.wrong, 0) << preset;
     EXPECT_GE(s.rate(), evening ? 0.5 : 0.8) << preset;
+    EXPECT_LT(s.rms(), evening ? 0.5 : 0.25) << preset;
+  }
+}
+
+// The far board in the footage a camera sends: each frame through JPEG at the preset's
+// quality, whose 4:2:0 chroma spreads each inner colour over its two-pixel ring, so that
+// the blob of a far square is the whole marker. Its dark ring finds it (measured, every
+// second frame of 2.2 s at 2.5 m: morning 100 %, evening 79 %; without it 76 and 68 %).
+TEST(FastDetector, FindsTheFarBoardThroughJpegChroma) {
+  constexpr int kFrames = frames_for_build(17, 34);
+  for (const char* preset : {"morning", "evening"}) {
+    const Score s =
+        run_scenario(default_config(), "fast", true, "far", preset, kFrames, 1, 230, 2, true);
+    const bool evening = std::string(preset) == "evening";
+    EXPECT_EQ(s.wrong, 0) << preset;
+    EXPECT_GE(s.rate(), evening ? 0.5 : 0.95) << preset;
     EXPECT_LT(s.rms(), evening ? 0.5 : 0.25) << preset;
   }
 }

@@ -51,9 +51,16 @@ class MarkerFinder {
     float inner_print_luma = 0;                             // printed inner colour's luminance
     float print_contrast = 0;        // colour_contrast of the inner and outer prints
     bool plate_unlike_outer = true;  // the plate's print differs from the outer's (a ring ends)
+    bool dark_outer = false;         // the outer print is much darker than the inner (a black ring)
   };
   [[nodiscard]] bool refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind,
                             const Eigen::Vector2d& motion, MarkerCandidate& c) const;
+  // refine's tests for the blob's square mapped by L; `ringed` is set once a first ring
+  // look finds any of the outer colour. With `dark_ring`, the ring is looked for by its
+  // light, not its class.
+  [[nodiscard]] bool refine_at(const cv::Mat& bgr, const Blob& blob, const Eigen::Matrix2d& L,
+                               const Kind& kind, const Eigen::Vector2d& motion, MarkerCandidate& c,
+                               bool& ringed, bool dark_ring) const;
 
   const ColourLut& lut_;
   std::vector<Kind> kinds_;
