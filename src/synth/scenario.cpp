@@ -353,14 +353,17 @@ Eigen::Isometry3d Scenario::home_pose() {
 
 SceneState Scenario::at(double t) const {
   t = std::clamp(t, 0.0, duration_);
-  double start = 0;
+  // The segment holding t; the end itself is the last segment's end.
   const Segment* segment = &segments_.back();
+  double start = duration_ - segment->duration;
+  double begin = 0;
   for (const Segment& s : segments_) {
-    if (t < start + s.duration) {
+    if (t < begin + s.duration) {
       segment = &s;
+      start = begin;
       break;
     }
-    start += s.duration;
+    begin += s.duration;
   }
   const double local = std::min(t - start, segment->duration);
   Vector6d d = segment->displacement(local);

@@ -41,6 +41,23 @@ TEST(Scenario, AxesMovesEachAxisOutAndBackAlone) {
   }
 }
 
+// The last frame of a clip is at its very end: the board is where the motion ended, not
+// back where the last segment began (a jump that put a ghost of the earlier pose into the
+// last frame's exposure, and the truth there).
+TEST(Scenario, TheEndIsWhereTheLastSegmentEnds) {
+  for (const ScenarioInfo& info : scenario_catalogue()) {
+    const Scenario s(info.name, 1);
+    const double end = s.duration();
+    const Vector6d d =
+        board_displacement(s.at(end - 1e-6).T_camera_board, s.at(end).T_camera_board);
+    EXPECT_LT(d.head<3>().norm(), 1e-6) << info.name;
+    EXPECT_LT(d.tail<3>().norm(), 1e-5) << info.name;
+    EXPECT_EQ(s.at(end).phase, s.at(end - 1e-6).phase) << info.name;
+    EXPECT_TRUE(s.at(end + 1.0).T_camera_board.isApprox(s.at(end).T_camera_board, 1e-12))
+        << info.name;
+  }
+}
+
 TEST(Scenario, StillHasOnlyTremor) {
   const Scenario s("still", 1);
   for (double t = 0; t < 10; t += 0.1) {
