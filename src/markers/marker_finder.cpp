@@ -766,7 +766,10 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   // chroma) spreads the inner colour over it: its blob is the whole marker, and every ring
   // the tests look at lies on the plate beyond. Its darkest band says where the ring is: the
   // square is tried again at the size that puts its ring there.
-  if (!ringed || !(blob.area < kSmallBlobArea) || !kind.dark_outer) return false;
+  // On a plate as dark as the ring, the darkest band is everywhere.
+  if (!ringed || !(blob.area < kSmallBlobArea) || !kind.dark_outer || !kind.plate_unlike_outer) {
+    return false;
+  }
   const SquareProbe probe(bgr, lut_, blob.centroid, *L);
   const std::optional<double> darkest = probe.least_radius(
       kDarkestFrom, kDarkestTo, [](const cv::Vec3b& px) { return luminance(linear_colour(px)); });
