@@ -321,7 +321,8 @@ class FastDetector final : public Detector {
     return Eigen::Vector2d(at.real(), at.imag());
   }
 
-  /// Whether each marker picked in `match` that was missing in the last frame lies where the
+  /// Whether each marker picked in `match` that was not found in the last frame (missing, or
+  /// predicted from the other three) lies where the
   /// markers tracked through both frames put it by the board's last layout, within
   /// kReturnReach sizes (more for each frame it was lost, up to kLostReachFrames): an
   /// affine map through three markers fits any three points, so the matcher alone would
@@ -337,7 +338,7 @@ class FastDetector final : public Detector {
     }
     bool dropped = false;
     for (std::size_t k = 0; k < 4; ++k) {
-      if (match.pick[k] < 0 || last_.markers[k].status != MarkerStatus::missing) continue;
+      if (match.pick[k] < 0 || last_.markers[k].status == MarkerStatus::found) continue;
       MarkerCandidate& c = candidates[static_cast<std::size_t>(match.pick[k])];
       const std::optional<Eigen::Vector2d> place = layout_place(k, tracked);
       const double reach =

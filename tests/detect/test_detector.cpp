@@ -371,9 +371,9 @@ TEST(FastDetector, PredictsAHiddenMarkerAndNeverReportsItFound) {
   EXPECT_GT(predicted, 3);
 }
 
-/// Clean frames of the board moving right and turning, with markers A and C painted over
-/// (the plate's colour on their outer squares) in frames [hide_from, hide_to) and, from
-/// frame `lookalike_from`, a copy of marker A pasted `lookalike_offset` outer sizes beside
+/// Clean frames of the board moving right and turning, with the `hidden` markers (A and C)
+/// painted over (the plate's colour on their outer squares) in frames [hide_from, hide_to) and,
+/// from frame `lookalike_from`, a copy of marker A pasted `lookalike_offset` outer sizes beside
 /// where A is. Runs the tracking detector over `frames` of them; the detections and truths.
 struct LostPairRun {
   std::vector<Detection> detections;
@@ -381,7 +381,8 @@ struct LostPairRun {
 };
 
 LostPairRun run_lost_pair(int frames, int hide_from, int hide_to, int lookalike_from = -1,
-                          Eigen::Vector2d lookalike_offset = Eigen::Vector2d::Zero()) {
+                          Eigen::Vector2d lookalike_offset = Eigen::Vector2d::Zero(),
+                          const std::vector<std::size_t>& hidden = {0, 2}) {
   const Config c = default_config();
   RenderOptions o;
   o.hand = false;
@@ -414,7 +415,7 @@ LostPairRun run_lost_pair(int frames, int hide_from, int hide_to, int lookalike_
         compute_truth(c.camera, c.board, s, state_at(0).T_camera_board, i, i / 30.0, 0);
     cv::Mat frame = r.render({s}, static_cast<std::uint64_t>(i));
     if (i >= hide_from && i < hide_to) {
-      for (std::size_t k : {std::size_t{0}, std::size_t{2}}) {
+      for (const std::size_t k : hidden) {
         const cv::Point at(static_cast<int>(std::lround(truth.markers[k].uv.x())),
                            static_cast<int>(std::lround(truth.markers[k].uv.y())));
         cv::circle(frame, at, half, cv::Scalar(p.b, p.g, p.r), cv::FILLED);
@@ -461,6 +462,19 @@ TEST(FastDetector, TakesNoLookAlikeBesideALostMarkersPlace) {
     const Detection& d = run.detections[static_cast<std::size_t>(i)];
     EXPECT_NE(d.markers[0].status, MarkerStatus::found) << "frame " << i;
     EXPECT_EQ(d.found(), 2) << "frame " << i;
+  }
+}
+
+// A alone hidden, so that the other three predict it, and the look-alike 1.2 marker sizes
+// beside its place: a predicted marker comes back only where the board puts it, as a lost
+// one does (a red blob 23 px from A's place was taken for A on the black plate at 80
+// degrees; without the check this look-alike is taken for A in two frames).
+TEST(FastDetector, TakesNoLookAlikeBesideAPredictedMarkersPlace) {
+  const LostPairRun run = run_lost_pair(14, 3, 1000, 5, Eigen::Vector2d(-1.2, 0.0), {0});
+  for (int i = 3; i < 14; ++i) {
+    const Detection& d = run.detections[static_cast<std::size_t>(i)];
+    EXPECT_NE(d.markers[0].status, MarkerStatus::found) << "frame " << i;
+    EXPECT_EQ(d.found(), 3) << "frame " << i;
   }
 }
 
