@@ -13,9 +13,12 @@ namespace {
 
 constexpr int kRingSamples = 16;
 
-// A small blob whose darkest band lies inside this fraction of the band radius holds its
-// ring: the blob is the whole marker (MarkerFinder::refine).
+// A blob whose darkest band lies inside this fraction of the band radius holds its ring:
+// the blob is the whole marker (MarkerFinder::refine). Chroma at half resolution, blurred
+// by its upsampling, reaches over rings up to about 4 px wide: blobs of the whole marker
+// up to 16 px across.
 constexpr double kSwallowedRing = 0.8;
+constexpr double kSwallowedBlobArea = 300.0;
 
 // Such a ring, seen by its light: its pixels between these radii [unit-square units] that
 // have less than this fraction of the inner square's luminance.
@@ -767,7 +770,8 @@ bool MarkerFinder::refine(const cv::Mat& bgr, const Blob& blob, const Kind& kind
   // the tests look at lies on the plate beyond. Its darkest band says where the ring is: the
   // square is tried again at the size that puts its ring there.
   // On a plate as dark as the ring, the darkest band is everywhere.
-  if (!ringed || !(blob.area < kSmallBlobArea) || !kind.dark_outer || !kind.plate_unlike_outer) {
+  if (!ringed || !(blob.area < kSwallowedBlobArea) || !kind.dark_outer ||
+      !kind.plate_unlike_outer) {
     return false;
   }
   const SquareProbe probe(bgr, lut_, blob.centroid, *L);
