@@ -2,8 +2,7 @@
 #
 # markerservo_bench: the frame benchmark behind `markerservo bench` (the harness and the
 # contenders, including the peers OpenCV ArUco and AprilTag 3). A static library of its own,
-# not installed, so that neither the library markerservo nor its package config depends on
-# apriltag.
+# not installed.
 add_library(markerservo_bench STATIC
   src/harness.cpp
   src/contenders.cpp

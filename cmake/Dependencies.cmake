@@ -1,6 +1,9 @@
 # Every dependency comes from Debian's packages; scripts/setup.sh names them. aruco is
 # opencv_contrib's (libopencv-contrib-dev): the core's ChArUco calibration target.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio highgui calib3d aruco)
+# libapriltag (libapriltag-dev): the apriltag boards' detector and the tags' drawing, a private
+# dependency of the core; its libraries are shared, so the package config finds them again.
+find_package(apriltag 3 REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(fmt REQUIRED)
@@ -45,6 +48,4 @@ if(MARKERSERVO_BUILD_TESTS)
 endif()
 if(MARKERSERVO_BUILD_BENCH)
   find_package(benchmark REQUIRED)
-  # The bench's peers, for bench/ only: not in the library's link interface or package config.
-  find_package(apriltag 3 REQUIRED)
 endif()

@@ -61,11 +61,13 @@ markerservo_layer(core
   core/board.cpp
   core/camera.cpp
   core/camera_file.cpp
+  core/apriltag_family.cpp
   core/aruco_dictionary.cpp
   core/camera_calibration.cpp
   core/colour.cpp
   core/pose.cpp
   core/sink_settings.cpp
+  core/tag_codes.cpp
   config/config.cpp
   config/config_edit.cpp
   source/camera_controls.cpp
@@ -97,7 +99,8 @@ markerservo_layer(core
 target_include_directories(markerservo_core PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(markerservo_core
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_calib3d
-  PRIVATE opencv_aruco yaml-cpp fmt::fmt PkgConfig::EVDEV Threads::Threads)
+  PRIVATE opencv_aruco apriltag::apriltag apriltag::apriltag-utils yaml-cpp fmt::fmt
+          PkgConfig::EVDEV Threads::Threads)
 
 markerservo_layer(sinks
   sinks/melfa_packet.cpp

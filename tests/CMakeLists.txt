@@ -81,7 +81,8 @@ markerservo_test(test_core core/test_camera.cpp core/test_pose.cpp core/test_col
                            core/test_enum_names.cpp core/test_camera_file.cpp
                            core/test_camera_calibration.cpp)
 markerservo_test(test_config config/test_config.cpp config/test_config_melfa.cpp
-                            config/test_config_edit.cpp config/test_config_aruco.cpp)
+                            config/test_config_edit.cpp config/test_config_aruco.cpp
+                            config/test_config_apriltag.cpp)
 markerservo_test(test_board_print board_print/test_board_print.cpp)
 target_link_libraries(test_board_print PRIVATE PNG::PNG)
 markerservo_test(test_synth synth/test_renderer.cpp synth/test_scenario.cpp synth/test_truth.cpp

@@ -15,6 +15,7 @@
 #include "markerservo/core/camera_file.hpp"
 #include "markerservo/core/enum_names.hpp"
 #include "markerservo/core/error.hpp"
+#include "markerservo/core/tag_codes.hpp"
 #include "markerservo/kinematics/arm_kinematics.hpp"
 
 namespace markerservo {
@@ -287,20 +288,32 @@ CameraControls read_camera_controls(const Section& s) {
   return c;
 }
 
-/// An aruco board's tags: each marker's id, one of the dictionary's and each once. The tag's
-/// side is board.outer_size; inner_size is its code inside the one-cell black border.
-void read_aruco_markers(const Section& s, BoardModel& b) {
+/// A tag board's tags (aruco, apriltag): its codes (an aruco board's dictionary, an apriltag
+/// board's family), each marker's id, one of the codes and each once. The tag's side is
+/// board.outer_size; inner_size is its code inside the black border (tag_code_cells).
+void read_tag_markers(const Section& s, BoardModel& b) {
+  const std::string kind(enum_name(b.kind));
   for (const char* k : {"inner_size", "filter_size"}) {
     if (s.has(k)) {
-      fail(s.key(k), s.raw(k), "not used by an aruco board (board.outer_size is the tag's side)");
+      fail(s.key(k), s.raw(k),
+           fmt::format("not used by an {} board (board.outer_size is the tag's side)", kind));
     }
   }
-  b.dictionary = s.choice("dictionary", b.dictionary);
+  const bool april = b.kind == BoardKind::apriltag;
+  const char* other = april ? "dictionary" : "family";
+  if (s.has(other)) {
+    fail(s.key(other), s.raw(other),
+         fmt::format("needs board.kind = {}", april ? "aruco" : "apriltag"));
+  }
+  if (april) {
+    b.family = s.choice("family", b.family);
+  } else {
+    b.dictionary = s.choice("dictionary", b.dictionary);
+  }
   b.outer_size = s.number("outer_size", 0.04, 0.0, 1.0, true);
-  const int cells = marker_cells(b.dictionary, 0).rows;
-  b.inner_size = b.outer_size * (cells - 2) / cells;
+  b.inner_size = b.outer_size * tag_code_cells(b) / tag_cells_across(b);
   b.filter_size = 0;
-  const int codes = dictionary_size(b.dictionary);
+  const int codes = tag_code_count(b);
   const Section markers = s.section("markers", {"A", "B", "C", "D"});
   for (std::size_t i = 0; i < 4; ++i) {
     const std::string name(1, kMarkerNames[i]);
@@ -407,12 +420,13 @@ BoardModel read_board(const Section& s, std::vector<Colour> colours) {
   b.width = s.number("width", 0.21, 0.0, 2.0, true);
   b.height = s.number("height", 0.148, 0.0, 2.0, true);
   if (s.has("plate")) b.plate = read_rgb(s.raw("plate"), s.key("plate"));
-  if (b.kind == BoardKind::aruco) {
-    read_aruco_markers(s, b);
+  if (is_tag_board(b.kind)) {
+    read_tag_markers(s, b);
   } else {
     if (s.has("dictionary")) {
       fail(s.key("dictionary"), s.raw("dictionary"), "needs board.kind = aruco");
     }
+    if (s.has("family")) fail(s.key("family"), s.raw("family"), "needs board.kind = apriltag");
     read_colour_markers(s, b);
   }
   check_marker_places(s, b);
@@ -626,10 +640,11 @@ Config parse_config(const std::string& yaml_text, const std::string& origin,
                      "white_balance_k", "autofocus", "focus"});
   c.camera = read_camera(camera, base_dir);
   c.capture = read_camera_controls(camera);
-  const Section board = sub("board", {"kind", "dictionary", "name", "width", "height", "plate",
-                                      "inner_size", "outer_size", "filter_size", "markers"});
-  // A colour board names colours; an aruco board's tags are ink on the plate.
-  const bool tags = board.choice("kind", BoardKind::colour) == BoardKind::aruco;
+  const Section board =
+      sub("board", {"kind", "dictionary", "family", "name", "width", "height", "plate",
+                    "inner_size", "outer_size", "filter_size", "markers"});
+  // A colour board names colours; a tag board's tags are ink on the plate.
+  const bool tags = is_tag_board(board.choice("kind", BoardKind::colour));
   if (top.has("colours") != top.has("board") && !(tags && top.has("board"))) {
     throw Error(fmt::format("{}: give `colours` and `board` together (the board names colours)",
                             top.has("board") ? "colours" : "board"));
@@ -714,11 +729,14 @@ std::string to_yaml(const Config& c) {
   if (!c.board.colours.empty()) e << YAML::EndMap;
 
   const BoardModel& b = c.board;
-  const bool tags = b.kind == BoardKind::aruco;
+  const bool tags = is_tag_board(b.kind);
   e << YAML::Key << "board" << YAML::Value << YAML::BeginMap;
-  if (tags) {
-    e << YAML::Key << "kind" << YAML::Value << std::string(enum_name(b.kind));
+  if (tags) e << YAML::Key << "kind" << YAML::Value << std::string(enum_name(b.kind));
+  if (b.kind == BoardKind::aruco) {
     e << YAML::Key << "dictionary" << YAML::Value << std::string(enum_name(b.dictionary));
+  }
+  if (b.kind == BoardKind::apriltag) {
+    e << YAML::Key << "family" << YAML::Value << std::string(enum_name(b.family));
   }
   e << YAML::Key << "name" << YAML::Value << b.name;
   e << YAML::Key << "width" << YAML::Value << b.width;

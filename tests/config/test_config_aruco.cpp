@@ -56,8 +56,10 @@ TEST(ArucoConfig, TheExampleFileIsTheDefaultBoardsGeometryWithTags) {
 }
 
 TEST(ArucoConfig, ErrorsNameTheKey) {
+  EXPECT_EQ(aruco_error("kind: aruco", "kind: fiducial"),
+            "board.kind = \"fiducial\": must be one of colour, aruco, apriltag");
   EXPECT_EQ(aruco_error("kind: aruco", "kind: apriltag"),
-            "board.kind = \"apriltag\": must be one of colour, aruco");
+            "board.dictionary = \"4x4_50\": needs board.kind = aruco");
   EXPECT_EQ(aruco_error("dictionary: 4x4_50", "dictionary: 4x4_51"),
             "board.dictionary = \"4x4_51\": must be one of 4x4_50, 4x4_100, 4x4_250, 4x4_1000, "
             "5x5_50, 5x5_100, 5x5_250, 5x5_1000, 6x6_50, 6x6_100, 6x6_250, 6x6_1000, 7x7_50, "
