@@ -82,6 +82,7 @@ markerservo_layer(core
   blobs/run_blobs.cpp
   markers/marker_finder.cpp
   markers/aruco_detector.cpp
+  markers/tag_detector.cpp
   identity/board_match.cpp
   features/point_features.cpp
   servo/interaction.cpp

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "markerservo/core/error.hpp"
+#include "markerservo/core/tag_codes.hpp"
 
 namespace markerservo {
 namespace {
@@ -154,9 +155,9 @@ std::string print_note(const BoardModel& board, const BoardPrintOptions& options
   const std::string filter =
       board.filter_size > 0 ? fmt::format(", filter {} mm", mm_text(board.filter_size)) : "";
   const std::string squares =
-      board.kind == BoardKind::aruco
-          ? fmt::format("ArUco {} tags {}, {}, {}, {}, {} mm", enum_name(board.dictionary), m[0].id,
-                        m[1].id, m[2].id, m[3].id, mm_text(board.outer_size))
+      is_tag_board(board.kind)
+          ? fmt::format("{} tags {}, {}, {}, {}, {} mm", tag_codes_name(board), m[0].id, m[1].id,
+                        m[2].id, m[3].id, mm_text(board.outer_size))
           : fmt::format("inner {} mm, outer {} mm{}", mm_text(board.inner_size),
                         mm_text(board.outer_size), filter);
   return fmt::format(
@@ -279,7 +280,7 @@ void draw_page(cairo_t* cr, const Sheet& sheet, const BoardPrintOptions& options
 }
 
 // The markers and their names on the plate.
-/// Adds the ink cells of an ArUco code (marker_cells: 0 for ink) to the path, as a square of
+/// Adds the ink cells of a tag's code (tag_cells: 0 for ink) to the path, as a square of
 /// `side` [mm] centred on (cx, cy), row 0 at the top; the caller fills it.
 void add_code_cells(cairo_t* cr, const cv::Mat& cells, double cx, double cy, double side) {
   const int n = cells.rows;
@@ -303,10 +304,10 @@ void draw_markers(cairo_t* cr, const BoardModel& board, const Box& plate) {
   for (const MarkerSpec& m : board.markers) {
     const double cx = plate_cx + m.position.x() * 1e3;
     const double cy = plate_cy + m.position.y() * 1e3;
-    if (board.kind == BoardKind::aruco) {
-      // The tag as OpenCV draws its code, row 0 towards the board's -y, as synth renders it.
+    if (is_tag_board(board.kind)) {
+      // The tag as its library draws its code, row 0 towards the board's -y, as synth renders it.
       set_colour(cr, kInk);
-      add_code_cells(cr, marker_cells(board.dictionary, m.id), cx, cy, board.outer_size * 1e3);
+      add_code_cells(cr, tag_cells(board, m.id), cx, cy, board.outer_size * 1e3);
       cairo_fill(cr);
       continue;
     }

@@ -1,142 +1,19 @@
 // The detector of ArUco tag boards: OpenCV's detectMarkers, the four ids of the board.
 #include "markerservo/markers/aruco_detector.hpp"
 
-#include <fmt/format.h>
-
-#include <Eigen/Eigenvalues>
-#include <algorithm>
-#include <cmath>
-#include <opencv2/calib3d.hpp>
-#include <opencv2/imgproc.hpp>
-#include <optional>
-
 #include "../core/opencv_aruco.hpp"
-#include "markerservo/core/error.hpp"
+#include "markerservo/core/aruco_dictionary.hpp"
+#include "tag_detector.hpp"
 
 namespace markerservo {
 namespace {
 
-/// Where the diagonals of the quadrilateral p0 p1 p2 p3 cross; nullopt when they are parallel.
-std::optional<Eigen::Vector2d> diagonals_cross(const std::vector<cv::Point2f>& p) {
-  const Eigen::Vector2d a(p[0].x, p[0].y), b(p[1].x, p[1].y), c(p[2].x, p[2].y), d(p[3].x, p[3].y);
-  // a + s (c - a) = b + t (d - b)
-  const Eigen::Vector2d u = c - a, v = d - b, w = b - a;
-  const double den = u.x() * v.y() - u.y() * v.x();
-  if (std::abs(den) < 1e-12) return std::nullopt;
-  const double s = (w.x() * v.y() - w.y() * v.x()) / den;
-  return Eigen::Vector2d(a + s * u);
-}
-
-/// The area of the quadrilateral [px^2] (shoelace).
-double quad_area(const std::vector<cv::Point2f>& p) {
-  double twice = 0;
-  for (std::size_t i = 0; i < 4; ++i) {
-    const cv::Point2f& q = p[i];
-    const cv::Point2f& r = p[(i + 1) % 4];
-    twice += static_cast<double>(q.x) * r.y - static_cast<double>(r.x) * q.y;
-  }
-  return 0.5 * std::abs(twice);
-}
-
-/// The value of `image` (CV_32F) at (x, y), bilinear; nullopt outside.
-std::optional<float> sample(const cv::Mat& image, double x, double y) {
-  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
-  if (x0 < 0 || y0 < 0 || x0 + 1 >= image.cols || y0 + 1 >= image.rows) return std::nullopt;
-  const auto fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
-  const float* r0 = image.ptr<float>(y0);
-  const float* r1 = image.ptr<float>(y0 + 1);
-  return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) +
-         fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
-}
-
-/// The tag's outer edges measured again and its corners put where they cross: along each
-/// edge, every pixel between its corners, the step from the black border to the plate in
-/// linear light, whose place the area under the profile gives exactly for an antialiased
-/// or blurred step (the image is the mean of the scene over each pixel), within the border
-/// cell; a line through those places per edge. OpenCV's corners, from a gradient window
-/// that reaches the code's cells, are off by a few tenths of a pixel. False when an edge
-/// cannot be measured: the corners stay as they were.
-bool refine_by_edges(const cv::Mat& linear, std::vector<cv::Point2f>& corners, int cells) {
-  std::array<Eigen::Vector2d, 4> p;
-  Eigen::Vector2d mid = Eigen::Vector2d::Zero();
-  for (std::size_t i = 0; i < 4; ++i) {
-    p[i] = {corners[i].x, corners[i].y};
-    mid += 0.25 * p[i];
-  }
-  // Each edge as a point and a direction (a0 + t d).
-  std::array<Eigen::Vector2d, 4> on, along;
-  for (std::size_t i = 0; i < 4; ++i) {
-    const Eigen::Vector2d a = p[i], b = p[(i + 1) % 4];
-    const double length = (b - a).norm();
-    if (!(length > 4.0)) return false;
-    const Eigen::Vector2d d = (b - a) / length;
-    Eigen::Vector2d n(-d.y(), d.x());
-    if (n.dot(0.5 * (a + b) - mid) < 0) n = -n;  // outwards, towards the plate
-    const double reach = std::clamp(0.7 * length / cells, 1.0, 4.0);
-    constexpr double kStep = 0.125;
-    std::vector<Eigen::Vector2d> points;
-    for (double t = reach + 1.0; t <= length - reach - 1.0; t += 1.0) {
-      const Eigen::Vector2d base = a + t * d;
-      const auto dark = sample(linear, base.x() - reach * n.x(), base.y() - reach * n.y());
-      const auto bright = sample(linear, base.x() + reach * n.x(), base.y() + reach * n.y());
-      if (!dark || !bright || !(*bright - *dark > 0.05f)) continue;
-      double area = 0;
-      bool inside = true;
-      for (double s = -reach + 0.5 * kStep; s < reach; s += kStep) {
-        const auto v = sample(linear, base.x() + s * n.x(), base.y() + s * n.y());
-        if (!v) {
-          inside = false;
-          break;
-        }
-        area += kStep * std::clamp((*v - *dark) / (*bright - *dark), 0.0f, 1.0f);
-      }
-      if (inside) points.push_back(base + (reach - area) * n);
-    }
-    if (points.size() < 3) return false;
-    Eigen::Vector2d c = Eigen::Vector2d::Zero();
-    for (const Eigen::Vector2d& q : points) c += q / static_cast<double>(points.size());
-    Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
-    for (const Eigen::Vector2d& q : points) scatter += (q - c) * (q - c).transpose();
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(scatter);
-    on[i] = c;
-    along[i] = eig.eigenvectors().col(1);
-  }
-  // Corner i lies where edge i-1 (from corner i-1) and edge i cross.
-  for (std::size_t i = 0; i < 4; ++i) {
-    const std::size_t j = (i + 3) % 4;
-    Eigen::Matrix2d m;
-    m << along[j], -along[i];
-    if (std::abs(m.determinant()) < 1e-6) return false;
-    const Eigen::Vector2d st = m.inverse() * (on[i] - on[j]);
-    const Eigen::Vector2d q = on[j] + st.x() * along[j];
-    if ((q - p[i]).norm() > 2.0) return false;  // not the corner OpenCV found
-    p[i] = q;
-  }
-  for (std::size_t i = 0; i < 4; ++i) {
-    corners[i] = {static_cast<float>(p[i].x()), static_cast<float>(p[i].y())};
-  }
-  return true;
-}
-
-/// 256 entries: 8-bit sRGB to linear light.
-cv::Mat srgb_to_linear_table() {
-  cv::Mat table(1, 256, CV_32F);
-  for (int i = 0; i < 256; ++i) {
-    const double v = i / 255.0;
-    table.at<float>(0, i) =
-        static_cast<float>(v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4));
-  }
-  return table;
-}
-
-class ArucoDetector final : public Detector {
+class ArucoDetector final : public TagDetector {
  public:
-  ArucoDetector(const BoardModel& board, const DetectorOptions& options)
-      : board_(board),
+  ArucoDetector(const BoardModel& board, const DetectorOptions& options, int cells)
+      : TagDetector(board, options, {cells, cells, true, true, 0.7}),
         dictionary_(opencv_dictionary(board.dictionary)),
-        parameters_(cv::aruco::DetectorParameters::create()),
-        tracking_(options.tracking),
-        cells_(marker_cells(board.dictionary, 0).rows) {
+        parameters_(cv::aruco::DetectorParameters::create()) {
     parameters_->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
     parameters_->cornerRefinementWinSize = kCornerWindow;
     parameters_->cornerRefinementMaxIterations = 100;
@@ -144,173 +21,33 @@ class ArucoDetector final : public Detector {
     // The code is read from the tag warped to this many pixels per cell: OpenCV's 4 misread
     // one tag in fifteen of a board at 0.8 m (4.7 px per cell) in clean synthetic frames.
     parameters_->perspectiveRemovePixelPerCell = 8;
-    for (std::size_t k = 0; k < 4; ++k) ids_[k] = board.markers[k].id;
   }
-
-  Detection detect(const cv::Mat& frame) override {
-    if (frame.empty() || frame.type() != CV_8UC3 || frame.dims != 2 || frame.cols < 8 ||
-        frame.rows < 8) {
-      reset();
-      return {};
-    }
-    cv::Mat grey;
-    cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
-    cv::LUT(grey, linear_table_, linear_);
-    Detection det;
-    if (tracking_ && last_.found() > 0) {
-      const cv::Rect window = window_around_last(grey.size());
-      if (window.area() > 0) {
-        det = search(grey(window), window.tl(), &corners_);
-        det.tracked = det.found() == 4;
-      }
-    }
-    if (det.found() < 4) {
-      Corners whole_corners;
-      const Detection whole = search(grey, {0, 0}, &whole_corners);
-      // Keep what the window found of a tag the whole frame missed (a tiny one).
-      for (std::size_t k = 0; k < 4; ++k) {
-        if (whole.markers[k].status != MarkerStatus::found) continue;
-        det.markers[k] = whole.markers[k];
-        corners_[k] = whole_corners[k];
-      }
-      det.tracked = false;
-    }
-    if (det.found() == 3) predict_missing(det);
-    last_ = det;
-    return det;
-  }
-
-  void reset() override { last_ = Detection{}; }
 
  private:
-  /// Each tag's four corners in the frame [px], in OpenCV's order: clockwise from the code's
-  /// top-left (towards the board's -x and -y).
-  using Corners = std::array<std::vector<cv::Point2f>, 4>;
-
-  /// The tag that was not found, from the other three: the homography of their twelve
-  /// corners from the board's plane, applied to its centre. Predicted, never found: the
-  /// control laws measure only what was found.
-  void predict_missing(Detection& det) const {
-    std::vector<cv::Point2f> plane, image;
-    const double h = 0.5 * board_.outer_size;
-    for (std::size_t k = 0; k < 4; ++k) {
-      if (det.markers[k].status != MarkerStatus::found || corners_[k].size() != 4) continue;
-      const Eigen::Vector2d c = board_.markers[k].position;
-      for (const Eigen::Vector2d& d : {Eigen::Vector2d(-h, -h), Eigen::Vector2d(h, -h),
-                                       Eigen::Vector2d(h, h), Eigen::Vector2d(-h, h)}) {
-        plane.emplace_back(static_cast<float>(c.x() + d.x()), static_cast<float>(c.y() + d.y()));
-      }
-      image.insert(image.end(), corners_[k].begin(), corners_[k].end());
-    }
-    if (plane.size() != 12) return;
-    cv::Mat H;
-    try {
-      H = cv::findHomography(plane, image, 0);
-    } catch (const cv::Exception&) {
-      return;
-    }
-    if (H.empty()) return;
-    for (std::size_t k = 0; k < 4; ++k) {
-      if (det.markers[k].status == MarkerStatus::found) continue;
-      const Eigen::Vector2d c = board_.markers[k].position;
-      std::vector<cv::Point2d> at;
-      cv::perspectiveTransform(std::vector<cv::Point2d>{{c.x(), c.y()}}, at, H);
-      const Eigen::Vector2d uv(at[0].x, at[0].y);
-      if (!uv.allFinite()) continue;
-      det.markers[k] = {MarkerStatus::predicted, uv, 0.0};
-    }
-  }
-
-  /// The tags in `image`, whose pixel (0, 0) is the frame's `offset`; their corners into
-  /// `corners_out` (in the frame's pixels).
-  Detection search(const cv::Mat& image, const cv::Point& offset, Corners* corners_out) const {
+  std::vector<TagSighting> find_tags(const cv::Mat& grey) override {
     std::vector<std::vector<cv::Point2f>> corners, rejected;
     std::vector<int> ids;
-    cv::aruco::detectMarkers(image, dictionary_, corners, ids, parameters_, rejected);
-    const cv::Mat linear = linear_(cv::Rect(offset, image.size()));
-    Detection det;
-    std::array<int, 4> seen{};
-    for (std::size_t i = 0; i < ids.size(); ++i) {
-      const auto k =
-          static_cast<std::size_t>(std::find(ids_.begin(), ids_.end(), ids[i]) - ids_.begin());
-      if (k >= 4) continue;  // a code of another id: not the board's
-      ++seen[k];
-      static_cast<void>(refine_by_edges(linear, corners[i], cells_));
-      const std::optional<Eigen::Vector2d> centre = diagonals_cross(corners[i]);
-      if (!centre) continue;
-      det.markers[k] = {MarkerStatus::found, *centre + Eigen::Vector2d(offset.x, offset.y),
-                        std::sqrt(quad_area(corners[i]))};
-      (*corners_out)[k] = corners[i];
-      for (cv::Point2f& p : (*corners_out)[k]) p += cv::Point2f(offset);
-    }
-    // A board's id seen twice: which one is the board's is unknown, so neither is taken.
-    for (std::size_t k = 0; k < 4; ++k) {
-      if (seen[k] > 1) det.markers[k] = MarkerObservation{};
-    }
-    return det;
+    cv::aruco::detectMarkers(grey, dictionary_, corners, ids, parameters_, rejected);
+    // OpenCV's corners go clockwise from the code's top-left, TagSighting's order.
+    std::vector<TagSighting> tags;
+    for (std::size_t i = 0; i < ids.size(); ++i) tags.push_back({ids[i], std::move(corners[i])});
+    return tags;
   }
-
-  /// The bounding box of the tags found in the last frame, grown by kReach of the largest
-  /// tag's size on each side (the board's motion in one frame), inside the frame.
-  cv::Rect window_around_last(const cv::Size& size) const {
-    double u0 = 1e18, v0 = 1e18, u1 = -1e18, v1 = -1e18, side = 0;
-    for (const MarkerObservation& m : last_.markers) {
-      if (m.status != MarkerStatus::found) continue;
-      u0 = std::min(u0, m.uv.x());
-      v0 = std::min(v0, m.uv.y());
-      u1 = std::max(u1, m.uv.x());
-      v1 = std::max(v1, m.uv.y());
-      side = std::max(side, m.size_px);
-    }
-    const double pad = kReach * side + kMargin;
-    const cv::Rect box(static_cast<int>(std::floor(u0 - pad)),
-                       static_cast<int>(std::floor(v0 - pad)),
-                       static_cast<int>(std::ceil(u1 - u0 + 2 * pad)) + 1,
-                       static_cast<int>(std::ceil(v1 - v0 + 2 * pad)) + 1);
-    return box & cv::Rect(0, 0, size.width, size.height);
-  }
-
-  // The window's margin beyond the last tags' centres: a tag's size times kReach, plus kMargin
-  // pixels (half a tag holds the tag itself, the rest its motion in one frame).
-  static constexpr double kReach = 1.5;
-  static constexpr double kMargin = 8.0;
 
   // Half the side of the window in which a corner is refined [px]: it must not reach past
   // the tag's black border into the code, whose edges would pull the corner.
   static constexpr int kCornerWindow = 3;
 
-  BoardModel board_;
   cv::Ptr<cv::aruco::Dictionary> dictionary_;
   cv::Ptr<cv::aruco::DetectorParameters> parameters_;
-  bool tracking_;
-  int cells_;  // a code's cells along a side, border included
-  std::array<int, 4> ids_{};
-  Detection last_;
-  Corners corners_;                                // the corners of this frame's tags, where found
-  cv::Mat linear_table_ = srgb_to_linear_table();  // 8-bit sRGB to linear [0, 1], CV_32F
-  cv::Mat linear_;                                 // the frame's grey in linear light
 };
 
 }  // namespace
 
 std::unique_ptr<Detector> make_aruco_detector(const BoardModel& board,
                                               const DetectorOptions& options) {
-  // The configuration checks the ids; a board built in code gets the same answer.
-  const int codes = dictionary_size(board.dictionary);
-  for (std::size_t k = 0; k < 4; ++k) {
-    const int id = board.markers[k].id;
-    if (id < 0 || id >= codes) {
-      throw Error(fmt::format("board.markers.{}.id = {}: must be an integer in [0, {}]",
-                              kMarkerNames[k], id, codes - 1));
-    }
-    for (std::size_t j = 0; j < k; ++j) {
-      if (board.markers[j].id == id) {
-        throw Error(fmt::format("board.markers.{}.id = {}: board.markers.{}.id is the same",
-                                kMarkerNames[k], id, kMarkerNames[j]));
-      }
-    }
-  }
-  return std::make_unique<ArucoDetector>(board, options);
+  check_tag_ids(board, dictionary_size(board.dictionary));
+  return std::make_unique<ArucoDetector>(board, options, marker_cells(board.dictionary, 0).rows);
 }
 
 }  // namespace markerservo

@@ -115,7 +115,7 @@ void paint_room(Painter& p, cv::Mat& img) {
 
 void paint_distractors(Painter& p, cv::Mat& img, const BoardModel& board) {
   // A tag board's markers have no colours to imitate.
-  if (board.kind == BoardKind::aruco) return;
+  if (is_tag_board(board.kind)) return;
   // Blobs in every marker colour, about a marker's size at one metre.
   const double marker_px = 0.04 / 1.0 * 554.0;  // outer square at 1 m, 640 px wide view
   std::vector<std::string> names;

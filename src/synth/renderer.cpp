@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 #include <optional>
 
+#include "markerservo/core/tag_codes.hpp"
 #include "markerservo/synth/hand.hpp"
 
 namespace markerservo {
@@ -23,7 +24,7 @@ constexpr int kHandBack = 3;
 constexpr int kMixed = -1;
 constexpr int kMarkerBase = 4;
 
-// The printed black of an aruco board's codes (a laser printer's black, not a perfect one).
+// The printed black of a tag board's codes (a laser printer's black, not a perfect one).
 constexpr Rgb kTagInk{25, 25, 25};
 
 /// Linear [0, 1] to sRGB 8 bit through a table fine enough for 8-bit output.
@@ -116,12 +117,12 @@ struct BoardLayout {
         half_inner(static_cast<float>(0.5 * board.inner_size)),
         half_outer(static_cast<float>(0.5 * board.outer_size)),
         half_filter(static_cast<float>(0.5 * board.filter_size)),
-        tags(board.kind == BoardKind::aruco),
+        tags(is_tag_board(board.kind)),
         draw_hand(hand) {
     for (std::size_t k = 0; k < 4; ++k) {
       centres[k] = board.markers[k].position.cast<float>();
       if (tags) {
-        const cv::Mat c = marker_cells(board.dictionary, board.markers[k].id);
+        const cv::Mat c = tag_cells(board, board.markers[k].id);
         cells_across = c.rows;
         ink[k].assign(c.datastart, c.dataend);
       }
@@ -131,13 +132,13 @@ struct BoardLayout {
   float hw, hh;                                  // half the board's width and height
   float half_inner, half_outer, half_filter;     // half the squares' sides
   std::array<Eigen::Vector2f, 4> centres;        // the markers' centres
-  bool tags;                                     // an aruco board: each outer square is a code
+  bool tags;                                     // a tag board: each outer square is a code
   int cells_across = 0;                          // a code's cells along a side, border included
   float cell = 0;                                // a cell's side [m]
   std::array<std::vector<std::uint8_t>, 4> ink;  // each code's cells, row by row, 0 for ink
   bool draw_hand;
 
-  /// An aruco board's marker k at board point q, inside its square: its region id, the
+  /// A tag board's marker k at board point q, inside its square: its region id, the
   /// inner one (ink) or the outer one (paper). Row 0 of the code lies towards the board's
   /// -y, column 0 towards -x: the code as printed, upright.
   [[nodiscard]] int tag_region(int k, const Eigen::Vector2f& q) const {
@@ -502,7 +503,7 @@ SceneRenderer::SceneRenderer(const CameraModel& camera, const BoardModel& board,
   albedo_[kHandBack] = 0.85f * skin;
   for (std::size_t k = 0; k < 4; ++k) {
     const MarkerSpec& m = board_.markers[k];
-    if (board_.kind == BoardKind::aruco) {
+    if (is_tag_board(board_.kind)) {
       // A tag's code: black ink, and the plate's white between.
       albedo_[kMarkerBase + 3 * k] = linear_bgr(kTagInk);
       albedo_[kMarkerBase + 3 * k + 1] = albedo_[kPlate];

@@ -10,6 +10,7 @@
 #include "markerservo/synth/renderer.hpp"
 #include "markerservo/synth/scenario.hpp"
 #include "markerservo/synth/truth.hpp"
+#include "support/tag_scenes.hpp"
 
 namespace markerservo {
 namespace {
@@ -18,25 +19,9 @@ Config aruco_config() {
   return load_config(std::string(MARKERSERVO_SOURCE_DIR) + "/config/aruco-board.yaml");
 }
 
-/// The board alone, clean light, no hand, no room.
-SceneRenderer tag_renderer(const Config& c, const BoardModel& board) {
-  RenderOptions o;
-  o.hand = false;
-  o.background = {false, false};
-  return {c.camera, board, lighting_preset("clean"), o, 1};
-}
-
-/// The home pose moved by 3 cm, -2 cm and 10 cm and turned by `w` [rad].
-SceneState tag_pose(const Eigen::Vector3d& w) {
-  SceneState s;
-  s.T_camera_board =
-      apply_displacement(Scenario::home_pose(), (Vector6d() << 0.03, -0.02, 0.1, w).finished());
-  return s;
-}
-
-const std::array<Eigen::Vector3d, 4> kTagTurns{
-    Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.4, -0.3, 0.5), Eigen::Vector3d(-0.4, 0.2, -0.6),
-    Eigen::Vector3d(0.6, 0.5, 3.0)};
+using test::kTagTurns;
+using test::tag_pose;
+using test::tag_renderer;
 
 TEST(ArucoDetector, FindsEachTagAtItsProjectedCentre) {
   const Config c = aruco_config();

@@ -312,7 +312,8 @@ int run_calibrate(const CalibrateArgs& a) {
       a.config.empty() ? std::string(default_config_text()) : read_text(a.config);
   const Config config = parse_config(text, a.config.empty() ? "built-in default config" : a.config);
   if (config.board.colours.empty()) {
-    throw Error("board.kind = aruco: a tag board has no colours to calibrate");
+    throw Error(fmt::format("board.kind = {}: a tag board has no colours to calibrate",
+                            enum_name(config.board.kind)));
   }
   return a.headless ? run_headless(a, config, text) : run_window(a, config, text);
 }
