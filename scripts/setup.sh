@@ -2,6 +2,8 @@
 # Installs what markerservo needs on Debian 12 when it is missing, then configures and builds.
 # Usage: scripts/setup.sh [release|sanitize]   (default: release)
 # Quick when everything is in place: it checks the packages and rebuilds only what changed.
+# MARKERSERVO_TEST_PACKAGES=1 (scripts/test.sh sets it) also installs test_packages below, the
+# tests' data: not needed to build, run the demo or use the program.
 set -euo pipefail
 
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -16,6 +18,12 @@ packages=(
   gstreamer1.0-plugins-base
   xvfb xauth clang-format
 )
+# The tests' data only: real AprilTag images with their ground truth (75 MB), for
+# tests/detect/test_apriltag_real_images.cpp.
+test_packages=(visp-images-data)
+if [[ ${MARKERSERVO_TEST_PACKAGES:-0} == 1 ]]; then
+  packages+=("${test_packages[@]}")
+fi
 
 missing=()
 for p in "${packages[@]}"; do

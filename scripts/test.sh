@@ -16,7 +16,8 @@ elif [[ ${1:-} == --sanitize ]]; then
   shift  # the default; kept so that older instructions still work
 fi
 
-"$root/scripts/setup.sh" "$kind"
+# The tests' data packages too (setup.sh's test_packages), which the demo does without.
+MARKERSERVO_TEST_PACKAGES=1 "$root/scripts/setup.sh" "$kind"
 cd "$root/build/$kind"
 if [[ $kind == sanitize ]]; then
   export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1

@@ -81,6 +81,7 @@ markerservo_layer(core
   blobs/contour_blobs.cpp
   blobs/run_blobs.cpp
   markers/marker_finder.cpp
+  markers/apriltag_detector.cpp
   markers/aruco_detector.cpp
   markers/tag_detector.cpp
   identity/board_match.cpp

@@ -17,6 +17,7 @@
 #include "markerservo/classify/hsv_threshold.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/identity/board_match.hpp"
+#include "markerservo/markers/apriltag_detector.hpp"
 #include "markerservo/markers/aruco_detector.hpp"
 #include "markerservo/markers/marker_finder.hpp"
 
@@ -501,6 +502,7 @@ std::unique_ptr<Detector> make_detector(const BoardModel& board, const CameraMod
   }
   // A tag board has one detector: the kinds are the colour detectors'.
   if (board.kind == BoardKind::aruco) return make_aruco_detector(board, options);
+  if (board.kind == BoardKind::apriltag) return make_apriltag_detector(board, options);
   if (options.kind == "fast") return std::make_unique<FastDetector>(board, options);
   return std::make_unique<ReferenceDetector>(board);
 }

@@ -119,7 +119,9 @@ add_test(NAME package.install_and_consume
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/check_install.sh ${PROJECT_BINARY_DIR}
                  ${PROJECT_SOURCE_DIR} ${MARKERSERVO_SANITIZE})
 set_tests_properties(package.install_and_consume PROPERTIES LABELS "package;slow" COST 100 TIMEOUT 300)
-markerservo_test(test_detect detect/test_detector.cpp detect/test_aruco_detector.cpp LABELS slow)
+markerservo_test(test_detect detect/test_detector.cpp detect/test_aruco_detector.cpp
+                            detect/test_apriltag_detector.cpp detect/test_apriltag_real_images.cpp
+                            LABELS slow)
 markerservo_test(test_classify classify/test_hsv.cpp classify/test_auto_range.cpp
                               classify/test_colour_lut.cpp classify/test_colour_adapter.cpp
                  SLOW "ColourAdapter.KeepsTheBlueMarkerWhenTheLightTurnsWarm")

@@ -203,6 +203,29 @@ TEST(BoardPng, AnArucoBoardsTagsAreFoundAtTrueScale) {
   EXPECT_NEAR(d.markers[0].size_px, c.board.outer_size * px_per_m, 1.5);
 }
 
+// Both families: tag36h11's 8 cells and tagStandard41h12's 9 are each outer_size across.
+TEST(BoardPng, AnAprilTagBoardsTagsAreFoundAtTrueScale) {
+  const double dpi = 150;
+  const double px_per_m = dpi / kMetresPerInch;
+  Config c = load_config(std::string(MARKERSERVO_SOURCE_DIR) + "/config/apriltag-board.yaml");
+  ASSERT_EQ(c.board.kind, BoardKind::apriltag);
+  for (const AprilTagFamily family : {AprilTagFamily::tag36h11, AprilTagFamily::tagStandard41h12}) {
+    c.board.family = family;
+    const fs::path path = test::test_dir("board_print") / "apriltag_board.png";
+    write_board_png(c.board, path, {.dpi = dpi});
+    const cv::Mat image = cv::imread(path.string(), cv::IMREAD_COLOR);
+    ASSERT_FALSE(image.empty());
+    const Detection d = make_detector(c.board, c.camera)->detect(image);
+    ASSERT_EQ(d.found(), 4) << enum_name(family);
+    const auto& m = c.board.markers;
+    EXPECT_NEAR((d.markers[1].uv - d.markers[0].uv).norm(),
+                (m[1].position - m[0].position).norm() * px_per_m, 1.0);
+    EXPECT_NEAR((d.markers[3].uv - d.markers[0].uv).norm(),
+                (m[3].position - m[0].position).norm() * px_per_m, 1.0);
+    EXPECT_NEAR(d.markers[0].size_px, c.board.outer_size * px_per_m, 1.5) << enum_name(family);
+  }
+}
+
 TEST(BoardPng, NamesArePrintedBesideTheMarkersNotOverThem) {
   const BoardModel board = default_config().board;
   const fs::path path = test::test_dir("board_print") / "board.png";
