@@ -115,26 +115,30 @@ TEST_F(AprilTagRealImages, ReadsViSPsGroundTruth) {
   EXPECT_EQ(bench.size(), 5u);
 }
 
-// A real camera's image: twelve tag36h11 tags (ids 8 to 19) of 30 to 60 px.
+// A real camera's image: twelve tag36h11 tags (ids 8 to 19) of 30 to 60 px. Its ground truth
+// is libapriltag's own corners (ViSP's detection); the edges measured again move the centres
+// by up to 0.29 px from those.
 TEST_F(AprilTagRealImages, FindsTheTwelveTagsOfACameraImage) {
   const double worst = worst_centre_error(
       "AprilTag.pgm", "ground_truth_detection.txt", true, AprilTagFamily::tag36h11,
-      {{8, 9, 10, 11}, {12, 13, 14, 15}, {16, 17, 18, 19}}, 0.5);
+      {{8, 9, 10, 11}, {12, 13, 14, 15}, {16, 17, 18, 19}}, 0.4);
   RecordProperty("worst_px", std::to_string(worst));
 }
 
-// ViSP's rendered benchmark at 640 x 480: five tags of each family, tilted.
+// ViSP's rendered benchmark at 640 x 480: five tags of each family, tilted, with the corners
+// of the rendering; the centres measured are within 0.10 (tag36h11) and 0.11 px
+// (tagStandard41h12) of its.
 TEST_F(AprilTagRealImages, FindsTheBenchmarksTag36h11) {
   const double worst = worst_centre_error(
       "benchmark/640x480/tag36_11_640x480.png", "benchmark/640x480/corners_tag36_11.txt", false,
-      AprilTagFamily::tag36h11, {{0, 1, 2, 3}, {1, 2, 3, 4}}, 0.5);
+      AprilTagFamily::tag36h11, {{0, 1, 2, 3}, {1, 2, 3, 4}}, 0.2);
   RecordProperty("worst_px", std::to_string(worst));
 }
 
 TEST_F(AprilTagRealImages, FindsTheBenchmarksTagStandard41h12) {
   const double worst = worst_centre_error(
       "benchmark/640x480/tag41_12_640x480.png", "benchmark/640x480/corners_tag41_12.txt", false,
-      AprilTagFamily::tagStandard41h12, {{0, 1, 2, 3}, {1, 2, 3, 4}}, 0.5);
+      AprilTagFamily::tagStandard41h12, {{0, 1, 2, 3}, {1, 2, 3, 4}}, 0.2);
   RecordProperty("worst_px", std::to_string(worst));
 }
 
