@@ -22,8 +22,9 @@ class AprilTagDetector final : public TagDetector {
         detector_(apriltag_detector_create()) {
     if (detector_ == nullptr) throw Error("apriltag: libapriltag cannot create a detector");
     apriltag_detector_add_family(detector_, family_.get());
-    // Two shared cores: one thread. Full resolution: a tag of 28 px has 3.5 px per cell, too
-    // few after decimation; libapriltag's own edge refinement stays on.
+    // Two shared cores: one thread. Full resolution: at quad_decimate 2 (about three times quicker)
+    // libapriltag loses tags of about 25 px, 3 px per cell, on a tilted board at 0.9 m (the
+    // tests' poses). libapriltag's own edge refinement stays on.
     detector_->nthreads = 1;
     detector_->quad_decimate = 1.0f;
     detector_->quad_sigma = 0.0f;

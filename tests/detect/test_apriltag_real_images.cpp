@@ -125,8 +125,8 @@ TEST_F(AprilTagRealImages, FindsTheTwelveTagsOfACameraImage) {
   RecordProperty("worst_px", std::to_string(worst));
 }
 
-// ViSP's rendered benchmark at 640 x 480: five tags of each family, tilted, with the corners
-// of the rendering; the centres measured are within 0.10 (tag36h11) and 0.11 px
+// ViSP's rendered benchmark at 640 x 480: five tilted tags of each family, with libapriltag's
+// corners as their ground truth; the centres measured are within 0.10 (tag36h11) and 0.11 px
 // (tagStandard41h12) of its.
 TEST_F(AprilTagRealImages, FindsTheBenchmarksTag36h11) {
   const double worst = worst_centre_error(
