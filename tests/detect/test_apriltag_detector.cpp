@@ -141,6 +141,33 @@ TEST(AprilTagDetector, ACoveredTagIsPredictedFromTheOtherThree) {
   }
 }
 
+// Noise of small shapes: nothing of the board, never a throw or a crash. A view into a larger
+// frame finds the board where it is in the view. (libapriltag reads a tracking window, a view
+// of the grey frame, through its stride: TracksAStillBoard... checks that.)
+TEST(AprilTagDetector, NoiseFindsNothingAndAViewOfAFrameFindsTheBoardInIt) {
+  const Config c = apriltag_config();
+  auto detector = make_detector(c.board, c.camera, {"fast", true});
+  cv::RNG rng(42);
+  for (const cv::Size size :
+       {cv::Size(8, 8), cv::Size(13, 9), cv::Size(640, 31), cv::Size(7, 480), cv::Size(640, 480)}) {
+    cv::Mat noise(size, CV_8UC3);
+    rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
+    EXPECT_EQ(detector->detect(noise).found(), 0) << size;
+  }
+  const SceneState s = test::tag_pose(test::kTagTurns[1]);
+  const cv::Mat frame = test::tag_renderer(c, c.board).render({s}, 0);
+  const cv::Rect part(40, 30, frame.cols - 80, frame.rows - 60);
+  const Detection whole = make_detector(c.board, c.camera, {"fast", false})->detect(frame);
+  const Detection view = make_detector(c.board, c.camera, {"fast", false})->detect(frame(part));
+  ASSERT_EQ(whole.found(), 4);
+  ASSERT_EQ(view.found(), 4);
+  for (std::size_t k = 0; k < 4; ++k) {
+    EXPECT_LT((view.markers[k].uv + Eigen::Vector2d(part.x, part.y) - whole.markers[k].uv).norm(),
+              0.02)
+        << kMarkerNames[k];
+  }
+}
+
 TEST(AprilTagDetector, ABoardBuiltInCodeWithABadIdIsAnError) {
   const Config c = apriltag_config();
   BoardModel b = c.board;
