@@ -165,6 +165,7 @@ target_link_libraries(markerservo_sim
   PRIVATE fmt::fmt Threads::Threads)
 
 markerservo_layer(report
+  eval/board_comparison.cpp
   eval/detection_csv.cpp
   eval/detection_eval.cpp
   eval/detection_run.cpp

@@ -91,7 +91,7 @@ markerservo_test(test_source source/test_frame_source.cpp source/test_camera_con
                              source/test_stream_source.cpp)
 markerservo_test(test_eval eval/test_detection_eval.cpp eval/test_plot.cpp eval/test_detection_run.cpp
                            eval/test_twist_eval.cpp eval/test_closed_loop.cpp
-                           eval/test_sim_run.cpp)
+                           eval/test_sim_run.cpp eval/test_board_comparison.cpp)
 markerservo_test(test_cli cli/test_cli.cpp cli/test_view_hooks.cpp cli/test_cli_calibrate_camera.cpp
                           ${PROJECT_SOURCE_DIR}/tools/markerservo/view_hooks.cpp LABELS slow)
 target_include_directories(test_cli PRIVATE ${PROJECT_SOURCE_DIR}/tools/markerservo)

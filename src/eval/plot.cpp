@@ -362,4 +362,76 @@ void write_strip_chart(const StripChart& s, const std::filesystem::path& png) {
   c.write(png);
 }
 
+void write_bar_chart(const BarChart& b, const std::filesystem::path& png) {
+  check_size(b.width, b.height, png);
+  if (b.panels.empty() || b.series.empty() || b.colours.size() != b.series.size()) {
+    throw Error(
+        fmt::format("{}: bar chart has {} panels, {} series and {} colours; needs a "
+                    "panel, a series and a colour per series",
+                    png.string(), b.panels.size(), b.series.size(), b.colours.size()));
+  }
+  for (const BarPanel& p : b.panels) {
+    if (!(p.y_max > 0) || p.values.size() != p.groups.size()) {
+      throw Error(
+          fmt::format("{}: bar panel \"{}\" has y_max {} and {} values for {} groups; "
+                      "needs y_max > 0 and a value list per group",
+                      png.string(), p.y_label, p.y_max, p.values.size(), p.groups.size()));
+    }
+    for (const std::vector<double>& v : p.values) {
+      if (v.size() != b.series.size()) {
+        throw Error(fmt::format("{}: bar panel \"{}\" has a group of {} values for {} series",
+                                png.string(), p.y_label, v.size(), b.series.size()));
+      }
+    }
+  }
+  const Canvas c(b.width, b.height);
+  c.text(20, 22, b.title, kTitleFont, 0, kInk, true);
+  std::vector<std::pair<std::string, PlotColour>> legend;
+  for (std::size_t i = 0; i < b.series.size(); ++i) legend.emplace_back(b.series[i], b.colours[i]);
+  draw_legend(c, static_cast<double>(b.width) - 20, 22, legend);
+
+  const double panel_width = static_cast<double>(b.width) / static_cast<double>(b.panels.size());
+  for (std::size_t k = 0; k < b.panels.size(); ++k) {
+    const BarPanel& p = b.panels[k];
+    const double x0 = panel_width * static_cast<double>(k);
+    const Area a{x0 + 70, x0 + panel_width - 15, 50, static_cast<double>(b.height) - 44, 0, 1, 0,
+                 p.y_max};
+    for (const double t : nice_ticks(0, p.y_max, 5)) {
+      const double y = a.py(t);
+      c.line(a.left, y, a.right, y, kGrid, 1);
+      c.line(a.left - 5, y, a.left, y, kInk, 1);
+      c.text(a.left - 8, y + 4, tick_label(t), kFont, 1);
+    }
+    const double groups = std::max<double>(1.0, static_cast<double>(p.groups.size()));
+    const double group_width = (a.right - a.left) / groups;
+    const double bar = 0.8 * group_width / static_cast<double>(b.series.size());
+    for (std::size_t g = 0; g < p.groups.size(); ++g) {
+      const double g0 = a.left + group_width * (static_cast<double>(g) + 0.1);
+      for (std::size_t s = 0; s < b.series.size(); ++s) {
+        const double v = p.values[g][s];
+        const double bx = g0 + bar * static_cast<double>(s);
+        if (!std::isfinite(v)) {
+          c.text(bx + 0.5 * bar, a.bottom - 4, "-", kSmallFont, 0.5);
+          continue;
+        }
+        const double top = a.py(std::max(0.0, v));
+        c.rectangle(bx + 1, top, bar - 2, a.bottom - top, b.colours[s]);
+        c.text(bx + 0.5 * bar, top - 3, fmt::format(fmt::runtime(p.value_format), v), kSmallFont,
+               0.5);
+      }
+      c.text(a.left + group_width * (static_cast<double>(g) + 0.5), a.bottom + 17, p.groups[g],
+             kFont, 0.5);
+    }
+    c.line(a.left, a.top, a.left, a.bottom, kInk, 1);
+    c.line(a.left, a.bottom, a.right, a.bottom, kInk, 1);
+    cairo_t* cr = c.cr();
+    cairo_save(cr);
+    cairo_translate(cr, x0 + 16, 0.5 * (a.top + a.bottom));
+    cairo_rotate(cr, -std::numbers::pi / 2);
+    c.text(0, 0, p.y_label, kFont, 0.5);
+    cairo_restore(cr);
+  }
+  c.write(png);
+}
+
 }  // namespace markerservo

@@ -124,5 +124,39 @@ TEST(StripChart, DrawsEachStateInItsColour) {
   EXPECT_THAT(error_of([&] { write_strip_chart(s, png); }), HasSubstr("2 rows and 1 row labels"));
 }
 
+TEST(BarChart, DrawsEachBarInItsSeriesColourAtItsHeight) {
+  BarChart b;
+  b.title = "bars";
+  b.width = 600;
+  b.height = 300;
+  b.series = {"one", "two"};
+  b.colours = {{0, 1, 0}, {1, 0, 0}};
+  // Green bars twice as tall as the red ones, in both groups of the one panel.
+  b.panels = {{"share [%]", 100, {"a", "b"}, {{80, 40}, {80, 40}}, "{:.0f}"}};
+  const fs::path png = temp_png("bars");
+  write_bar_chart(b, png);
+  const cv::Mat image = cv::imread(png.string());
+  EXPECT_EQ(image.size(), cv::Size(600, 300));
+  const int green = count_colour(image, {0, 255, 0}, 10);
+  const int red = count_colour(image, {0, 0, 255}, 10);
+  EXPECT_GT(red, 2000);
+  EXPECT_NEAR(static_cast<double>(green) / red, 2.0, 0.2);  // legend swatches aside
+  // A NaN draws no bar.
+  b.panels[0].values = {{80, std::nan("")}, {80, std::nan("")}};
+  write_bar_chart(b, png);
+  EXPECT_LT(count_colour(cv::imread(png.string()), {0, 0, 255}, 10), 200);
+  fs::remove(png);
+
+  b.panels[0].values[1].pop_back();
+  EXPECT_THAT(error_of([&] { write_bar_chart(b, png); }),
+              HasSubstr("bar panel \"share [%]\" has a group of 1 values for 2 series"));
+  b.panels[0].values.pop_back();
+  EXPECT_THAT(error_of([&] { write_bar_chart(b, png); }),
+              HasSubstr("has y_max 100 and 1 values for 2 groups"));
+  b.colours.pop_back();
+  EXPECT_THAT(error_of([&] { write_bar_chart(b, png); }),
+              HasSubstr("bar chart has 1 panels, 2 series and 1 colours"));
+}
+
 }  // namespace
 }  // namespace markerservo

@@ -11,6 +11,7 @@
 #include "common.hpp"
 #include "detection_job.hpp"
 #include "markerservo/core/error.hpp"
+#include "markerservo/eval/board_comparison.hpp"
 #include "markerservo/eval/detection_csv.hpp"
 #include "markerservo/eval/detection_eval.hpp"
 #include "markerservo/eval/twist_eval.hpp"
@@ -33,6 +34,7 @@ struct EvalArgs {
   std::string camera{enum_name(ClosedLoopCamera::arm)};
   std::string tcp{enum_name(ClosedLoopTcp::board)};
   std::string axes_source = "mount";
+  std::string compare;  ///< --compare: board kinds, comma-separated
 };
 
 /// "[z, -x, -y, rz, -rx, -ry]".
@@ -119,7 +121,90 @@ int run_closed_loop_eval(const EvalArgs& a) {
   return 0;
 }
 
+/// `eval --compare KINDS`: each board kind on the same synth: footage, one table.
+int run_compare_eval(const EvalArgs& a) {
+  if (!a.detections.empty()) {
+    throw Error(
+        "--compare and --detections: the comparison renders and detects each board kind "
+        "itself; give --input synth:SCENARIO[:LIGHTING[:SEED]] instead of --detections");
+  }
+  if (a.closed_loop) throw Error("--compare and --closed-loop: give one of them");
+  if (!a.truth.empty()) {
+    throw Error(
+        "--compare and --truth: the comparison renders each board kind with its own "
+        "truth; give --input synth:SCENARIO[:LIGHTING[:SEED]] alone");
+  }
+  if (a.detector.no_tracking) {
+    throw Error(
+        "--compare and --no-tracking: the comparison times both the tracking and the "
+        "full-frame detector on every frame; its figures are the tracking one's");
+  }
+  if (a.detector.input.empty()) {
+    throw Error(
+        "--compare: needs --input synth:SCENARIO[:LIGHTING[:SEED]], rendered with each "
+        "board kind");
+  }
+  const std::vector<BoardKind> kinds =
+      for_flag("--compare", a.compare, [&] { return parse_board_kinds(a.compare); });
+  if (a.detector.input.rfind("synth:", 0) != 0) {
+    throw Error(
+        fmt::format("--input = {}: the comparison renders each board kind anew and "
+                    "needs synth:SCENARIO[:LIGHTING[:SEED]]",
+                    a.detector.input));
+  }
+  if (!a.report.empty()) check_writable_folder("--report", a.report);
+  if (!a.json.empty()) check_writable_file("--json", a.json);
+  const Config config = config_or_default(a.detector.config);
+  ComparisonOptions options;
+  options.input = a.detector.input;
+  options.max_frames = a.detector.frames;
+  options.detector = a.detector.detector;
+  options.eval = a.options;
+  std::vector<std::string> names;
+  for (const BoardKind k : kinds) names.emplace_back(enum_name(k));
+  fmt::print(stderr, "eval: comparing {} on {}{}\n", fmt::join(names, ", "), a.detector.input,
+             a.detector.frames > 0 ? fmt::format(", {} frames", a.detector.frames) : "");
+  std::unique_ptr<ProgressLine> line;
+  std::size_t current = kinds.size();
+  const auto progress = [&](std::size_t kind, int frame, std::optional<int> total) {
+    if (kind != current) {
+      if (line) line->finish();
+      current = kind;
+      line = std::make_unique<ProgressLine>(fmt::format("eval: {}", names[kind]), total);
+    }
+    line->update(frame + 1);
+  };
+  const std::vector<KindComparison> results =
+      for_flags({{"--input", a.detector.input}, {"--config", a.detector.config}}, [&] {
+        return for_keys({{"--accurate-px", "accurate_px"}, {"--wrong-px", "wrong_px"}},
+                        [&] { return compare_board_kinds(config, kinds, options, progress); });
+      });
+  if (line) line->finish();
+  const std::string title =
+      a.title.empty() ? fmt::format("Board kinds compared on {} frames of {}",
+                                    results.front().detection.counts.frames, results.front().source)
+                      : a.title;
+  fmt::print("eval: {}\n\n{}\n", title, comparison_table(results));
+  if (!a.report.empty()) {
+    const std::vector<std::filesystem::path> files = for_flag(
+        "--report", a.report, [&] { return write_comparison_report(results, a.report, title); });
+    fmt::print("eval: report {}\n", files.front().string());
+  }
+  if (!a.json.empty()) {
+    nlohmann::json j = comparison_to_json(results);
+    j["title"] = title;
+    j["input"] = a.detector.input;
+    j["detector"] = a.detector.detector;
+    std::ofstream out(a.json);
+    out << j.dump(1) << "\n";
+    if (!out) throw Failure(fmt::format("--json = {}: cannot write this file", a.json));
+    fmt::print("eval: json   {}\n", a.json);
+  }
+  return 0;
+}
+
 int run_eval(const EvalArgs& a) {
+  if (!a.compare.empty()) return run_compare_eval(a);
   if (a.closed_loop) {
     EvalArgs b = a;
     // IsMember has checked the names against the same tables.
@@ -248,6 +333,14 @@ Action add_eval(CLI::App& app) {
                   "a marker further than this (or half the distance to its nearest neighbour) is a "
                   "wrong detection [px]")
       ->capture_default_str();
+  sub->add_option("--compare", args->compare,
+                  "instead: compare board kinds (comma-separated, of " +
+                      std::string(enum_names_text<BoardKind>()) +
+                      ") on the same synth: input, each kind's board derived from the "
+                      "configured one (same plate, marker places and outer size); prints one "
+                      "table per phase and kind (detection rate, wrong, centre error, creep, "
+                      "jitter, lag, the twist check, full-frame and tracking time per frame); "
+                      "--report writes report.md with a plot per phase, --json every figure");
   sub->add_flag("--closed-loop", args->closed_loop,
                 "instead: run the configured control law in closed loop, the camera on the "
                 "simulated arm's flange (or free-flying), from seeded random offsets, and "

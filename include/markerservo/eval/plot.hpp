@@ -77,6 +77,26 @@ struct StripChart {
   int height = 250;  ///< image height [px]
 };
 
+/// One panel of a grouped bar chart: its own y axis from 0 and a group of bars per label,
+/// one bar per series of the chart.
+struct BarPanel {
+  std::string y_label;
+  double y_max = 1;                         ///< top of the axis; bars above are cut there
+  std::vector<std::string> groups;          ///< a group label each, e.g. "RMS", "p95"
+  std::vector<std::vector<double>> values;  ///< per group, a value per series; NaN: no bar
+  std::string value_format = "{:.2f}";      ///< fmt format of the value above each bar
+};
+
+/// Panels side by side, each a grouped bar chart, with one legend of the series.
+struct BarChart {
+  std::string title;
+  std::vector<std::string> series;  ///< e.g. the board kinds, one colour each
+  std::vector<PlotColour> colours;  ///< as many as series
+  std::vector<BarPanel> panels;
+  int width = 1200;  ///< image width [px]
+  int height = 380;  ///< image height [px]
+};
+
 /// Draws a line plot into a PNG; throws Error when the file cannot be written or the axis
 /// range is empty (or not positive on a log axis).
 void write_line_plot(const LinePlot& plot, const std::filesystem::path& png);
@@ -84,6 +104,11 @@ void write_line_plot(const LinePlot& plot, const std::filesystem::path& png);
 /// Draws a strip chart into a PNG; throws Error when the file cannot be written, the rows
 /// differ in length from each other or from row_labels, or a state is not in the legend.
 void write_strip_chart(const StripChart& chart, const std::filesystem::path& png);
+
+/// Draws a grouped bar chart into a PNG; throws Error when the file cannot be written, there
+/// is no panel or series, the colours differ in number from the series, a group has not a
+/// value per series or a panel's y_max is not positive.
+void write_bar_chart(const BarChart& chart, const std::filesystem::path& png);
 
 /// Tick positions for [lo, hi]: round steps (1, 2, 5 x 10^k) giving about `target` ticks.
 [[nodiscard]] std::vector<double> nice_ticks(double lo, double hi, int target = 8);
