@@ -262,4 +262,85 @@ TEST(CliClosedLoop, ArmAndFreeCamerasPrintTheirFigures) {
   EXPECT_EQ(run("eval --closed-loop --closed-loop-tcp wrist").code, 2);
 }
 
+// The comparison of board kinds on the tour's first 40 frames (its still board, then the
+// start of the move along x): both kinds find the clean board, every figure is in the JSON
+// and the report has a plot per phase.
+TEST(CliEvalCompare, ColourAndArucoBothFindTheBoardAndEveryFigureIsInTheJson) {
+  const fs::path dir = markerservo::test::test_dir("cli_eval");
+  const fs::path json = dir / "compare.json";
+  const fs::path report = dir / "compare";
+  const Result r =
+      run("eval --compare colour,aruco --input synth:tour:clean:2 --frames 40 --json " +
+          json.string() + " --report " + report.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("eval: Board kinds compared on 40 frames of synth tour under "
+                                  "clean light, seed 2"));
+  EXPECT_THAT(r.output, HasSubstr("| all | colour | 40 | 100.0 % | 0 |"));
+  EXPECT_THAT(r.output, HasSubstr("| all | aruco | 40 | 100.0 % | 0 |"));
+  EXPECT_THAT(r.output, HasSubstr("eval: aruco: 40/40 frames"));  // progress, on stderr
+
+  const nlohmann::json j = nlohmann::json::parse(read_text(json));
+  ASSERT_EQ(j.at("kinds").size(), 2u);
+  EXPECT_EQ(j["kinds"][0]["kind"], "colour");
+  EXPECT_EQ(j["kinds"][1]["kind"], "aruco");
+  EXPECT_EQ(j["kinds"][1]["dictionary"], "4x4_50");
+  for (const nlohmann::json& k : j["kinds"]) {
+    const std::string kind = k["kind"];
+    std::vector<nlohmann::json> rows{k.at("all")};
+    for (const nlohmann::json& p : k.at("phases")) rows.push_back(p);
+    ASSERT_EQ(rows.size(), 3u) << kind;  // all, still, x
+    EXPECT_EQ(k["phases"][0]["phase"], "still");
+    EXPECT_EQ(k["phases"][1]["phase"], "x");
+    for (const nlohmann::json& row : rows) {
+      for (const char* key :
+           {"frames", "detection_rate", "error_free_rate", "one_missed", "two_or_more_missed",
+            "wrong_frames", "centre_error_px", "creep", "feel", "twist", "detect_ms"}) {
+        EXPECT_TRUE(row.contains(key)) << kind << " " << key;
+      }
+      EXPECT_GT(row["detection_rate"].get<double>(), 0.9) << kind;
+      EXPECT_EQ(row["wrong_frames"], 0) << kind;
+      EXPECT_LT(row["centre_error_px"]["rms"].get<double>(), 0.5) << kind;
+      EXPECT_GT(row["centre_error_px"]["p95"].get<double>(), 0) << kind;
+      for (const char* key : {"jitter", "lag_frames", "lag_ms", "worst_lag_frames"}) {
+        EXPECT_TRUE(row["feel"].contains(key)) << kind << " " << key;
+      }
+      for (const char* key : {"own", "r_squared", "worst_own", "worst_cross", "summary"}) {
+        EXPECT_TRUE(row["twist"].contains(key)) << kind << " " << key;
+      }
+      EXPECT_GT(row["detect_ms"]["tracking_median"].get<double>(), 0) << kind;
+      EXPECT_GT(row["detect_ms"]["full_frame_median"].get<double>(), 0) << kind;
+    }
+    // Held still after arming: still frames, none of them commanding.
+    EXPECT_GT(k["all"]["creep"]["still_frames"].get<int>(), 10) << kind;
+    EXPECT_EQ(k["all"]["creep"]["commanding"], 0) << kind;
+    EXPECT_EQ(k["all"]["frames"], 40);
+  }
+  EXPECT_THAT(read_text(report / "report.md"), HasSubstr("| still | aruco | 30 | 100.0 % | 0 |"));
+  for (const char* png : {"compare_00_all.png", "compare_01_still.png", "compare_02_x.png"}) {
+    EXPECT_GT(fs::file_size(report / png), 5000u) << png;
+  }
+  fs::remove_all(dir);
+}
+
+TEST(CliEvalCompare, BadKindsAndInputsExitWithTwoAndSayWhy) {
+  Result r = run("eval --compare colour,arucco --input synth:still:clean --frames 2");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.output, HasSubstr("--compare = colour,arucco: \"arucco\" is not a board kind; "
+                                  "must be one of colour, aruco"));
+  r = run("eval --compare aruco,aruco --input synth:still:clean --frames 2");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.output, HasSubstr("--compare = aruco,aruco: board kind \"aruco\" is named twice"));
+  r = run("eval --compare colour --detections some.csv");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.output, HasSubstr("--compare and --detections: the comparison renders and "
+                                  "detects each board kind itself"));
+  r = run("eval --compare colour --input clip.avi");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.output, HasSubstr("--input = clip.avi: the comparison renders each board kind "
+                                  "anew and needs synth:SCENARIO[:LIGHTING[:SEED]]"));
+  r = run("eval --compare colour --input synth:still:clean --no-tracking");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.output, HasSubstr("--compare and --no-tracking"));
+}
+
 }  // namespace
