@@ -12,6 +12,7 @@
 #include <numbers>
 
 #include "markerservo/core/error.hpp"
+#include "markerservo/core/tag_codes.hpp"
 #include "markerservo/detector.hpp"
 #include "markerservo/eval/plot.hpp"
 #include "markerservo/synth/synth_source.hpp"
@@ -28,6 +29,8 @@ PlotColour kind_colour(BoardKind kind) {
       return {0.85, 0.33, 0.10};
     case BoardKind::aruco:
       return {0.00, 0.45, 0.70};
+    case BoardKind::apriltag:
+      return {0.00, 0.62, 0.45};
   }
   return {0.5, 0.5, 0.5};
 }
@@ -190,6 +193,14 @@ std::string file_part(const std::string& phase) {
 
 }  // namespace
 
+std::string comparable_kind_names() {
+  std::vector<std::string_view> built;
+  for (const ComparableKind& c : kComparableKinds) {
+    if (c.built) built.push_back(enum_name(c.kind));
+  }
+  return fmt::format("{}", fmt::join(built, ", "));
+}
+
 std::vector<BoardKind> parse_board_kinds(const std::string& list) {
   std::vector<BoardKind> kinds;
   std::size_t begin = 0;
@@ -203,15 +214,16 @@ std::vector<BoardKind> parse_board_kinds(const std::string& list) {
     }
     const std::optional<BoardKind> kind = parse_enum<BoardKind>(name);
     if (!kind) {
-      if (std::find(kUnbuiltBoardKinds.begin(), kUnbuiltBoardKinds.end(), name) !=
-          kUnbuiltBoardKinds.end()) {
-        throw Error(
-            fmt::format("{}: board kind \"{}\" is not built in this version; the kinds "
-                        "built are {}",
-                        list, name, enum_names_text<BoardKind>()));
-      }
       throw Error(fmt::format("{}: \"{}\" is not a board kind; must be one of {}", list, name,
                               enum_names_text<BoardKind>()));
+    }
+    const auto entry = std::find_if(kComparableKinds.begin(), kComparableKinds.end(),
+                                    [&](const ComparableKind& c) { return c.kind == *kind; });
+    if (entry == kComparableKinds.end() || !entry->built) {
+      throw Error(
+          fmt::format("{}: board kind \"{}\" cannot be compared yet: this build does "
+                      "not render and detect it; the kinds it compares are {}",
+                      list, name, comparable_kind_names()));
     }
     if (std::find(kinds.begin(), kinds.end(), *kind) != kinds.end()) {
       throw Error(fmt::format("{}: board kind \"{}\" is named twice", list, name));
@@ -245,10 +257,12 @@ BoardModel board_of_kind(const BoardModel& configured, BoardKind kind) {
       }
       break;
     }
-    case BoardKind::aruco: {
-      b.dictionary = BoardModel{}.dictionary;
-      const int cells = marker_cells(b.dictionary, 0).rows;
-      b.inner_size = b.outer_size * (cells - 2) / cells;  // the code inside the black border
+    case BoardKind::aruco:
+    case BoardKind::apriltag: {
+      b.dictionary = BoardModel{}.dictionary;  // aruco: 4x4_50
+      b.family = BoardModel{}.family;          // apriltag: tag36h11
+      // The code inside the black border, as the configuration derives it.
+      b.inner_size = b.outer_size * tag_code_cells(b) / tag_cells_across(b);
       for (std::size_t i = 0; i < 4; ++i) {
         MarkerSpec& m = b.markers[i];
         m.name = kMarkerNames[i];
@@ -419,6 +433,7 @@ nlohmann::json comparison_to_json(const std::vector<KindComparison>& kinds) {
     j["board"] = k.board.name;
     j["source"] = k.source;
     if (k.kind == BoardKind::aruco) j["dictionary"] = enum_name(k.board.dictionary);
+    if (k.kind == BoardKind::apriltag) j["family"] = enum_name(k.board.family);
     j["law"] = k.twist.label;
     j["arm_frame"] = k.twist.arm_frame;
     const std::vector<ComparisonRow> rows = comparison_rows(k);

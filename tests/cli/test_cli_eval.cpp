@@ -326,10 +326,14 @@ TEST(CliEvalCompare, BadKindsAndInputsExitWithTwoAndSayWhy) {
   Result r = run("eval --compare colour,arucco --input synth:still:clean --frames 2");
   EXPECT_EQ(r.code, 2);
   EXPECT_THAT(r.output, HasSubstr("--compare = colour,arucco: \"arucco\" is not a board kind; "
-                                  "must be one of colour, aruco"));
+                                  "must be one of colour, aruco, apriltag"));
   r = run("eval --compare aruco,aruco --input synth:still:clean --frames 2");
   EXPECT_EQ(r.code, 2);
   EXPECT_THAT(r.output, HasSubstr("--compare = aruco,aruco: board kind \"aruco\" is named twice"));
+  r = run("eval --compare colour,apriltag --input synth:still:clean --frames 2");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.output, HasSubstr("--compare = colour,apriltag: board kind \"apriltag\" cannot be "
+                                  "compared yet"));
   r = run("eval --compare colour --detections some.csv");
   EXPECT_EQ(r.code, 2);
   EXPECT_THAT(r.output, HasSubstr("--compare and --detections: the comparison renders and "

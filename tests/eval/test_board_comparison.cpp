@@ -1,6 +1,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -52,6 +53,25 @@ TEST(BoardOfKind, AColourBoardBecomesArucoTagsAtTheSamePlaces) {
   BoardModel shipped = aruco_board_config().board;
   shipped.name = tags.name;
   EXPECT_EQ(board_read_back(tags), shipped);
+}
+
+TEST(BoardOfKind, AColourOrArucoBoardBecomesAprilTagsOfTag36h11) {
+  const Config shipped_config =
+      load_config(std::filesystem::path(MARKERSERVO_SOURCE_DIR) / "config" / "apriltag-board.yaml");
+  for (const BoardModel& from : {default_config().board, aruco_board_config().board}) {
+    const BoardModel april = board_of_kind(from, BoardKind::apriltag);
+    EXPECT_EQ(april.kind, BoardKind::apriltag);
+    EXPECT_EQ(april.family, AprilTagFamily::tag36h11);
+    EXPECT_EQ(april.outer_size, from.outer_size);
+    EXPECT_DOUBLE_EQ(april.inner_size, 0.04 * 6 / 8);  // 6 x 6 data cells in an 8-cell border
+    for (std::size_t i = 0; i < 4; ++i) {
+      EXPECT_EQ(april.markers[i].id, static_cast<int>(i));
+      EXPECT_EQ(april.markers[i].position, from.markers[i].position);
+    }
+    BoardModel shipped = shipped_config.board;
+    shipped.name = april.name;
+    EXPECT_EQ(board_read_back(april), shipped) << from.name;
+  }
 }
 
 TEST(BoardOfKind, ATagBoardBecomesTheDefaultColourMarkersAtItsPlaces) {
@@ -107,15 +127,28 @@ TEST(ParseBoardKinds, NamesInTheirOrder) {
 
 TEST(ParseBoardKinds, AnUnknownUnbuiltRepeatedOrEmptyKindIsAnErrorNamingIt) {
   EXPECT_EQ(error_of([] { static_cast<void>(parse_board_kinds("colour,arucoo")); }),
-            "colour,arucoo: \"arucoo\" is not a board kind; must be one of colour, aruco");
+            "colour,arucoo: \"arucoo\" is not a board kind; must be one of colour, aruco, "
+            "apriltag");
   EXPECT_EQ(error_of([] { static_cast<void>(parse_board_kinds("aruco,colour,aruco")); }),
             "aruco,colour,aruco: board kind \"aruco\" is named twice");
   EXPECT_THAT(error_of([] { static_cast<void>(parse_board_kinds("colour,,aruco")); }),
               HasSubstr("colour,,aruco: an empty board kind"));
-  for (const std::string_view unbuilt : kUnbuiltBoardKinds) {
-    const std::string name(unbuilt);
-    EXPECT_THAT(error_of([&] { static_cast<void>(parse_board_kinds("colour," + name)); }),
-                HasSubstr("board kind \"" + name + "\" is not built in this version"));
+  for (const ComparableKind& k : kComparableKinds) {
+    if (k.built) continue;
+    const std::string name(enum_name(k.kind));
+    EXPECT_EQ(error_of([&] { static_cast<void>(parse_board_kinds("colour," + name)); }),
+              "colour," + name + ": board kind \"" + name +
+                  "\" cannot be compared yet: this build does not render and detect it; the "
+                  "kinds it compares are colour, aruco");
+  }
+}
+
+TEST(ParseBoardKinds, EveryKindHasAnEntryInTheTable) {
+  for (const EnumName<BoardKind>& e : enum_names(BoardKind{})) {
+    EXPECT_EQ(std::count_if(kComparableKinds.begin(), kComparableKinds.end(),
+                            [&](const ComparableKind& c) { return c.kind == e.value; }),
+              1)
+        << e.name;
   }
 }
 

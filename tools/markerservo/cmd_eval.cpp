@@ -334,8 +334,7 @@ Action add_eval(CLI::App& app) {
                   "wrong detection [px]")
       ->capture_default_str();
   sub->add_option("--compare", args->compare,
-                  "instead: compare board kinds (comma-separated, of " +
-                      std::string(enum_names_text<BoardKind>()) +
+                  "instead: compare board kinds (comma-separated, of " + comparable_kind_names() +
                       ") on the same synth: input, each kind's board derived from the "
                       "configured one (same plate, marker places and outer size); prints one "
                       "table per phase and kind (detection rate, wrong, centre error, creep, "

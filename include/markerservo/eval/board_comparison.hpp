@@ -16,20 +16,32 @@
 
 namespace markerservo {
 
-/// Board kinds the comparison knows by name but this build has no detector for; naming one
-/// is an Error that says so. A kind moves from here into BoardKind (and board_of_kind) when
-/// its detector is built.
-inline constexpr std::array<std::string_view, 1> kUnbuiltBoardKinds{"apriltag"};
+/// Whether this build can render and detect a board kind, as the comparison needs: one entry
+/// per BoardKind. A kind that is configured but not yet rendered and detected (apriltag: its
+/// detector and rendering are still to come, issue 17) is an Error when named.
+struct ComparableKind {
+  BoardKind kind;
+  bool built;
+};
+inline constexpr std::array<ComparableKind, 3> kComparableKinds{{
+    {BoardKind::colour, true},
+    {BoardKind::aruco, true},
+    {BoardKind::apriltag, false},
+}};
+
+/// The names of the kinds kComparableKinds has built, "colour, aruco", for messages and help.
+[[nodiscard]] std::string comparable_kind_names();
 
 /// The board kinds named in `list`, comma-separated ("colour,aruco"), in its order. Throws
 /// Error, its message beginning with `list`, for an empty name, an unknown name, a kind this
-/// build has not built (kUnbuiltBoardKinds) or a kind named twice.
+/// build cannot render and detect yet (kComparableKinds) or a kind named twice.
 [[nodiscard]] std::vector<BoardKind> parse_board_kinds(const std::string& list);
 
 /// The board `configured` with the markers of `kind` at the same places: the same plate
 /// (size and colour), marker positions and outer_size (a tag's side, border included, is the
-/// colour marker's outer square). A colour board becomes tags of the default dictionary
-/// (aruco: 4x4_50) with ids 0..3 for A..D; a tag board becomes the default colour board's
+/// colour marker's outer square). A colour board, or a board of the other tag kind, becomes
+/// tags of the default codes (aruco: dictionary 4x4_50; apriltag: family tag36h11) with ids
+/// 0..3 for A..D; a tag board becomes the default colour board's
 /// markers (its colours, and its inner square at the same share of outer_size). `configured`
 /// itself when it already is of `kind`. The result passes the configuration's board checks.
 [[nodiscard]] BoardModel board_of_kind(const BoardModel& configured, BoardKind kind);
