@@ -10,6 +10,7 @@
 #include <limits>
 #include <memory>
 #include <numbers>
+#include <opencv2/core/utility.hpp>
 
 #include "markerservo/core/error.hpp"
 #include "markerservo/core/tag_codes.hpp"
@@ -141,11 +142,15 @@ nlohmann::json row_to_json(const ComparisonRow& r) {
   j["one_missed"] = r.counts.one_missed;
   j["two_or_more_missed"] = r.counts.two_or_more_missed;
   j["wrong_frames"] = r.counts.wrong;
+  // No found marker, no error figures: null, not 0.
+  const auto px = [&](double v) {
+    return r.error.count > 0 ? nlohmann::json(v) : nlohmann::json(nullptr);
+  };
   j["centre_error_px"] = {{"count", r.error.count},
-                          {"rms", r.error.rms},
-                          {"median", r.error.median},
-                          {"p95", r.error.p95},
-                          {"max", r.error.max}};
+                          {"rms", px(r.error.rms)},
+                          {"median", px(r.error.median)},
+                          {"p95", px(r.error.p95)},
+                          {"max", px(r.error.max)}};
   j["creep"] = {{"still_frames", r.creep.still},
                 {"commanding", r.creep.commanding},
                 {"share", r.creep.share()},
@@ -331,6 +336,9 @@ std::vector<KindComparison> compare_board_kinds(const Config& config,
                 .count());
         return det;
       };
+      // Both detectors on one thread, as `bench` times them; the renderer keeps its threads.
+      const int threads = cv::getNumThreads();
+      cv::setNumThreads(1);
       if (i % 2 == 0) {
         detections.push_back(timed(*tracker, k.times.tracking_ms));
         static_cast<void>(timed(*searcher, k.times.full_frame_ms));
@@ -338,6 +346,7 @@ std::vector<KindComparison> compare_board_kinds(const Config& config,
         static_cast<void>(timed(*searcher, k.times.full_frame_ms));
         detections.push_back(timed(*tracker, k.times.tracking_ms));
       }
+      cv::setNumThreads(threads);
       k.phase_of_frame.push_back(t->phase);
       truth.push_back(std::move(*t));
       if (progress) progress(n, i, total);
@@ -410,8 +419,10 @@ std::string comparison_table(const std::vector<KindComparison>& kinds) {
       md += fmt::format(
           "| {} | {} | {} | {:.1f} % | {} | {} / {} | {} | {} / {} | {} | {} | {} / {} |\n",
           r.phase.empty() ? "all" : r.phase, enum_name(kinds[j].kind), r.counts.frames,
-          100 * r.counts.detection_rate(), r.counts.wrong, number(r.error.rms), number(r.error.p95),
-          creep, number(1000 * worst_of(r.feel.jitter, 0, 3), "{:.2f}"),
+          100 * r.counts.detection_rate(), r.counts.wrong,
+          number(r.error.count > 0 ? r.error.rms : kNaN),
+          number(r.error.count > 0 ? r.error.p95 : kNaN), creep,
+          number(1000 * worst_of(r.feel.jitter, 0, 3), "{:.2f}"),
           number(worst_of(r.feel.jitter, 3, 6) * 180 / std::numbers::pi, "{:.2f}"),
           number(lag, "{:.2f}"), twist, number(r.full_frame_ms), number(r.tracking_ms));
     }

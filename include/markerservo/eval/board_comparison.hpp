@@ -86,9 +86,10 @@ struct ComparisonOptions {
 using ComparisonProgress = std::function<void(std::size_t, int, std::optional<int>)>;
 
 /// Renders options.input with each kind's board (board_of_kind of config.board), runs the
-/// tracking and the full-frame detector on every frame (timing both, alternating which goes
-/// first) and evaluates the tracking one's detections and the configured law's twist, overall
-/// and per phase. Throws Error when the input is not a synth: spec or an option is bad.
+/// tracking and the full-frame detector on every frame (timing both on one OpenCV thread,
+/// alternating which goes first) and evaluates the tracking one's detections and the configured
+/// law's twist, overall and per phase. Throws Error when the input is not a synth: spec or an
+/// option is bad.
 [[nodiscard]] std::vector<KindComparison> compare_board_kinds(
     const Config& config, const std::vector<BoardKind>& kinds, const ComparisonOptions& options,
     const ComparisonProgress& progress = {});
