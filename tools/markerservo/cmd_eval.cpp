@@ -333,13 +333,14 @@ Action add_eval(CLI::App& app) {
                   "a marker further than this (or half the distance to its nearest neighbour) is a "
                   "wrong detection [px]")
       ->capture_default_str();
-  sub->add_option("--compare", args->compare,
-                  "instead: compare board kinds (comma-separated, of " + comparable_kind_names() +
-                      ") on the same synth: input, each kind's board derived from the "
-                      "configured one (same plate, marker places and outer size); prints one "
-                      "table per phase and kind (detection rate, wrong, centre error, creep, "
-                      "jitter, lag, the twist check, full-frame and tracking time per frame); "
-                      "--report writes report.md with a plot per phase, --json every figure");
+  sub->add_option(
+      "--compare", args->compare,
+      "instead: compare board kinds (comma-separated, of " + comparable_kind_names() +
+          ") on the same synth: input, each kind's board derived from the "
+          "configured one (same plate, marker places and outer size); prints one "
+          "table, a row per phase and kind (detection rate, wrong, centre error, creep, "
+          "jitter, lag, the twist check, full-frame and tracking time per frame); "
+          "--report writes report.md with a plot per phase, --json every figure");
   sub->add_flag("--closed-loop", args->closed_loop,
                 "instead: run the configured control law in closed loop, the camera on the "
                 "simulated arm's flange (or free-flying), from seeded random offsets, and "
