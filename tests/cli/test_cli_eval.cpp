@@ -263,27 +263,30 @@ TEST(CliClosedLoop, ArmAndFreeCamerasPrintTheirFigures) {
 }
 
 // The comparison of board kinds on the tour's first 40 frames (its still board, then the
-// start of the move along x): both kinds find the clean board, every figure is in the JSON
+// start of the move along x): every kind finds the clean board, every figure is in the JSON
 // and the report has a plot per phase.
-TEST(CliEvalCompare, ColourAndArucoBothFindTheBoardAndEveryFigureIsInTheJson) {
+TEST(CliEvalCompare, EveryKindFindsTheBoardAndEveryFigureIsInTheJson) {
   const fs::path dir = markerservo::test::test_dir("cli_eval");
   const fs::path json = dir / "compare.json";
   const fs::path report = dir / "compare";
   const Result r =
-      run("eval --compare colour,aruco --input synth:tour:clean:2 --frames 40 --json " +
+      run("eval --compare colour,aruco,apriltag --input synth:tour:clean:2 --frames 40 --json " +
           json.string() + " --report " + report.string());
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("eval: Board kinds compared on 40 frames of synth tour under "
                                   "clean light, seed 2"));
   EXPECT_THAT(r.output, HasSubstr("| all | colour | 40 | 100.0 % | 0 |"));
   EXPECT_THAT(r.output, HasSubstr("| all | aruco | 40 | 100.0 % | 0 |"));
-  EXPECT_THAT(r.output, HasSubstr("eval: aruco: 40/40 frames"));  // progress, on stderr
+  EXPECT_THAT(r.output, HasSubstr("| all | apriltag | 40 | 100.0 % | 0 |"));
+  EXPECT_THAT(r.output, HasSubstr("eval: apriltag: 40/40 frames"));  // progress, on stderr
 
   const nlohmann::json j = nlohmann::json::parse(read_text(json));
-  ASSERT_EQ(j.at("kinds").size(), 2u);
+  ASSERT_EQ(j.at("kinds").size(), 3u);
   EXPECT_EQ(j["kinds"][0]["kind"], "colour");
   EXPECT_EQ(j["kinds"][1]["kind"], "aruco");
   EXPECT_EQ(j["kinds"][1]["dictionary"], "4x4_50");
+  EXPECT_EQ(j["kinds"][2]["kind"], "apriltag");
+  EXPECT_EQ(j["kinds"][2]["family"], "tag36h11");
   for (const nlohmann::json& k : j["kinds"]) {
     const std::string kind = k["kind"];
     std::vector<nlohmann::json> rows{k.at("all")};
@@ -330,10 +333,6 @@ TEST(CliEvalCompare, BadKindsAndInputsExitWithTwoAndSayWhy) {
   r = run("eval --compare aruco,aruco --input synth:still:clean --frames 2");
   EXPECT_EQ(r.code, 2);
   EXPECT_THAT(r.output, HasSubstr("--compare = aruco,aruco: board kind \"aruco\" is named twice"));
-  r = run("eval --compare colour,apriltag --input synth:still:clean --frames 2");
-  EXPECT_EQ(r.code, 2);
-  EXPECT_THAT(r.output, HasSubstr("--compare = colour,apriltag: board kind \"apriltag\" cannot be "
-                                  "compared yet"));
   r = run("eval --compare colour --detections some.csv");
   EXPECT_EQ(r.code, 2);
   EXPECT_THAT(r.output, HasSubstr("--compare and --detections: the comparison renders and "

@@ -129,6 +129,7 @@ TEST(ParseBoardKinds, AnUnknownUnbuiltRepeatedOrEmptyKindIsAnErrorNamingIt) {
   EXPECT_EQ(error_of([] { static_cast<void>(parse_board_kinds("colour,arucoo")); }),
             "colour,arucoo: \"arucoo\" is not a board kind; must be one of colour, aruco, "
             "apriltag");
+  EXPECT_EQ(comparable_kind_names(), "colour, aruco, apriltag");
   EXPECT_EQ(error_of([] { static_cast<void>(parse_board_kinds("aruco,colour,aruco")); }),
             "aruco,colour,aruco: board kind \"aruco\" is named twice");
   EXPECT_THAT(error_of([] { static_cast<void>(parse_board_kinds("colour,,aruco")); }),
@@ -139,7 +140,8 @@ TEST(ParseBoardKinds, AnUnknownUnbuiltRepeatedOrEmptyKindIsAnErrorNamingIt) {
     EXPECT_EQ(error_of([&] { static_cast<void>(parse_board_kinds("colour," + name)); }),
               "colour," + name + ": board kind \"" + name +
                   "\" cannot be compared yet: this build does not render and detect it; the "
-                  "kinds it compares are colour, aruco");
+                  "kinds it compares are " +
+                  comparable_kind_names());
   }
 }
 
@@ -156,6 +158,20 @@ TEST(MedianOf, MiddleValueOrMeanOfTheTwoMiddleOnes) {
   EXPECT_EQ(median_of({3, 1, 2}), 2);
   EXPECT_EQ(median_of({4, 1, 3, 2}), 2.5);
   EXPECT_TRUE(std::isnan(median_of({})));
+}
+
+TEST(CompareBoardKinds, AprilTagsDerivedFromTheColourBoardAreFoundOnTheCleanStillBoard) {
+  ComparisonOptions options;
+  options.input = "synth:still:clean:1";
+  options.max_frames = 4;
+  const std::vector<KindComparison> r =
+      compare_board_kinds(default_config(), {BoardKind::apriltag}, options);
+  ASSERT_EQ(r.size(), 1U);
+  EXPECT_EQ(r[0].board.family, AprilTagFamily::tag36h11);
+  EXPECT_EQ(r[0].detection.counts.detected, 4);
+  EXPECT_EQ(r[0].detection.counts.wrong, 0);
+  EXPECT_LT(r[0].detection.error.rms, 0.5);
+  EXPECT_EQ(comparison_to_json(r)["kinds"][0]["family"], "tag36h11");
 }
 
 TEST(CompareBoardKinds, BothKindsFindTheCleanStillBoardAndTimeBothDetectors) {

@@ -17,8 +17,8 @@
 namespace markerservo {
 
 /// Whether this build can render and detect a board kind, as the comparison needs: one entry
-/// per BoardKind. A kind that is configured but not yet rendered and detected (apriltag: its
-/// detector and rendering are still to come, issue 17) is an Error when named.
+/// per BoardKind. A kind that is configured but not yet rendered and detected is an Error
+/// when named; a new kind enters here with `false` until synth draws it and a detector finds it.
 struct ComparableKind {
   BoardKind kind;
   bool built;
@@ -26,7 +26,7 @@ struct ComparableKind {
 inline constexpr std::array<ComparableKind, 3> kComparableKinds{{
     {BoardKind::colour, true},
     {BoardKind::aruco, true},
-    {BoardKind::apriltag, false},
+    {BoardKind::apriltag, true},
 }};
 
 /// The names of the kinds kComparableKinds has built, "colour, aruco", for messages and help.
