@@ -1,36 +1,21 @@
 #include <gtest/gtest.h>
 
-#include <fstream>
-#include <sstream>
 #include <string>
 
 #include "markerservo/config/config.hpp"
 #include "markerservo/core/error.hpp"
 #include "markerservo/core/tag_codes.hpp"
+#include "support/shipped_config.hpp"
 
 namespace markerservo {
 namespace {
 
-std::string apriltag_text() {
-  std::ifstream in(std::string(MARKERSERVO_SOURCE_DIR) + "/config/apriltag-board.yaml");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string apriltag_text() { return test::shipped_config_text("apriltag-board.yaml"); }
 
 /// config/apriltag-board.yaml with its first `from` replaced by `to`, read; the error's text,
 /// or "" when it reads.
 std::string apriltag_error(const std::string& from, const std::string& to) {
-  std::string text = apriltag_text();
-  const auto at = text.find(from);
-  if (at == std::string::npos) return "test bug: \"" + from + "\" not in apriltag-board.yaml";
-  text.replace(at, from.size(), to);
-  try {
-    static_cast<void>(parse_config(text, "apriltag.yaml"));
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
+  return test::shipped_config_error("apriltag-board.yaml", from, to);
 }
 
 TEST(AprilTagConfig, TheExampleFileIsTheDefaultBoardsGeometryWithTags) {

@@ -1,35 +1,18 @@
 #include <gtest/gtest.h>
 
-#include <fstream>
-#include <sstream>
 #include <string>
 
 #include "markerservo/config/config.hpp"
 #include "markerservo/core/error.hpp"
+#include "support/shipped_config.hpp"
 
 namespace markerservo {
 namespace {
 
-std::string aruco_text() {
-  std::ifstream in(std::string(MARKERSERVO_SOURCE_DIR) + "/config/aruco-board.yaml");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 /// config/aruco-board.yaml with its first `from` replaced by `to`, read; the error's text,
 /// or "" when it reads.
 std::string aruco_error(const std::string& from, const std::string& to) {
-  std::string text = aruco_text();
-  const auto at = text.find(from);
-  if (at == std::string::npos) return "test bug: \"" + from + "\" not in aruco-board.yaml";
-  text.replace(at, from.size(), to);
-  try {
-    static_cast<void>(parse_config(text, "aruco.yaml"));
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
+  return test::shipped_config_error("aruco-board.yaml", from, to);
 }
 
 TEST(ArucoConfig, TheExampleFileIsTheDefaultBoardsGeometryWithTags) {

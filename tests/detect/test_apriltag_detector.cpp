@@ -186,29 +186,9 @@ TEST(AprilTagDetector, ABoardBuiltInCodeWithABadIdIsAnError) {
 // cell), every third frame, tracking: every tag is found in every frame, near its truth.
 TEST(AprilTagDetector, FindsEveryTagOfAMovingBoard) {
   const Config c = apriltag_config();
-  const Scenario scenario("axes", 1);
-  RenderOptions o;
-  o.hand = false;
-  o.supersample = 2;
-  const SceneRenderer r(c.camera, c.board, lighting_preset("clean"), o, 1);
-  auto detector = make_detector(c.board, c.camera, {"fast", true});
-  const Eigen::Isometry3d armed = scenario.at(0).T_camera_board;
-  double worst = 0;
-  int tracked = 0;
-  for (int i = 0; i < 150; i += 3) {
-    const double t = i / 30.0;
-    double blur = 0;
-    const auto shutter = shutter_states(scenario, c.camera, c.board, t, 0, blur);
-    const Detection d = detector->detect(r.render(shutter, static_cast<std::uint64_t>(i)));
-    const FrameTruth truth = compute_truth(c.camera, c.board, scenario.at(t), armed, i, t, blur);
-    ASSERT_EQ(d.found(), 4) << "frame " << i;
-    tracked += d.tracked ? 1 : 0;
-    for (std::size_t k = 0; k < 4; ++k) {
-      worst = std::max(worst, (d.markers[k].uv - truth.markers[k].uv).norm());
-    }
-  }
-  EXPECT_LT(worst, 0.3);
-  EXPECT_GT(tracked, 40);  // of 50: the window holds the board from frame to frame
+  const test::MovingBoardRun run = test::run_moving_tag_board(c);
+  EXPECT_LT(run.worst_px, 0.3);
+  EXPECT_GT(run.tracked, 40);  // of 50: the window holds the board from frame to frame
 }
 
 }  // namespace

@@ -137,26 +137,8 @@ TEST(ArucoDetector, ABoardBuiltInCodeWithABadIdIsAnError) {
 // cell), every third frame: every tag is found in every frame, near its truth.
 TEST(ArucoDetector, FindsEveryTagOfAMovingBoard) {
   const Config c = aruco_config();
-  const Scenario scenario("axes", 1);
-  RenderOptions o;
-  o.hand = false;
-  o.supersample = 2;
-  const SceneRenderer r(c.camera, c.board, lighting_preset("clean"), o, 1);
-  auto detector = make_detector(c.board, c.camera, {"fast", true});
-  const Eigen::Isometry3d armed = scenario.at(0).T_camera_board;
-  double worst = 0;
-  for (int i = 0; i < 150; i += 3) {
-    const double t = i / 30.0;
-    double blur = 0;
-    const auto shutter = shutter_states(scenario, c.camera, c.board, t, 0, blur);
-    const Detection d = detector->detect(r.render(shutter, static_cast<std::uint64_t>(i)));
-    const FrameTruth truth = compute_truth(c.camera, c.board, scenario.at(t), armed, i, t, blur);
-    ASSERT_EQ(d.found(), 4) << "frame " << i;
-    for (std::size_t k = 0; k < 4; ++k) {
-      worst = std::max(worst, (d.markers[k].uv - truth.markers[k].uv).norm());
-    }
-  }
-  EXPECT_LT(worst, 0.3);
+  const test::MovingBoardRun run = test::run_moving_tag_board(c);
+  EXPECT_LT(run.worst_px, 0.3);
 }
 
 }  // namespace
